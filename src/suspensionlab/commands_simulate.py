@@ -1,0 +1,73 @@
+"""`suspensionlab simulate`: one controller on one road, record and six-panel figure."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ._validation import require, require_positive
+from .controllers.base import Passive
+from .roads.paper import PAPER_DT, PAPER_SPEED
+from .roads.presets import is_paper_spec, road_from_spec
+from .simulation import simulate
+
+DEFAULT_SUBSTEPS = 10
+"""Road samples per control step outside the paper's roads (1 kHz at dt = 0.01 s)."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--road", default="iso:C",
+                   help="iso:A..H, paper:A..F, hump, multihump, bump, pothole, step, csv:PATH")
+    p.add_argument("--speed", type=float, default=None,
+                   help="vehicle speed [m/s] (default 20; the paper's roads are at 1 m/s)")
+    p.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
+    p.add_argument("--dt", type=float, default=PAPER_DT, help="control step [s]")
+    p.add_argument("--substeps", type=int, default=None,
+                   help=f"road samples per control step (default 1 on paper roads, "
+                        f"{DEFAULT_SUBSTEPS} elsewhere)")
+    p.add_argument("--controller", default="passive", help="controller name (default passive)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random road")
+    p.add_argument("--out", default=None, help="write the record to this .npz")
+    p.add_argument("--plot", default=None, help="write the six-panel figure to this .png")
+
+
+def run(args: argparse.Namespace) -> int:
+    require_positive(args.duration, "--duration")
+    require_positive(args.dt, "--dt")
+    paper = is_paper_spec(args.road)
+    speed = args.speed if args.speed is not None else (PAPER_SPEED if paper else 20.0)
+    require_positive(speed, "--speed")
+    require(not paper or speed == PAPER_SPEED, "--speed", speed,
+            f"{PAPER_SPEED} m/s on the paper's roads ({args.road})")
+    substeps = args.substeps if args.substeps is not None else (1 if paper else DEFAULT_SUBSTEPS)
+    require(substeps >= 1, "--substeps", substeps, ">= 1")
+    steps = int(round(args.duration / args.dt))
+    require(steps >= 1, "--duration", args.duration, f">= --dt ({args.dt})")
+    road = road_from_spec(args.road, np.random.default_rng(args.seed),
+                          length=speed * args.duration + 1.0)
+    controller = _controller(args.controller)
+    rec = simulate(None, road, controller, dt=args.dt, steps=steps, speed=speed,
+                   substeps=substeps)
+    rms_a = float(np.sqrt(np.mean(rec.a_b**2)))
+    print(f"road {road.name}, {speed:g} m/s, {steps} steps of {args.dt:g} s, "
+          f"controller {controller.name}")
+    print(f"RMS body acceleration {rms_a:.4f} m/s², max |deflection| "
+          f"{np.abs(rec.deflection).max() * 1000:.2f} mm, mean |body velocity| "
+          f"{np.abs(rec.v_b).mean():.4f} m/s")
+    if args.out:
+        rec.save_npz(args.out)
+        print(f"record written to {args.out}")
+    if args.plot:
+        from .evaluation.plots import six_panel
+        six_panel([rec], [controller.name], args.plot, title=f"{controller.name} on {road.name}")
+        print(f"figure written to {args.plot}")
+    return 0
+
+
+def _controller(name: str):
+    require(name == "passive", "--controller", name, "passive")
+    return Passive()
+
+
+COMMANDS = {"simulate": ("simulate one controller on one road", add_arguments, run)}

@@ -1,0 +1,47 @@
+"""The Controller protocol: everything that acts (passive, classic laws, learned policies).
+
+Batched: a controller drives n cars at once. It declares the observation set
+it needs (see `suspensionlab.observations`), is reset for n cars, and maps an
+observation batch to normalized actions in [−1, 1]² (a0 → c_a, a1 → k_a, see
+`suspensionlab.vehicle.action_to_actuator`).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """One interface for every controller; `simulate` and `evaluate` take any of them."""
+
+    name: str
+    """Label in tables and figures."""
+    observation: str
+    """Observation set it needs: "paper" (the seed's 6 velocities), "state", "extended", ..."""
+
+    def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
+        """Prepare for n cars (clear any internal memory); rng for stochastic controllers."""
+        ...
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Observations (n, d) → normalized actions (n, 2) in [−1, 1]."""
+        ...
+
+
+class Passive:
+    """The passive suspension: k_a = c_a = 0 (only k_b and c_b act)."""
+
+    name = "passive"
+    observation = "paper"
+
+    def __init__(self) -> None:
+        self._n = 0
+
+    def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
+        self._n = n
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return np.zeros((obs.shape[0], 2))

@@ -1,0 +1,203 @@
+"""Learned policies as numpy controllers: an MLP forward pass, no torch needed.
+
+Two file formats load here:
+
+- this project's policy file, a safetensors file with tensors ``layers.{i}.weight``
+  (out, in) and ``layers.{i}.bias`` (out,) and string metadata
+  ``{"format": "suspensionlab-mlp-policy", "observation": ..., "activation":
+  "relu", "output_activation": "tanh", "obs_scale": JSON list or absent}``;
+- the seed's authors' actor (RL4Suspension-ICMLA23) as a PyTorch state_dict
+  (keys hidden1.weight … output.bias; 6→16→16→2, ReLU, tanh; output 0 →
+  damping, output 1 → stiffness), loaded with ``weights_only=True``. This one
+  needs torch to read the file, and only to read it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .. import observations
+from .._validation import InputError
+
+FORMAT = "suspensionlab-mlp-policy"
+PRETRAINED_DIR = Path(__file__).resolve().parent.parent / "data" / "pretrained"
+PRETRAINED_NAME = "pretrained"
+"""`load_policy("pretrained")` loads PRETRAINED_DIR / "pretrained.safetensors"."""
+AUTHORS_KEYS = ("hidden1.weight", "hidden1.bias", "hidden2.weight", "hidden2.bias",
+                "output.weight", "output.bias")
+
+_ACTIVATIONS = {
+    "relu": lambda x: np.maximum(x, 0.0),
+    "tanh": np.tanh,
+    "identity": lambda x: x,
+}
+
+
+class MLPPolicy:
+    """A deterministic MLP policy: obs → hidden (activation) … → output_activation → action.
+
+    Parameters
+    ----------
+    weights, biases : sequences of ndarray
+        Layer i maps x ↦ W_i x + b_i, W_i of shape (out, in) (PyTorch's layout).
+    observation : str
+        Observation set the policy reads (`suspensionlab.observations`).
+    obs_scale : ndarray, optional
+        Observations are multiplied by this (per component) before the first layer.
+    """
+
+    def __init__(self, weights: Sequence[np.ndarray], biases: Sequence[np.ndarray],
+                 observation: str = "paper", activation: str = "relu",
+                 output_activation: str = "tanh", obs_scale: np.ndarray | None = None,
+                 name: str = "policy") -> None:
+        if len(weights) != len(biases) or not weights:
+            raise InputError(f"policy {name!r}: need as many biases as weight matrices (>= 1)")
+        self.weights = [np.asarray(w, dtype=np.float64) for w in weights]
+        self.biases = [np.asarray(b, dtype=np.float64) for b in biases]
+        d_obs = observations.dimension(observation)
+        d_in = d_obs
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            if w.ndim != 2 or w.shape[1] != d_in or b.shape != (w.shape[0],):
+                raise InputError(f"policy {name!r}: layer {i} has weight {w.shape} and bias "
+                                 f"{b.shape}; expected ({'k'}, {d_in}) and (k,)")
+            d_in = w.shape[0]
+        if d_in != 2:
+            raise InputError(f"policy {name!r}: output size {d_in}: must be 2 (damping, stiffness)")
+        for act in (activation, output_activation):
+            if act not in _ACTIVATIONS:
+                raise InputError(f"policy {name!r}: activation {act!r}: must be one of "
+                                 f"{', '.join(_ACTIVATIONS)}")
+        self.observation = observation
+        self.activation = activation
+        self.output_activation = output_activation
+        self.obs_scale = None if obs_scale is None else np.asarray(obs_scale, dtype=np.float64)
+        if self.obs_scale is not None and self.obs_scale.shape != (d_obs,):
+            raise InputError(f"policy {name!r}: obs_scale shape {self.obs_scale.shape}: "
+                             f"must be ({d_obs},)")
+        self.name = name
+
+    def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
+        pass
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        # float32 at the network boundary, as the policy was trained.
+        x = np.asarray(obs, dtype=np.float32).astype(np.float64)
+        if self.obs_scale is not None:
+            x = x * self.obs_scale
+        hidden = _ACTIVATIONS[self.activation]
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = x @ w.T + b
+            x = _ACTIVATIONS[self.output_activation](x) if i == last else hidden(x)
+        return x
+
+    def save(self, path: str | Path, extra_metadata: dict[str, str] | None = None) -> Path:
+        """Write this policy as a safetensors policy file, atomically."""
+        from safetensors.numpy import save
+
+        tensors = {}
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            tensors[f"layers.{i}.weight"] = np.ascontiguousarray(w, dtype=np.float32)
+            tensors[f"layers.{i}.bias"] = np.ascontiguousarray(b, dtype=np.float32)
+        meta = {"format": FORMAT, "observation": self.observation,
+                "activation": self.activation, "output_activation": self.output_activation}
+        if self.obs_scale is not None:
+            meta["obs_scale"] = json.dumps(self.obs_scale.tolist())
+        meta.update(extra_metadata or {})
+        return atomic_write_bytes(path, save(tensors, metadata=meta))
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write bytes to path via a temp file in the same folder, fsync, rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load_policy_file(path: str | Path, name: str | None = None) -> MLPPolicy:
+    """Load this project's safetensors policy file."""
+    from safetensors import SafetensorError, safe_open
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"policy file not found: {path}")
+    try:
+        with safe_open(str(path), framework="np") as fh:
+            meta = fh.metadata() or {}
+            tensors = {k: fh.get_tensor(k) for k in fh.keys()}
+    except (SafetensorError, OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a readable safetensors policy file ({exc})") from exc
+    if meta.get("format") != FORMAT:
+        raise InputError(f"{path}: metadata format = {meta.get('format')!r}: must be {FORMAT!r}")
+    n = len([k for k in tensors if k.endswith(".weight")])
+    try:
+        weights = [tensors[f"layers.{i}.weight"] for i in range(n)]
+        biases = [tensors[f"layers.{i}.bias"] for i in range(n)]
+    except KeyError as exc:
+        raise InputError(f"{path}: missing tensor {exc.args[0]} (keys: {sorted(tensors)})") from exc
+    scale = json.loads(meta["obs_scale"]) if "obs_scale" in meta else None
+    return MLPPolicy(weights, biases, observation=meta.get("observation", "paper"),
+                     activation=meta.get("activation", "relu"),
+                     output_activation=meta.get("output_activation", "tanh"),
+                     obs_scale=scale, name=name or path.stem)
+
+
+def policy_from_authors_state_dict(state: dict, name: str = "authors") -> MLPPolicy:
+    """The authors' actor from its state_dict (arrays or tensors, keys hidden1.weight …)."""
+    missing = [k for k in AUTHORS_KEYS if k not in state]
+    extra = sorted(set(state) - set(AUTHORS_KEYS))
+    if missing or extra:
+        raise InputError(f"authors' actor state_dict: missing keys {missing}, unexpected keys "
+                         f"{extra}; expected exactly {list(AUTHORS_KEYS)}")
+    arr = {k: np.asarray(state[k].detach().cpu().numpy() if hasattr(state[k], "detach")
+                         else state[k], dtype=np.float64) for k in AUTHORS_KEYS}
+    return MLPPolicy([arr["hidden1.weight"], arr["hidden2.weight"], arr["output.weight"]],
+                     [arr["hidden1.bias"], arr["hidden2.bias"], arr["output.bias"]],
+                     observation="paper", name=name)
+
+
+def load_authors_actor(path: str | Path) -> MLPPolicy:
+    """Load the authors' actor from a PyTorch state_dict file (``weights_only=True``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"policy file not found: {path}")
+    import torch  # only to read the authors' file format
+
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for bad files
+        raise InputError(f"{path}: not a readable PyTorch state_dict ({type(exc).__name__}: "
+                         f"{str(exc).splitlines()[0] if str(exc) else ''})") from exc
+    if not isinstance(state, dict):
+        raise InputError(f"{path}: holds a {type(state).__name__}, not a state_dict; save one "
+                         "with torch.save(module.state_dict(), path)")
+    return policy_from_authors_state_dict(state, name=path.stem)
+
+
+def load_policy(spec: str | Path) -> MLPPolicy:
+    """Load a policy by name or path: "pretrained", a .safetensors file, or the authors' .pt."""
+    if str(spec) == PRETRAINED_NAME:
+        path = PRETRAINED_DIR / f"{PRETRAINED_NAME}.safetensors"
+        if not path.is_file():
+            raise FileNotFoundError(f"no pretrained policy is shipped yet ({path})")
+        return load_policy_file(path, name=PRETRAINED_NAME)
+    path = Path(spec)
+    if path.suffix in (".pt", ".pth"):
+        return load_authors_actor(path)
+    return load_policy_file(path)

@@ -1,0 +1,21 @@
+"""Shared fixtures: the repository root and the optional reference files in ../shared."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+AUTHORS_ACTOR = Path(os.environ.get(
+    "SUSPENSIONLAB_AUTHORS_ACTOR",
+    REPO.parent / "shared" / "reference" / "rl4suspension_actor_state_dict.pt"))
+
+
+@pytest.fixture
+def authors_actor_path() -> Path:
+    """The authors' published actor (a state_dict); tests using it skip when it is absent."""
+    if not AUTHORS_ACTOR.is_file():
+        pytest.skip(f"authors' actor not found at {AUTHORS_ACTOR}")
+    return AUTHORS_ACTOR
