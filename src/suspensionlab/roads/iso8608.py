@@ -1,0 +1,207 @@
+"""ISO 8608 random road profiles.
+
+Displacement PSD G_d(n) = G_d(n0)·(n/n0)^(−w) with n0 = 0.1 cycles/m, w = 2.
+Classes A–H at the ISO geometric means; each class spans [G/2, 2G).
+
+Two generators, both a sum of cosines Σ A_i cos(2π n_i x + φ_i) with uniform
+random phases φ_i (Rice's method) and deterministic amplitudes: line i stands
+for a frequency bin β_i and carries its power, A_i²/2 = ∫ G_d dn over β_i ∩ band
+(closed form for w = 2), so the variance is the band integral of G_d and
+A_i² / (2·|β_i|) = G_d(n_i) to O((Δn/n)²):
+
+- ``method="fft"`` (default): the lines are the Fourier frequencies n_k = k/L
+  of the road length L, bins [n_k − 1/(2L), n_k + 1/(2L)] (A_k ≈
+  sqrt(2·G_d(n_k)/L); halved power in the two band-edge bins), summed
+  exactly by one inverse real FFT, O(N log N). The road is periodic over L.
+- ``method="harmonics"``: the same lines summed directly (the same road for
+  the same generator state, O(N·L·bandwidth)), or, with ``n_harmonics`` given,
+  that many lines at the geometric centres of log-spaced bins over the band
+  (O(N·n_harmonics); for w = 2, A_i² / 2 = G_d(n_i)·Δn_i exactly).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+
+from .._validation import InputError, require, require_positive
+from .profile import RoadProfile
+
+N0 = 0.1
+"""Reference spatial frequency n0 [cycles/m]."""
+WAVINESS = 2.0
+"""ISO 8608 waviness w [-]."""
+
+ISO_CLASSES: dict[str, float] = {
+    c: 16e-6 * 4.0**i for i, c in enumerate("ABCDEFGH")
+}
+"""G_d(n0) at the ISO geometric mean of each class [m³]: A 16e-6 … H 262144e-6."""
+
+DEFAULT_BAND = (0.01, 10.0)
+"""Default spatial frequency band (n_min, n_max) [cycles/m]."""
+
+Method = Literal["fft", "harmonics"]
+METHODS = ("fft", "harmonics")
+"""Generator methods accepted by `iso8608_road`."""
+
+
+def gd_n0_of(road_class: str | float) -> float:
+    """G_d(n0) [m³] of an ISO class letter, or a number passed through.
+
+    Raises
+    ------
+    InputError
+        (a ValueError) for an unknown letter or a number that is not finite and > 0.
+    """
+    if isinstance(road_class, str):
+        key = road_class.strip().upper()
+        if key not in ISO_CLASSES:
+            raise InputError(f"road class = {road_class!r}: must be one of "
+                             f"{', '.join(ISO_CLASSES)} or a G_d(n0) in m³")
+        return ISO_CLASSES[key]
+    try:
+        g = float(road_class)
+    except (TypeError, ValueError):
+        g = math.nan
+    if not (g > 0 and math.isfinite(g)):
+        raise InputError(f"G_d(n0) = {road_class!r}: must be a finite number > 0 [m³]")
+    return g
+
+
+def class_bounds(road_class: str) -> tuple[float, float]:
+    """The class's G_d(n0) range [G/2, 2G) [m³] (ISO 8608 class limits)."""
+    g = gd_n0_of(road_class)
+    return g / 2.0, 2.0 * g
+
+
+def psd(n: np.ndarray, gd_n0: float, waviness: float = WAVINESS) -> np.ndarray:
+    """ISO 8608 displacement PSD G_d(n) [m³] at spatial frequencies n [cycles/m]."""
+    return gd_n0 * (np.asarray(n, dtype=np.float64) / N0) ** (-waviness)
+
+
+def harmonic_heights(x: np.ndarray, n: np.ndarray, amplitude: np.ndarray,
+                     phase: np.ndarray) -> np.ndarray:
+    """Sum of cosines Σ A_i cos(2π n_i x + φ_i) at distances x, in chunks to bound memory."""
+    x = np.asarray(x, dtype=np.float64)
+    out = np.empty_like(x)
+    chunk = max(1, 2_000_000 // max(1, n.size))
+    for s in range(0, x.size, chunk):
+        arg = 2 * np.pi * np.outer(x[s:s + chunk], n) + phase
+        out[s:s + chunk] = np.cos(arg) @ amplitude
+    return out
+
+
+def harmonic_heights_on_grid(dx: float, n_points: int, n: np.ndarray, amplitude: np.ndarray,
+                             phase: np.ndarray) -> np.ndarray:
+    """Σ A_i cos(2π n_i x_j + φ_i) at x_j = j·dx, j = 0..n_points−1, by blocks of matrix products.
+
+    The grid is cut into blocks x_j = x_b + ξ_m; cos(θ_b + ψ_m) = cos θ_b cos ψ_m −
+    sin θ_b sin ψ_m turns the sum into two matrix products, so the cost is
+    ~4·n_points·n_lines flops instead of as many cosines. Same values as
+    `harmonic_heights` to rounding (~1e-15 relative).
+    """
+    n = np.asarray(n, dtype=np.float64)
+    block = max(16, int(math.isqrt(n_points)))
+    n_blocks = -(-n_points // block)
+    psi = 2 * np.pi * np.outer(dx * np.arange(block), n)              # (block, lines)
+    theta = 2 * np.pi * np.outer(n, dx * block * np.arange(n_blocks)) + phase[:, None]
+    a = amplitude[:, None]
+    z = np.cos(psi) @ (a * np.cos(theta)) - np.sin(psi) @ (a * np.sin(theta))
+    return z.T.reshape(-1)[:n_points]
+
+
+def _check_band(band: tuple[float, float], dx: float) -> tuple[float, float]:
+    nyquist = 1.0 / (2.0 * dx)
+    allowed = f"(n_min, n_max) with 0 < n_min < n_max <= 1/(2·dx) = {nyquist:g} [cycles/m]"
+    try:
+        lo, hi = (float(b) for b in band)
+    except (TypeError, ValueError):
+        raise InputError(f"band = {band!r}: must be {allowed}") from None
+    ok = math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi <= nyquist * (1 + 1e-12)
+    require(ok, "band", band, allowed)
+    return lo, hi
+
+
+def _band_power(a: np.ndarray, b: np.ndarray, gd_n0: float) -> np.ndarray:
+    """∫_a^b G_d(n) dn [m²] for w = 2: G_d(n0)·n0²·(1/a − 1/b)."""
+    return gd_n0 * N0**2 * (1.0 / a - 1.0 / b)
+
+
+def _grid_lines(n_intervals: int, dx: float, lo: float, hi: float) -> np.ndarray:
+    """Fourier indices k (frequency k/(N·dx), 1 <= k <= N/2) whose bins overlap [lo, hi]."""
+    k = np.arange(1, n_intervals // 2 + 1)
+    f = (k - 0.5) / (n_intervals * dx), (k + 0.5) / (n_intervals * dx)
+    return k[(f[1] > lo * (1 + 1e-12)) & (f[0] < hi * (1 - 1e-12))]
+
+
+def iso8608_road(road_class: str | float, length: float, rng: np.random.Generator,
+                 dx: float = 0.05, band: tuple[float, float] = DEFAULT_BAND,
+                 method: Method = "fft", n_harmonics: int | None = None) -> RoadProfile:
+    """One random ISO 8608 road profile (w = 2) from uniform random phases.
+
+    Parameters
+    ----------
+    road_class : str or float
+        Class letter A–H (ISO geometric mean) or G_d(n0) [m³].
+    length : float, [m]
+        Road length; rounded up to a whole number N of steps dx.
+    rng : numpy.random.Generator
+        Source of the phases (one ``rng.uniform(0, 2π, n_lines)`` call).
+    dx : float, [m]
+        Spatial step.
+    band : (float, float), [cycles/m]
+        Spatial frequencies with content, inside (0, 1/(2·dx)]. Content below
+        1/(2L) (wavelengths much longer than the road) has no line on the
+        Fourier grid and is left out.
+    method : {"fft", "harmonics"}
+        See the module docstring; without `n_harmonics` both give the same road.
+    n_harmonics : int, optional
+        Only with ``method="harmonics"``: number of log-spaced lines (fast,
+        approximate spectrum shape) instead of the Fourier grid (exact).
+
+    Returns
+    -------
+    RoadProfile
+        N + 1 samples at x = 0, dx, …, N·dx, named ``"iso:<class>"``.
+    """
+    gd = gd_n0_of(road_class)
+    require_positive(length, "length")
+    require_positive(dx, "dx")
+    lo, hi = _check_band(band, dx)
+    require(method in METHODS, "method", method, " or ".join(repr(m) for m in METHODS))
+    require(isinstance(rng, np.random.Generator), "rng", type(rng).__name__,
+            "a numpy.random.Generator")
+    n_int = max(2, math.ceil(length / dx - 1e-9))
+    x = dx * np.arange(n_int + 1)
+    label = road_class.strip().upper() if isinstance(road_class, str) else f"{gd:g}"
+    name = f"iso:{label}"
+
+    if n_harmonics is not None:
+        require(method == "harmonics", "n_harmonics", n_harmonics,
+                "None unless method = 'harmonics'")
+        require(isinstance(n_harmonics, (int, np.integer)) and n_harmonics >= 1,
+                "n_harmonics", n_harmonics, "an integer >= 1")
+        edges = np.geomspace(lo, hi, int(n_harmonics) + 1)
+        n = np.sqrt(edges[:-1] * edges[1:])
+        amplitude = np.sqrt(2.0 * _band_power(edges[:-1], edges[1:], gd))
+        phase = rng.uniform(0.0, 2 * np.pi, n.size)
+        return RoadProfile(x, harmonic_heights_on_grid(dx, x.size, n, amplitude, phase), name)
+
+    k = _grid_lines(n_int, dx, lo, hi)
+    require(k.size > 0, "band", band,
+            f"to reach above 1/(2·length) = {0.5 / (n_int * dx):g} cycles/m")
+    n = k / (n_int * dx)
+    half = 0.5 / (n_int * dx)
+    amplitude = np.sqrt(2.0 * _band_power(np.maximum(n - half, lo), np.minimum(n + half, hi), gd))
+    phase = rng.uniform(0.0, 2 * np.pi, n.size)
+    if method == "harmonics":
+        return RoadProfile(x, harmonic_heights_on_grid(dx, x.size, n, amplitude, phase), name)
+
+    spectrum = np.zeros(n_int // 2 + 1, dtype=np.complex128)
+    spectrum[k] = 0.5 * n_int * amplitude * np.exp(1j * phase)
+    if n_int % 2 == 0 and k[-1] == n_int // 2:        # Nyquist line: cos(πj + φ) = cos φ·(−1)^j
+        spectrum[-1] = n_int * amplitude[-1] * np.cos(phase[-1])
+    z = np.fft.irfft(spectrum, n=n_int)
+    return RoadProfile(x, np.append(z, z[0]), name)

@@ -1,0 +1,95 @@
+"""The seed's road preset and scenarios, exactly as the authors' code builds them.
+
+How it differs from ISO 8608 (PAPER_NOTES.md):
+
+- the class table holds each class's *upper bound* G_d(n0) (class E is
+  8192e-6 m³, ISO's geometric mean is 4096e-6) and stops at F;
+- 500 harmonics with frequencies *linearly* spaced over 0.0078–40 cycles/m,
+  amplitude sqrt(G_d(n0)·(n/n0)^−2 · 2·Δn) with Δn = (n_max − n_min)/500;
+- 10 m of road at dx = 0.01 m read once per 0.01 s control step, i.e. an
+  implied speed of 1 m/s, so the 40 cycles/m content reaches the car at 40 Hz,
+  above the 50 Hz Nyquist rate only by a little and held step-wise.
+
+We evaluate the same harmonic sum one sample further (x = 10.00 m) so that the
+observation after the last of the 1000 steps has a road height.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import InputError
+from .iso8608 import N0, harmonic_heights
+from .profile import RoadProfile
+
+PAPER_CLASSES: dict[str, float] = {c: 32e-6 * 4.0**i for i, c in enumerate("ABCDEF")}
+"""The authors' class table, each class's upper bound G_d(n0) [m³]: A 32e-6 … F 32768e-6."""
+PAPER_N_HARMONICS = 500
+"""Number of cosines in the authors' generator."""
+PAPER_BAND = (0.0078, 40.0)
+"""Spatial frequency band of the authors' generator [cycles/m]."""
+PAPER_LENGTH = 10.0
+"""Road length [m]."""
+PAPER_DX = 0.01
+"""Spatial step [m]."""
+PAPER_DT = 0.01
+"""Control step [s]."""
+PAPER_STEPS = 1000
+"""Steps per episode."""
+PAPER_SPEED = PAPER_DX / PAPER_DT
+"""Implied vehicle speed [m/s] (one road sample per control step)."""
+HUMP_HEIGHT = 0.09
+"""Height of the seed's speed hump [m]."""
+HUMP_DURATION = 0.5
+"""Time the seed's hump takes to cross [s]."""
+MULTIHUMP_STARTS = (1.0, 2.0, 3.0, 4.0, 5.0)
+"""Start times of the five humps of the multi-hump scenario [s] (PAPER_NOTES.md)."""
+
+
+def paper_iso_road(road_class: str, rng: np.random.Generator) -> RoadProfile:
+    """One random road from the authors' generator (class A–F at the upper bounds).
+
+    Parameters
+    ----------
+    road_class : str
+        Letter A–F of the authors' table `PAPER_CLASSES`.
+    rng : numpy.random.Generator
+        The phases are one ``rng.uniform(0, 2π, 500)`` call, lowest frequency first.
+
+    Returns
+    -------
+    RoadProfile
+        1001 samples at x = 0, 0.01, …, 10 m, named ``"paper:<class>"``.
+    """
+    key = str(road_class).strip().upper()
+    if key not in PAPER_CLASSES:
+        raise InputError(f"paper road class = {road_class!r}: must be one of "
+                         f"{', '.join(PAPER_CLASSES)}")
+    n_min, n_max = PAPER_BAND
+    n = np.linspace(n_min, n_max, PAPER_N_HARMONICS)
+    dn = (n_max - n_min) / PAPER_N_HARMONICS
+    amplitude = np.sqrt(PAPER_CLASSES[key] * (n / N0) ** -2 * 2 * dn)
+    phase = rng.uniform(0.0, 2 * np.pi, PAPER_N_HARMONICS)
+    x = PAPER_DX * np.arange(PAPER_STEPS + 1)
+    return RoadProfile(x, harmonic_heights(x, n, amplitude, phase), name=f"paper:{key}")
+
+
+def hump_height(t: np.ndarray, start: float, height: float = HUMP_HEIGHT,
+                duration: float = HUMP_DURATION) -> np.ndarray:
+    """The seed's parabolic hump: −16·h·τ² + 8·h·τ for τ = t − start in [0, 0.5] s, else 0.
+
+    Written for the seed's duration of 0.5 s; other durations scale τ so the
+    parabola still peaks at h mid-way.
+    """
+    tau = (np.asarray(t, dtype=np.float64) - start) * (HUMP_DURATION / duration)
+    inside = (tau >= 0) & (tau <= HUMP_DURATION)
+    return np.where(inside, -16 * height * tau**2 + 8 * height * tau, 0.0)
+
+
+def paper_hump_road(starts: tuple[float, ...] = (1.0,), height: float = HUMP_HEIGHT
+                    ) -> RoadProfile:
+    """The seed's single hump (starts=(1.0,)) or multi-hump road, on the paper's 1 m/s grid."""
+    t = PAPER_DT * np.arange(PAPER_STEPS + 1)
+    z = sum(hump_height(t, s, height) for s in starts)
+    name = "hump" if len(starts) == 1 else "multihump"
+    return RoadProfile(PAPER_SPEED * t, z, name=name)

@@ -1,0 +1,99 @@
+"""Road specs: one short string names a road (CLI ``--road``, configs).
+
+======================  ====================================================
+spec                    road
+======================  ====================================================
+``iso:C``               ISO 8608 class A–H (geometric mean; or ``iso:<G_d(n0)
+                        in m³>``), `iso8608_road` over the requested length
+``paper:E``             the seed's generator, classes A–F (upper bounds), 10 m
+``hump``                the seed's single hump (`paper_hump_road`)
+``multihump``           the seed's five humps at 1, 2, 3, 4, 5 s
+``bump``                `events.bump` with its defaults
+``pothole``             `events.pothole` with its defaults
+``step``                `events.step` with its defaults
+``csv:PATH``            a measured profile, `measured.load_csv`
+======================  ====================================================
+
+The paper's roads (``paper:*``, ``hump``, ``multihump``) are defined on its
+1 m/s, 0.01 s grid; `is_paper_spec` tells them apart.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import InputError, require, require_positive
+from . import events
+from .iso8608 import iso8608_road
+from .measured import load_csv
+from .paper import MULTIHUMP_STARTS, paper_hump_road, paper_iso_road
+from .profile import RoadProfile
+
+SPECS = ("iso:A..iso:H", "paper:A..paper:F", "hump", "multihump", "bump", "pothole", "step",
+         "csv:PATH")
+"""The accepted spec forms, for help texts and error messages."""
+PAPER_KINDS = ("paper", "hump", "multihump")
+"""Spec kinds defined on the paper's 1 m/s time grid."""
+_EVENT_LENGTHS = {"bump": events.BUMP_LENGTH, "pothole": events.POTHOLE_LENGTH,
+                  "step": events.STEP_RISE}
+
+
+def _split(spec: str) -> tuple[str, str | None]:
+    if not isinstance(spec, str):
+        raise InputError(f"road spec = {spec!r}: must be a string, one of {', '.join(SPECS)}")
+    kind, sep, arg = spec.strip().partition(":")
+    return kind.strip().lower(), (arg.strip() if sep else None)
+
+
+def is_paper_spec(spec: str) -> bool:
+    """True for ``paper:*``, ``hump`` and ``multihump`` (roads on the paper's 1 m/s grid)."""
+    return _split(spec)[0] in PAPER_KINDS
+
+
+def road_from_spec(spec: str, rng: np.random.Generator, length: float = 200.0) -> RoadProfile:
+    """The road a spec names (see the module docstring).
+
+    Parameters
+    ----------
+    spec : str
+    rng : numpy.random.Generator
+        Draws the random roads (``iso:*``, ``paper:*``); unused otherwise.
+    length : float, [m]
+        Length of ``iso:*`` roads; event roads run out to at least this
+        length. The paper's roads and CSV profiles keep their own length.
+
+    Raises
+    ------
+    InputError
+        For an unknown spec, a bad class or a bad CSV file (FileNotFoundError
+        if the CSV file does not exist).
+    """
+    kind, arg = _split(spec)
+    require_positive(length, "length")
+    unknown = InputError(f"road spec = {spec!r}: must be one of {', '.join(SPECS)}")
+    needs_arg = kind in ("iso", "paper", "csv")
+    if kind not in ("iso", "paper", "csv", "hump", "multihump", *_EVENT_LENGTHS) or (
+            needs_arg != (arg is not None)) or (needs_arg and not arg):
+        raise unknown
+    if kind in ("iso", "paper"):
+        require(isinstance(rng, np.random.Generator), "rng", type(rng).__name__,
+                "a numpy.random.Generator")
+    if kind == "iso":
+        return iso8608_road(_class_or_number(arg), length, rng)
+    if kind == "paper":
+        return paper_iso_road(arg, rng)
+    if kind == "csv":
+        return load_csv(arg)
+    if kind == "hump":
+        return paper_hump_road()
+    if kind == "multihump":
+        return paper_hump_road(MULTIHUMP_STARTS)
+    run_out = max(0.0, length - events.DEFAULT_LEAD_IN - _EVENT_LENGTHS[kind])
+    return getattr(events, kind)(run_out=run_out)
+
+
+def _class_or_number(arg: str) -> str | float:
+    try:
+        return float(arg)
+    except ValueError:
+        return arg
