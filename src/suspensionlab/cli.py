@@ -15,6 +15,7 @@ from . import __version__
 
 COMMAND_MODULES = (
     "suspensionlab.commands_simulate",
+    "suspensionlab.evaluation.commands",
 )
 
 
@@ -40,6 +41,8 @@ def main(argv: list[str] | None = None) -> int:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"suspensionlab {args.command}: error: {msg}", file=sys.stderr)
         return 2
+    except BrokenPipeError:          # output piped into `head` and closed early
+        return 0
     except KeyboardInterrupt:
         print(f"suspensionlab {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -65,11 +65,18 @@ def wk_weight(a: np.ndarray, fs: float, axis: int = -1) -> np.ndarray:
     """Wk-weighted acceleration, offline, with the filter's exact analog magnitude and phase.
 
     The signal is taken as zero before its first sample (a car starting at
-    rest) and weighted causally by linear convolution in the frequency domain:
+    rest) and weighted by linear convolution in the frequency domain:
     zero-padded FFT, multiplication by `wk_response` at the bin frequencies,
     inverse FFT, first N samples kept. The padding (at least N samples and
     at least 20 s) is long enough for Wk's impulse response, which decays
     with the 0.4 Hz high-pass (time constant ≈ 0.56 s), not to wrap around.
+
+    The magnitude and phase are Wk's exactly up to fs/2 (a sine's weighted
+    RMS is |Wk(f)|·A/√2 to < 1e-5 once the 0.4 Hz transient has passed).
+    The price is the band-limited impulse response: Wk is not zero at fs/2,
+    so the response rings slightly before an impulse (about 1 % of its
+    energy at fs = 100 Hz), immaterial for body accelerations, whose content
+    near fs/2 is small. Use `wk_filter` where strict causality matters.
 
     Parameters
     ----------

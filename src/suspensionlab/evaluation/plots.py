@@ -8,6 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -53,7 +54,7 @@ def six_panel(records: Sequence[SimulationRecord], labels: Sequence[str], path: 
               (3, "a_b", "body acceleration $\\ddot x_b$ [m/s²]", 1.0, 0.0),
               (4, "c_a", "damping $c_b + c_a$ [N·s/m]", 1.0, params.c_b),
               (5, "k_a", "stiffness $k_b + k_a$ [N/m]", 1.0, params.k_b)]
-    for rec, label in zip(records, labels):
+    for rec, label in zip(records, labels, strict=True):
         for i, key, _, scale, offset in panels:
             ax[i].plot(rec.t, scale * getattr(rec, key)[run] + offset, label=label, lw=1.0)
     for i, _, ylabel, _, _ in panels:
@@ -65,5 +66,41 @@ def six_panel(records: Sequence[SimulationRecord], labels: Sequence[str], path: 
     ax[5].set_xlabel("time [s]")
     if title:
         fig.suptitle(title)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def wk_rms_figure(classes: Sequence[str], speeds: Sequence[float], controller: np.ndarray,
+                  passive: np.ndarray, path: str | Path, label: str = "controller") -> Path:
+    """Wk-weighted RMS a_w against ISO class, one line per speed: controller solid, passive dashed.
+
+    Parameters
+    ----------
+    classes : sequence of str
+        ISO 8608 class letters (x axis).
+    speeds : sequence of float, [m/s]
+    controller, passive : ndarray, shape (len(classes), len(speeds)), [m/s²]
+    path : str or Path
+        PNG to write.
+    label : str
+        Controller name for the legend.
+    """
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    x = range(len(classes))
+    for j, v in enumerate(speeds):
+        color = f"C{j}"
+        ax.plot(x, controller[:, j], "o-", color=color, label=f"{label}, {v:g} m/s")
+        ax.plot(x, passive[:, j], "s--", color=color, alpha=0.7, label=f"passive, {v:g} m/s")
+    for level, text in ((0.315, "not uncomfortable < 0.315"), (0.63, "a little < 0.63"),
+                        (1.0, "fairly < 1.0"), (1.6, "uncomfortable < 1.6")):
+        ax.axhline(level, color="0.6", lw=0.8, ls=":")
+        ax.annotate(text, (0, level), xytext=(2, 2), textcoords="offset points",
+                    ha="left", fontsize=7, color="0.4")
+    ax.set_yscale("log")
+    ax.set_xticks(list(x), [f"ISO {c}" for c in classes])
+    ax.set_ylabel("Wk-weighted RMS $a_w$ [m/s²]")
+    ax.set_title("ISO 2631-1 comfort against road class (scale: Annex C)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, ncol=2, loc="lower right")
     fig.tight_layout()
     return save_figure(fig, path)

@@ -1,0 +1,101 @@
+"""`suspensionlab evaluate` and `suspensionlab reproduce` (the main job, `make demo`).
+
+No torch or matplotlib at import: the authors' .pt format needs torch only to
+read the file, figures need matplotlib only when written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .._validation import require
+from ..controllers.base import Controller, Passive
+from .protocols import DEFAULT_K, PROTOCOLS
+
+
+def load_controller(spec: str) -> Controller:
+    """"passive", "pretrained", a .safetensors policy file or the authors' actor .pt."""
+    if spec == "passive":
+        return Passive()
+    from ..controllers.policy import load_policy
+
+    return load_policy(spec)
+
+
+def _evaluate_and_write(controller: Controller, policy: str, protocol: str, k: int | None,
+                        json_path: str | None, figures: str | None) -> None:
+    from .report import format_report, to_json, write_figures, write_json
+    from .runner import evaluate
+
+    result = evaluate(controller, protocol, k, progress=True)
+    print(format_report(result))
+    written = {}
+    if figures:
+        written = write_figures(result, figures)
+        print(f"\nfigures written to {figures}/ ({len(written)} PNG)")
+    if json_path:
+        fig_paths = {name: str(Path(figures) / f) for name, f in written.items()}
+        write_json(to_json(result, policy=policy, figures=fig_paths), json_path)
+        print(f"JSON written to {json_path}")
+
+
+def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--policy", default="pretrained",
+                   help="pretrained | passive | PATH (.safetensors policy file or the authors' "
+                        "actor state_dict .pt)")
+    p.add_argument("--protocol", default="paper", choices=PROTOCOLS,
+                   help="paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + humps")
+    p.add_argument("--k", type=int, default=None,
+                   help=f"runs per scenario (default {DEFAULT_K['paper']} paper, "
+                        f"{DEFAULT_K['standard']} standard)")
+    p.add_argument("--json", default=None, help="write every metric to this JSON file")
+    p.add_argument("--figures", default=None,
+                   help="write the six-panel figure of each scenario (PNG) to this folder")
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    _check_k(args.k)
+    controller = load_controller(args.policy)
+    _evaluate_and_write(controller, args.policy, args.protocol, args.k, args.json, args.figures)
+    return 0
+
+
+def add_reproduce_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default="results", help="output folder (default results)")
+    p.add_argument("--k", type=int, default=DEFAULT_K["paper"],
+                   help=f"runs per scenario (default {DEFAULT_K['paper']}, the seed's K)")
+
+
+def run_reproduce(args: argparse.Namespace) -> int:
+    _check_k(args.k)
+    start = time.perf_counter()
+    policy = "pretrained"
+    try:
+        controller = load_controller(policy)
+    except FileNotFoundError as exc:
+        print(f"NOTICE: {exc}; evaluating the passive suspension instead (all changes are 0 %). "
+              "Train one with `suspensionlab train` or pass a policy to `suspensionlab "
+              "evaluate --policy PATH`.", file=sys.stderr)
+        print("NOTICE: no pretrained policy shipped; this table is passive vs passive.")
+        policy, controller = "passive", Passive()
+    out = Path(args.out)
+    _evaluate_and_write(controller, policy, "paper", args.k, str(out / "evaluation_paper.json"),
+                        str(out / "figures"))
+    print(f"reproduce finished in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _check_k(k: int | None) -> None:
+    if k is not None:
+        require(k >= 1, "--k", k, "an integer >= 1")
+
+
+COMMANDS = {
+    "evaluate": ("evaluate a policy against passive on the paper's or the standard protocol",
+                 add_evaluate_arguments, run_evaluate),
+    "reproduce": ("reproduce the seed's Table II with the shipped pretrained policy",
+                  add_reproduce_arguments, run_reproduce),
+}

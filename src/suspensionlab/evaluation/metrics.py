@@ -1,0 +1,156 @@
+"""Metrics of a simulation record: the seed's (Table II) and the field's comfort and safety ones.
+
+Every metric pools all K×T samples of a record (K runs of T control instants)
+unless its definition says otherwise. ẍ_b is `SimulationRecord.a_b`: the body
+acceleration at each sampled state with the action of that step, as the seed.
+
+The seed's Table II reports the % change against passive on the same roads
+(negative = reduction) of
+
+- "overall": the mean of |ẋ_b| and of |ẍ_b|;
+- "Q3": the 75th percentile of |ẋ_b| and |ẍ_b| (what the authors' code computes,
+  `numpy.percentile(..., 75)`, linear interpolation).
+
+The paper's text calls Q3 "the top 25 %"; the mean of the largest 25 % of
+samples (the largest ceil(N/4) of N) is reported beside it as ``top25_*``.
+
+Settling time after a hump: from the hump's end t_e until |x_b| stays below
+2 % of the hump's height for the rest of the window that ends where the next
+hump starts (or at the end of the record): the first control instant t_s >=
+t_e from which every sample of the window is below, t_s − t_e. A run that is
+still above at the window's last sample has not settled (NaN).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..simulation import SimulationRecord
+from ..vehicle.params import PAPER, QuarterCarParams
+from .comfort import vdv, weighted_acceleration
+
+SETTLING_FRACTION = 0.02
+"""Settling band: |x_b| below this fraction of the hump's height [-]."""
+
+PAPER_METRICS = ("mean_abs_v_b", "q3_abs_v_b", "top25_abs_v_b",
+                 "mean_abs_a_b", "q3_abs_a_b", "top25_abs_a_b")
+"""The seed's metrics (absolute values; Table II reports their % change vs passive)."""
+
+METRICS: dict[str, tuple[str, str]] = {
+    "mean_abs_v_b": ("m/s", "mean |ẋ_b| over all K×T samples (seed: 'overall')"),
+    "q3_abs_v_b": ("m/s", "75th percentile of |ẋ_b| (seed: 'Q3', as the authors' code)"),
+    "top25_abs_v_b": ("m/s", "mean of the largest 25 % of |ẋ_b| samples (the paper's text)"),
+    "mean_abs_a_b": ("m/s²", "mean |ẍ_b| over all K×T samples (seed: 'overall')"),
+    "q3_abs_a_b": ("m/s²", "75th percentile of |ẍ_b| (seed: 'Q3')"),
+    "top25_abs_a_b": ("m/s²", "mean of the largest 25 % of |ẍ_b| samples"),
+    "rms_a_b": ("m/s²", "RMS body acceleration ẍ_b"),
+    "wk_rms_a_b": ("m/s²", "ISO 2631-1 Wk-weighted RMS body acceleration a_w"),
+    "vdv": ("m/s^1.75", "vibration dose value (∫ a_w⁴ dt)^(1/4) of each run, mean over runs"),
+    "rms_deflection": ("m", "RMS suspension deflection x_b − x_w"),
+    "max_abs_deflection": ("m", "largest |x_b − x_w|"),
+    "rms_tyre_load_ratio": ("-", "RMS dynamic tyre force over the static load (m_b + m_w)·g"),
+    "tyre_liftoff_samples": ("-", "samples with dynamic tyre force < −static load (lift-off; "
+                                  "the linear tyre model keeps pulling, so this flags it)"),
+    "mean_actuator_power": ("W", "mean |F_a·(ẋ_b − ẋ_w)| of the controlled spring and damper"),
+}
+"""Every scalar metric of `metrics`: name → (unit, definition)."""
+
+SETTLING_DEFINITION = ("settling time after each hump: from the hump's end until |x_b| stays "
+                       f"below {SETTLING_FRACTION:.0%} of the hump height until the next hump "
+                       "starts (or the record ends); null if it never does")
+
+
+def top_fraction_mean(x: np.ndarray, fraction: float = 0.25) -> float:
+    """Mean of the largest ceil(fraction·N) of the N values of x."""
+    v = np.asarray(x, dtype=np.float64).ravel()
+    n_top = max(1, math.ceil(fraction * v.size - 1e-9))
+    return float(np.mean(np.partition(v, v.size - n_top)[v.size - n_top:]))
+
+
+def percent_change(value: float, reference: float) -> float:
+    """100·(value − reference)/reference [%]; 0 when both are 0, NaN when only the reference is."""
+    if reference == 0:
+        return 0.0 if value == 0 else math.nan
+    return 100.0 * (value - reference) / reference
+
+
+def settling_times(record: SimulationRecord, humps: Sequence[tuple[float, float, float]],
+                   fraction: float = SETTLING_FRACTION) -> np.ndarray:
+    """Settling time [s] of each run after each hump, shape (K, len(humps)); NaN if unsettled.
+
+    Parameters
+    ----------
+    record : SimulationRecord
+    humps : sequence of (start [s], end [s], height [m])
+        In time order.
+    fraction : float
+        Band half-width as a fraction of the hump height.
+    """
+    t = record.t
+    out = np.full((record.x_b.shape[0], len(humps)), np.nan)
+    for j, (_, end, height) in enumerate(humps):
+        stop = humps[j + 1][0] if j + 1 < len(humps) else math.inf
+        idx = np.flatnonzero((t >= end - 1e-9) & (t < stop - 1e-9))
+        if idx.size == 0:
+            continue
+        above = np.abs(record.x_b[:, idx]) >= fraction * abs(height)
+        # Index (into idx) of the first sample after the last one above the band.
+        last_above = np.where(above.any(axis=1),
+                              idx.size - 1 - np.argmax(above[:, ::-1], axis=1), -1)
+        settled = last_above < idx.size - 1
+        first_ok = np.clip(last_above + 1, 0, idx.size - 1)
+        out[:, j] = np.where(settled, np.round(t[idx[first_ok]] - end, 9), np.nan)
+    return out
+
+
+def _paper_values(record: SimulationRecord) -> dict[str, float]:
+    abs_v = np.abs(record.v_b)
+    abs_a = np.abs(record.a_b)
+    return {
+        "mean_abs_v_b": float(abs_v.mean()),
+        "q3_abs_v_b": float(np.percentile(abs_v, 75)),
+        "top25_abs_v_b": top_fraction_mean(abs_v),
+        "mean_abs_a_b": float(abs_a.mean()),
+        "q3_abs_a_b": float(np.percentile(abs_a, 75)),
+        "top25_abs_a_b": top_fraction_mean(abs_a),
+    }
+
+
+def metrics(record: SimulationRecord, params: QuarterCarParams = PAPER) -> dict[str, float]:
+    """Every metric of `METRICS` for one record (absolute values, pooled over K×T)."""
+    static = params.static_tyre_load
+    a_w = weighted_acceleration(record.a_b, record.dt)
+    rel_v = record.v_b - record.v_w
+    return {
+        **_paper_values(record),
+        "rms_a_b": float(np.sqrt(np.mean(record.a_b**2))),
+        "wk_rms_a_b": float(np.sqrt(np.mean(a_w**2))),
+        "vdv": float(np.mean(vdv(a_w, record.dt))),
+        "rms_deflection": float(np.sqrt(np.mean(record.deflection**2))),
+        "max_abs_deflection": float(np.abs(record.deflection).max()),
+        "rms_tyre_load_ratio": float(np.sqrt(np.mean(record.tyre_force**2)) / static),
+        "tyre_liftoff_samples": float(np.count_nonzero(record.tyre_force < -static)),
+        "mean_actuator_power": float(np.mean(np.abs(record.actuator_force * rel_v))),
+    }
+
+
+def changes(values: dict[str, float], passive: dict[str, float]) -> dict[str, float]:
+    """% change of each metric against the passive values of the same roads."""
+    return {k: percent_change(values[k], passive[k]) for k in values}
+
+
+def paper_metrics(record: SimulationRecord, passive_record: SimulationRecord
+                  ) -> dict[str, float]:
+    """The seed's Table II entries: % change vs passive of each of `PAPER_METRICS`.
+
+    The two records must come from the same roads (same shape).
+    """
+    if record.v_b.shape != passive_record.v_b.shape:
+        raise ValueError(f"record shape {record.v_b.shape} and passive record shape "
+                         f"{passive_record.v_b.shape}: must be equal (same roads)")
+    ours = _paper_values(record)
+    ref = _paper_values(passive_record)
+    return {k: percent_change(ours[k], ref[k]) for k in PAPER_METRICS}

@@ -1,0 +1,183 @@
+"""Evaluation protocols: the seed's (``paper``) and the field's (``standard``), as scenarios.
+
+``paper`` (seed, Section IV-B): three scenarios of 1000 steps of 0.01 s on the
+paper's 1 m/s grid, one road sample per step (the seed's zero-order hold),
+the car at rest on x_r(0):
+
+- ``hump``: the single 0.09 m hump at t = 1 s (`paper_hump_road`);
+- ``multihump``: five such humps at t = 1, 2, 3, 4, 5 s;
+- ``iso_E``: the authors' class-E generator, road i from
+  ``default_rng(evaluation_seeds(K)[i])``.
+
+The hump roads are deterministic. We still run K copies of them so that
+every scenario pools K×T samples as the definition says (and a stochastic
+controller gets K different runs); for a deterministic controller the K
+copies are identical and pool to the same numbers as one run.
+
+``standard``: ISO 8608 classes A–E at the ISO geometric means (`iso8608_road`,
+200 m, dx = 0.01 m, band 0.01–10 cycles/m) at 10, 20 and 30 m/s, K = 20 per
+cell, 10 road samples per 0.01 s control step (1 kHz road input), for as
+many steps as the 200 m take (2000, 1000, 666). Road i of a class is the
+same spatial profile at every speed (seed EVALUATION_SEED_BASE + 100000 +
+1000·class index + i), so speed is the only change along a row. Plus the
+seed's hump and multi-hump scaled in space to 5 m/s: the same 0.09 m
+parabola now 2.5 m long (a realistic speed cushion), crossed in the same
+0.5 s, so the time-domain input and the settling windows match the paper's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import require
+from ..controllers.base import Controller
+from ..roads.paper import (
+    HUMP_DURATION,
+    HUMP_HEIGHT,
+    MULTIHUMP_STARTS,
+    PAPER_DT,
+    PAPER_SPEED,
+    PAPER_STEPS,
+    paper_hump_road,
+    paper_iso_road,
+)
+from ..roads.profile import RoadProfile
+from ..seeds import evaluation_seeds
+from ..simulation import SimulationRecord, simulate
+from ..vehicle.model import QuarterCar
+from ..vehicle.params import PAPER, QuarterCarParams
+
+PROTOCOLS = ("paper", "standard")
+"""Names accepted by `scenarios`."""
+DEFAULT_K = {"paper": 50, "standard": 20}
+"""Runs per scenario of each protocol (the seed's K = 50)."""
+MAX_K = 1000
+"""Largest K: seed offsets of scenarios are 1000 apart, so their roads never share a seed."""
+
+STANDARD_CLASSES = ("A", "B", "C", "D", "E")
+STANDARD_SPEEDS = (10.0, 20.0, 30.0)
+"""Speeds of the standard protocol's ISO cells [m/s]."""
+STANDARD_LENGTH = 200.0
+"""Length of the standard protocol's ISO roads [m]."""
+STANDARD_DX = 0.01
+"""Spatial step of the standard protocol's ISO roads [m]."""
+STANDARD_SUBSTEPS = 10
+"""Road samples per control step in the standard protocol."""
+STANDARD_HUMP_SPEED = 5.0
+"""Speed of the standard protocol's hump scenarios [m/s]."""
+STANDARD_SEED_OFFSET = 100_000
+"""Seed offset of the standard protocol's ISO roads (class i adds 1000·i)."""
+
+SEED_TABLE_II: dict[str, dict[str, float]] = {
+    "hump": {"mean_abs_v_b": -44.40, "q3_abs_v_b": -60.76,
+             "mean_abs_a_b": -43.67, "q3_abs_a_b": -69.82},
+    "multihump": {"mean_abs_v_b": -48.12, "q3_abs_v_b": -48.59,
+                  "mean_abs_a_b": -57.08, "q3_abs_a_b": -45.08},
+    "iso_E": {"mean_abs_v_b": -43.58, "q3_abs_v_b": -45.06,
+              "mean_abs_a_b": -17.22, "q3_abs_a_b": -18.62},
+}
+"""The seed's Table II [% change vs passive], by paper scenario and metric."""
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """One evaluation scenario: K roads driven at one speed for a fixed number of steps."""
+
+    name: str
+    """Key in results and JSON, e.g. "hump", "iso_E", "iso_C@20"."""
+    label: str
+    """Column heading in tables and figures."""
+    roads: tuple[RoadProfile, ...]
+    """The K roads (run i drives road i)."""
+    speed: float
+    """Vehicle speed [m/s]."""
+    steps: int
+    """Control steps T per run."""
+    dt: float = PAPER_DT
+    """Control step [s]."""
+    substeps: int = 1
+    """Road samples per control step seen by the integrator."""
+    seeds: tuple[int, ...] | None = None
+    """Seed of each random road (None for deterministic roads)."""
+    humps: tuple[tuple[float, float, float], ...] = ()
+    """Humps as (start [s], end [s], height [m]), for settling times; empty if none."""
+    road_class: str | None = None
+    """ISO class letter of the random roads, if any."""
+
+    @property
+    def k(self) -> int:
+        """Number of runs K."""
+        return len(self.roads)
+
+
+def _humps(starts: tuple[float, ...]) -> tuple[tuple[float, float, float], ...]:
+    return tuple((s, s + HUMP_DURATION, HUMP_HEIGHT) for s in starts)
+
+
+def _scaled(road: RoadProfile, speed: float, name: str) -> RoadProfile:
+    """A paper road (1 m/s grid) stretched in space so that at `speed` it gives the same x_r(t)."""
+    return RoadProfile(road.distance * (speed / PAPER_SPEED), road.height, name=name)
+
+
+def paper_scenarios(k: int = DEFAULT_K["paper"]) -> list[Scenario]:
+    """The seed's three scenarios with K runs each (see the module docstring)."""
+    seeds = tuple(evaluation_seeds(k))
+    common = dict(speed=PAPER_SPEED, steps=PAPER_STEPS, dt=PAPER_DT, substeps=1)
+    hump, multi = paper_hump_road(), paper_hump_road(MULTIHUMP_STARTS)
+    iso = tuple(paper_iso_road("E", np.random.default_rng(s)) for s in seeds)
+    return [
+        Scenario("hump", "single hump", (hump,) * k, humps=_humps((1.0,)), **common),
+        Scenario("multihump", "multi-hump", (multi,) * k, humps=_humps(MULTIHUMP_STARTS),
+                 **common),
+        Scenario("iso_E", "ISO E", iso, seeds=seeds, road_class="E", **common),
+    ]
+
+
+def standard_scenarios(k: int = DEFAULT_K["standard"]) -> list[Scenario]:
+    """ISO classes A–E × 10, 20, 30 m/s on 200 m roads, and the humps at 5 m/s."""
+    from ..roads.iso8608 import iso8608_road
+
+    out = []
+    for i, cls in enumerate(STANDARD_CLASSES):
+        seeds = tuple(evaluation_seeds(k, STANDARD_SEED_OFFSET + 1000 * i))
+        roads = tuple(iso8608_road(cls, STANDARD_LENGTH, np.random.default_rng(s),
+                                   dx=STANDARD_DX) for s in seeds)
+        for speed in STANDARD_SPEEDS:
+            steps = int(math.floor(STANDARD_LENGTH / (speed * PAPER_DT) + 1e-9))
+            out.append(Scenario(f"iso_{cls}@{speed:g}", f"ISO {cls} {speed:g} m/s", roads,
+                                speed=speed, steps=steps, substeps=STANDARD_SUBSTEPS,
+                                seeds=seeds, road_class=cls))
+    v = STANDARD_HUMP_SPEED
+    for name, label, starts in (("hump", "single hump", (1.0,)),
+                                ("multihump", "multi-hump", MULTIHUMP_STARTS)):
+        road = _scaled(paper_hump_road(starts), v, f"{name}@{v:g}")
+        out.append(Scenario(f"{name}@{v:g}", f"{label} {v:g} m/s", (road,) * k, speed=v,
+                            steps=PAPER_STEPS, substeps=STANDARD_SUBSTEPS,
+                            humps=_humps(starts)))
+    return out
+
+
+def scenarios(protocol: str = "paper", k: int | None = None) -> list[Scenario]:
+    """The scenarios of a protocol ("paper" or "standard") with K runs each (default per protocol).
+
+    Raises
+    ------
+    InputError
+        For an unknown protocol or K outside 1..MAX_K.
+    """
+    require(protocol in PROTOCOLS, "protocol", protocol, " or ".join(PROTOCOLS))
+    k = DEFAULT_K[protocol] if k is None else k
+    require(isinstance(k, (int, np.integer)) and 1 <= k <= MAX_K, "k", k,
+            f"an integer in 1..{MAX_K}")
+    return paper_scenarios(int(k)) if protocol == "paper" else standard_scenarios(int(k))
+
+
+def run_scenario(controller: Controller, scenario: Scenario, params: QuarterCarParams = PAPER,
+                 rng: np.random.Generator | None = None) -> SimulationRecord:
+    """Drive `controller` over all K roads of `scenario` in one batch (`simulate`)."""
+    return simulate(QuarterCar(params), list(scenario.roads), controller, dt=scenario.dt,
+                    steps=scenario.steps, speed=scenario.speed, substeps=scenario.substeps,
+                    rng=rng)

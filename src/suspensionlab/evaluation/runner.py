@@ -1,0 +1,185 @@
+"""`evaluate`: one controller (or many) against passive on every scenario of a protocol.
+
+The passive baseline of a protocol is simulated once per call (`baseline`)
+and can be passed in again, so a comparison of many controllers simulates
+passive once: ``evaluate_many`` does exactly that.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from contextlib import nullcontext
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import InputError
+from ..controllers.base import Controller, Passive
+from ..simulation import SimulationRecord
+from ..vehicle.params import PAPER, QuarterCarParams
+from .metrics import changes, metrics, settling_times
+from .protocols import Scenario, run_scenario, scenarios
+
+
+@dataclass(frozen=True, eq=False)
+class Baseline:
+    """The passive suspension on every scenario of a protocol."""
+
+    protocol: str
+    """Protocol name."""
+    scenarios: tuple[Scenario, ...]
+    """The scenarios, in order."""
+    records: tuple[SimulationRecord, ...]
+    """Passive record of each scenario."""
+    metrics: tuple[dict[str, float], ...]
+    """Passive metrics of each scenario (`metrics.metrics`)."""
+    settling: tuple[np.ndarray, ...]
+    """Passive settling times [s] of each scenario, shape (K, n_humps)."""
+    params: QuarterCarParams = PAPER
+    """Vehicle parameters it was simulated with."""
+
+    @property
+    def k(self) -> int:
+        """Runs per scenario."""
+        return self.scenarios[0].k
+
+
+@dataclass(frozen=True, eq=False)
+class ScenarioResult:
+    """A controller and passive on one scenario's roads."""
+
+    scenario: Scenario
+    """The scenario."""
+    record: SimulationRecord
+    """The controller's record."""
+    passive_record: SimulationRecord
+    """Passive's record on the same roads."""
+    metrics: dict[str, float]
+    """The controller's absolute metrics (`metrics.METRICS`)."""
+    passive_metrics: dict[str, float]
+    """Passive's absolute metrics."""
+    change: dict[str, float]
+    """% change of each metric vs passive (negative = reduction; NaN if passive is 0)."""
+    settling: np.ndarray
+    """The controller's settling time [s] after each hump, shape (K, n_humps), NaN = unsettled."""
+    passive_settling: np.ndarray
+    """Passive's settling times [s], same shape."""
+
+
+@dataclass(frozen=True, eq=False)
+class EvaluationResult:
+    """Everything `evaluate` measured, scenario by scenario."""
+
+    controller: str
+    """Controller name."""
+    protocol: str
+    """Protocol name."""
+    k: int
+    """Runs per scenario."""
+    results: tuple[ScenarioResult, ...]
+    """Per-scenario results, in protocol order."""
+    params: QuarterCarParams = PAPER
+    """Vehicle parameters."""
+
+    def __getitem__(self, name: str) -> ScenarioResult:
+        for r in self.results:
+            if r.scenario.name == name:
+                return r
+        raise KeyError(f"scenario {name!r}: not in {[r.scenario.name for r in self.results]}")
+
+    @property
+    def names(self) -> list[str]:
+        """Scenario names, in order."""
+        return [r.scenario.name for r in self.results]
+
+
+def _bar(total: int, progress: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="evaluate", file=sys.stderr, disable=not progress,
+                leave=False, unit="sim")
+
+
+def _scenario_rng(seed: int | None, index: int) -> np.random.Generator | None:
+    return None if seed is None else np.random.default_rng((seed, index))
+
+
+def baseline(protocol: str = "paper", k: int | None = None, params: QuarterCarParams = PAPER,
+             progress: bool = False, scenario_list: Sequence[Scenario] | None = None,
+             *, bar=None) -> Baseline:
+    """Simulate passive on every scenario of `protocol` (or of `scenario_list`).
+
+    `bar` is an open tqdm bar to advance instead of a new one (used by `evaluate`).
+    """
+    scs = tuple(scenarios(protocol, k) if scenario_list is None else scenario_list)
+    records, values, settle = [], [], []
+    with _bar(len(scs), progress) if bar is None else nullcontext(bar) as bar:
+        for sc in scs:
+            bar.set_postfix_str(f"passive on {sc.name}")
+            rec = run_scenario(Passive(), sc, params)
+            records.append(rec)
+            values.append(metrics(rec, params))
+            settle.append(settling_times(rec, sc.humps))
+            bar.update()
+    return Baseline(protocol, scs, tuple(records), tuple(values), tuple(settle), params)
+
+
+def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol: str = "paper",
+             k: int | None = None, progress: bool = False, params: QuarterCarParams = PAPER,
+             passive: Baseline | None = None, seed: int | None = 0) -> EvaluationResult:
+    """Evaluate a controller against passive on every scenario of a protocol.
+
+    Parameters
+    ----------
+    controller : Controller, or a callable Scenario → Controller
+        A callable builds one controller per scenario (e.g. the oracle's
+        `ReplayController` of per-road action sequences, which knows the
+        scenario's roads); the result is named after the first one.
+    protocol : {"paper", "standard"}
+        See `suspensionlab.evaluation.protocols`.
+    k : int, optional
+        Runs per scenario (default 50 for "paper", 20 for "standard").
+    progress : bool
+        Show a tqdm progress bar on stderr.
+    params : QuarterCarParams
+    passive : Baseline, optional
+        A passive baseline of the same protocol and K to reuse (from `baseline`);
+        simulated here if omitted.
+    seed : int or None
+        Scenario i resets the controller with ``default_rng((seed, i))`` (for
+        stochastic controllers; deterministic ones ignore it).
+    """
+    per_scenario = callable(controller) and not hasattr(controller, "act")
+    name = None if per_scenario else getattr(controller, "name", type(controller).__name__)
+    if passive is not None and (passive.protocol != protocol or passive.params != params
+                                or (k is not None and passive.k != k)):
+        raise InputError(f"passive baseline is for protocol {passive.protocol!r}, K = "
+                         f"{passive.k} (and its own params): must match protocol "
+                         f"{protocol!r}, K = {k} and params")
+    scs = passive.scenarios if passive is not None else tuple(scenarios(protocol, k))
+    out = []
+    with _bar(len(scs) * (1 if passive is not None else 2), progress) as bar:
+        if passive is None:
+            passive = baseline(protocol, k, params, scenario_list=scs, bar=bar)
+        for i, sc in enumerate(scs):
+            ctrl = controller(sc) if per_scenario else controller
+            name = name or getattr(ctrl, "name", type(ctrl).__name__)
+            bar.set_postfix_str(f"{name} on {sc.name}")
+            rec = run_scenario(ctrl, sc, params, _scenario_rng(seed, i))
+            values = metrics(rec, params)
+            out.append(ScenarioResult(
+                scenario=sc, record=rec, passive_record=passive.records[i], metrics=values,
+                passive_metrics=passive.metrics[i], change=changes(values, passive.metrics[i]),
+                settling=settling_times(rec, sc.humps), passive_settling=passive.settling[i]))
+            bar.update()
+    return EvaluationResult(name, protocol, passive.k, tuple(out), params)
+
+
+def evaluate_many(controllers: Sequence[Controller], protocol: str = "paper",
+                  k: int | None = None, progress: bool = False,
+                  params: QuarterCarParams = PAPER, seed: int | None = 0
+                  ) -> list[EvaluationResult]:
+    """`evaluate` each controller on the same roads, with passive simulated once."""
+    passive = baseline(protocol, k, params, progress)
+    return [evaluate(c, protocol, k, progress, params, passive, seed) for c in controllers]
