@@ -7,7 +7,6 @@ import argparse
 import numpy as np
 
 from ._validation import require, require_positive
-from .controllers.base import Passive
 from .roads.paper import PAPER_DT, PAPER_SPEED
 from .roads.presets import is_paper_spec, road_from_spec
 from .simulation import simulate
@@ -26,7 +25,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--substeps", type=int, default=None,
                    help=f"road samples per control step (default 1 on paper roads, "
                         f"{DEFAULT_SUBSTEPS} elsewhere)")
-    p.add_argument("--controller", default="passive", help="controller name (default passive)")
+    p.add_argument("--controller", default="passive",
+                   help="passive, a classic law (skyhook, lqr, ...), pretrained, or a policy "
+                        "file path (default passive)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random road")
     p.add_argument("--out", default=None, help="write the record to this .npz")
     p.add_argument("--plot", default=None, help="write the six-panel figure to this .png")
@@ -66,8 +67,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _controller(name: str):
-    require(name == "passive", "--controller", name, "passive")
-    return Passive()
+    from .controllers.registry import make_controller
+
+    return make_controller(name)
 
 
 COMMANDS = {"simulate": ("simulate one controller on one road", add_arguments, run)}

@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
+import io
 import math
-import os
-import tempfile
 from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
 from . import observations
+from ._io import atomic_write_bytes
 from .controllers.base import Controller
 from .roads.profile import RoadProfile
 from .vehicle.model import QuarterCar, VehicleModel
@@ -61,20 +61,11 @@ class SimulationRecord:
 
     def save_npz(self, path: str | Path) -> None:
         """Write all signals to an .npz file atomically."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         data = {f.name: getattr(self, f.name) for f in fields(self)}
         data["names"] = np.array(self.names)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, **data)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        buf = io.BytesIO()
+        np.savez(buf, **data)
+        atomic_write_bytes(path, buf.getvalue())
 
 
 def road_inputs(roads: list[RoadProfile], speed: float | list[float], dt: float, steps: int,
@@ -85,7 +76,8 @@ def road_inputs(roads: list[RoadProfile], speed: float | list[float], dt: float,
     """
     speeds = np.broadcast_to(np.asarray(speed, dtype=np.float64), (len(roads),))
     n = (steps + preview) * substeps + 1
-    return np.stack([r.sample(float(v), dt / substeps, n) for r, v in zip(roads, speeds)])
+    return np.stack([r.sample(float(v), dt / substeps, n)
+                     for r, v in zip(roads, speeds, strict=True)])
 
 
 def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],

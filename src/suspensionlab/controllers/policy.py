@@ -15,14 +15,13 @@ Two file formats load here:
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from .. import observations
+from .._io import atomic_write_bytes
 from .._validation import InputError
 
 FORMAT = "suspensionlab-mlp-policy"
@@ -62,7 +61,7 @@ class MLPPolicy:
         self.biases = [np.asarray(b, dtype=np.float64) for b in biases]
         d_obs = observations.dimension(observation)
         d_in = d_obs
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             if w.ndim != 2 or w.shape[1] != d_in or b.shape != (w.shape[0],):
                 raise InputError(f"policy {name!r}: layer {i} has weight {w.shape} and bias "
                                  f"{b.shape}; expected ({'k'}, {d_in}) and (k,)")
@@ -92,7 +91,7 @@ class MLPPolicy:
             x = x * self.obs_scale
         hidden = _ACTIVATIONS[self.activation]
         last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = x @ w.T + b
             x = _ACTIVATIONS[self.output_activation](x) if i == last else hidden(x)
         return x
@@ -102,7 +101,7 @@ class MLPPolicy:
         from safetensors.numpy import save
 
         tensors = {}
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             tensors[f"layers.{i}.weight"] = np.ascontiguousarray(w, dtype=np.float32)
             tensors[f"layers.{i}.bias"] = np.ascontiguousarray(b, dtype=np.float32)
         meta = {"format": FORMAT, "observation": self.observation,
@@ -111,23 +110,6 @@ class MLPPolicy:
             meta["obs_scale"] = json.dumps(self.obs_scale.tolist())
         meta.update(extra_metadata or {})
         return atomic_write_bytes(path, save(tensors, metadata=meta))
-
-
-def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write bytes to path via a temp file in the same folder, fsync, rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def load_policy_file(path: str | Path, name: str | None = None) -> MLPPolicy:

@@ -17,12 +17,10 @@ from .protocols import DEFAULT_K, PROTOCOLS
 
 
 def load_controller(spec: str) -> Controller:
-    """"passive", "pretrained", a .safetensors policy file or the authors' actor .pt."""
-    if spec == "passive":
-        return Passive()
-    from ..controllers.policy import load_policy
+    """Any controller by name ("pretrained", "passive", "lqr", ...) or a policy file path."""
+    from ..controllers.registry import make_controller
 
-    return load_policy(spec)
+    return make_controller(spec)
 
 
 def _evaluate_and_write(controller: Controller, policy: str, protocol: str, k: int | None,
@@ -44,8 +42,8 @@ def _evaluate_and_write(controller: Controller, policy: str, protocol: str, k: i
 
 def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--policy", default="pretrained",
-                   help="pretrained | passive | PATH (.safetensors policy file or the authors' "
-                        "actor state_dict .pt)")
+                   help="pretrained | passive | a classic law (skyhook, lqr, ...) | PATH "
+                        "(.safetensors policy file or the authors' actor state_dict .pt)")
     p.add_argument("--protocol", default="paper", choices=PROTOCOLS,
                    help="paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + humps")
     p.add_argument("--k", type=int, default=None,

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -13,6 +12,7 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .._io import atomic_write_bytes  # noqa: E402
 from ..simulation import SimulationRecord  # noqa: E402
 from ..vehicle.params import PAPER, QuarterCarParams  # noqa: E402
 
@@ -20,21 +20,12 @@ from ..vehicle.params import PAPER, QuarterCarParams  # noqa: E402
 def save_figure(fig: plt.Figure, path: str | Path, dpi: int = 120) -> Path:
     """Write a figure atomically (temp file, fsync, rename) and close it."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=path.suffix)
+    buf = io.BytesIO()
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, dpi=dpi, format=path.suffix.lstrip(".") or "png",
-                        bbox_inches="tight")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        fig.savefig(buf, dpi=dpi, format=path.suffix.lstrip(".") or "png", bbox_inches="tight")
     finally:
         plt.close(fig)
-    return path
+    return atomic_write_bytes(path, buf.getvalue())
 
 
 def six_panel(records: Sequence[SimulationRecord], labels: Sequence[str], path: str | Path,
@@ -102,5 +93,37 @@ def wk_rms_figure(classes: Sequence[str], speeds: Sequence[float], controller: n
     ax.set_title("ISO 2631-1 comfort against road class (scale: Annex C)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, ncol=2, loc="lower right")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def tradeoff_figure(comp, path: str | Path, names: Sequence[str]) -> Path:
+    """Wk-RMS a_w against RMS deflection and against RMS tyre load, a point per controller.
+
+    `comp` is a `suspensionlab.compare.Comparison`; one row of two panels per
+    scenario in `names`.
+    """
+    fig, axes = plt.subplots(len(names), 2, figsize=(11, 3.6 * len(names)), squeeze=False)
+    markers = {"passive": "s", "classic": "o", "policy": "D", "oracle": "*"}
+    for i, name in enumerate(names):
+        label = next(sc.label for sc in comp.scenarios if sc.name == name)
+        for j, (metric, xlabel, scale) in enumerate((
+                ("rms_deflection", "RMS suspension deflection [mm]", 1000.0),
+                ("rms_tyre_load_ratio", "RMS dynamic tyre load / static load [-]", 1.0))):
+            ax = axes[i, j]
+            for n, row in enumerate(comp.rows):
+                x = row.metrics[name][metric] * scale
+                y = row.metrics[name]["wk_rms_a_b"]
+                ax.plot(x, y, markers.get(row.kind, "o"), color=f"C{n % 10}",
+                        ms=11 if row.kind == "oracle" else 7, label=row.name)
+                ax.annotate(row.name, (x, y), xytext=(4, 3), textcoords="offset points",
+                            fontsize=7)
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel("Wk-weighted RMS $a_w$ [m/s²]")
+            ax.set_title(f"{label}: comfort vs {'deflection' if j == 0 else 'road holding'}",
+                         fontsize=10)
+            ax.grid(alpha=0.3)
+    axes[0, 1].legend(fontsize=7, loc="best")
+    fig.suptitle(f"Trade-offs, protocol {comp.protocol}, K = {comp.k} (lower left is better)")
     fig.tight_layout()
     return save_figure(fig, path)

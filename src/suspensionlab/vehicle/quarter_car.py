@@ -179,7 +179,7 @@ def derivatives(state: np.ndarray, k_a: np.ndarray | float, c_a: np.ndarray | fl
                 v_r: np.ndarray | float = 0.0) -> np.ndarray:
     """Time derivative of the state, shape (n, 4); the reference for tests and solve_ivp."""
     s = np.atleast_2d(np.asarray(state, dtype=np.float64))
-    x_b, x_w, v_b, v_w = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
+    x_w, v_b, v_w = s[:, 1], s[:, 2], s[:, 3]
     F = suspension_force(s, k_a, c_a, params)
     a_w = (-F + params.k_w * (x_r - x_w) + params.c_w * (v_r - v_w)) / params.m_w
     return np.stack([v_b, v_w, F / params.m_b, a_w], axis=-1)

@@ -1,0 +1,27 @@
+"""The oracle bound (torch): a differentiable quarter car and the sequence optimiser.
+
+`dynamics` is the quarter car in torch (equal to `vehicle.quarter_car.step`
+to rounding, with exact gradients of the discrete RK4); `optimize` finds, for
+each road known in advance, the (k_a, c_a) sequence minimising a comfort
+objective; `cache` de-duplicates roads and keeps results under results/oracle/.
+Replay the sequences with `controllers.ReplayController` in `simulation.simulate`.
+"""
+
+from .cache import DEFAULT_CACHE_DIR, cache_key, oracle_sequences
+from .dynamics import QuarterCarRollout, internal_steps, rollout, step
+from .optimize import OBJECTIVES, OracleConfig, OracleResult, optimize_sequences, parse_objective
+
+__all__ = [
+    "DEFAULT_CACHE_DIR",
+    "OBJECTIVES",
+    "OracleConfig",
+    "OracleResult",
+    "QuarterCarRollout",
+    "cache_key",
+    "internal_steps",
+    "optimize_sequences",
+    "oracle_sequences",
+    "parse_objective",
+    "rollout",
+    "step",
+]

@@ -1,0 +1,119 @@
+"""Oracle sequences for a batch of roads: identical roads optimised once, results cached.
+
+A cache file ``<cache_dir>/<label>_<objective>_K<K>_<hash>.npz`` holds the
+optimised actions and objectives; the hash covers everything the result
+depends on: the road inputs themselves (so the road seeds, the generator and
+the sampling), the vehicle parameters, dt, steps, substeps, the optimiser
+settings, any warm-start sequences and `CACHE_VERSION`. Files are written atomically (temp file,
+fsync, rename); a file that does not match is ignored and recomputed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import re
+from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ...controllers.policy import atomic_write_bytes
+from ...vehicle.params import PAPER, QuarterCarParams
+from .optimize import OracleConfig, OracleResult, optimize_sequences
+
+CACHE_VERSION = 2
+"""Bumped when the optimiser changes what a cached file would hold."""
+DEFAULT_CACHE_DIR = Path("results") / "oracle"
+"""Where `compare` keeps oracle results (relative to the working directory)."""
+
+
+def cache_key(road: np.ndarray, params: QuarterCarParams, dt: float, steps: int,
+              substeps: int, config: OracleConfig, initial: Sequence[np.ndarray] = ()) -> str:
+    """Hex digest (16 characters) of everything an oracle result depends on."""
+    h = hashlib.sha256()
+    for a in (road, *initial):
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    meta = {"params": asdict(params), "dt": float(dt), "steps": int(steps),
+            "substeps": int(substeps), "config": asdict(config), "version": CACHE_VERSION}
+    h.update(json.dumps(meta, sort_keys=True).encode())
+    return h.hexdigest()[:16]
+
+
+def cache_path(cache_dir: str | Path, label: str, road: np.ndarray, params: QuarterCarParams,
+               dt: float, steps: int, substeps: int, config: OracleConfig,
+               initial: Sequence[np.ndarray] = ()) -> Path:
+    """File name for one batch of roads (label, e.g. "paper_hump", is sanitised)."""
+    safe = re.sub(r"[^A-Za-z0-9_.-]+", "-", f"{label}_{config.objective}").strip("-")
+    key = cache_key(road, params, dt, steps, substeps, config, initial)
+    return Path(cache_dir) / f"{safe}_K{road.shape[0]}_{key}.npz"
+
+
+def _load(path: Path) -> OracleResult | None:
+    try:
+        with np.load(path) as z:
+            return OracleResult(actions=z["actions"], objective=z["objective"],
+                                passive_objective=z["passive_objective"], history=z["history"],
+                                seconds=float(z["seconds"]))
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def _save(path: Path, res: OracleResult) -> None:
+    buf = io.BytesIO()
+    np.savez(buf, actions=res.actions, objective=res.objective,
+             passive_objective=res.passive_objective, history=res.history,
+             seconds=np.float64(res.seconds))
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def oracle_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = 0.01,
+                     steps: int = 1000, substeps: int = 1,
+                     config: OracleConfig | None = None, cache_dir: str | Path | None = None,
+                     label: str = "oracle", initial: Sequence[np.ndarray] = ()
+                     ) -> tuple[OracleResult, bool]:
+    """`optimize_sequences` on the distinct roads of a batch, through an optional cache.
+
+    Parameters
+    ----------
+    road : ndarray, shape (K, steps·substeps + 1), [m]
+        As `simulation.road_inputs` returns it.
+    params, dt, steps, substeps, config
+        As `optimize_sequences`.
+    cache_dir : str or Path, optional
+        Read and write results here (no caching if None).
+    label : str
+        Prefix of the cache file name (protocol and scenario).
+    initial : sequence of ndarray, each (K, steps, 2)
+        Warm-start action sequences (e.g. a classic law's on the same roads), one
+        more restart each.
+
+    Returns
+    -------
+    result : OracleResult
+        For all K roads (rows of identical roads share one optimisation).
+    cached : bool
+        True if read from the cache.
+    """
+    config = OracleConfig() if config is None else config
+    road = np.asarray(road, dtype=np.float64)
+    path = None
+    if cache_dir is not None:
+        path = cache_path(cache_dir, label, road, params, dt, steps, substeps, config, initial)
+        res = _load(path) if path.is_file() else None
+        if res is not None and res.actions.shape == (road.shape[0], steps, 2):
+            return res, True
+    unique, first, inverse = np.unique(road, axis=0, return_index=True, return_inverse=True)
+    inverse = np.asarray(inverse).reshape(-1)
+    res = optimize_sequences(unique, params, dt, steps, substeps, config,
+                             initial=[np.asarray(a)[first] for a in initial])
+    res = OracleResult(actions=res.actions[inverse], objective=res.objective[inverse],
+                       passive_objective=res.passive_objective[inverse], history=res.history,
+                       seconds=res.seconds)
+    if path is not None:
+        _save(path, res)
+    return res, False

@@ -1,0 +1,380 @@
+"""`suspensionlab compare`: many controllers and the oracle bound on one protocol, one table.
+
+Every controller (passive, the classic laws, learned policies by name or
+path) is evaluated with `evaluation.evaluate` on the same roads, passive
+simulated once. ``oracle`` adds the oracle bound, one row per objective
+(default ``oracle:v_b`` and ``oracle:a_b``, the mean-|ẋ_b| and mean-|ẍ_b|
+limits): for each scenario the whole (k_a, c_a) sequence of every road is
+optimised with the road known (`agents.oracle`, torch, imported only then),
+starting from passive, from noise and from the sequences of the best classic
+laws (`ORACLE_WARM_STARTS`), cached under ``results/oracle/``, and replayed in
+the numpy simulator, so its numbers come from the same simulation as every
+other row.
+
+Output: per scenario, one table with a row per controller and as columns the
+seed's four metrics (% change vs passive) and the standard ones (absolute);
+optionally the JSON document (`comparison_json`) and a trade-off figure
+(Wk-weighted RMS a_w against RMS deflection and against RMS dynamic tyre
+load, one point per controller, one row of panels per scenario).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from . import __version__
+from ._validation import InputError, require
+from .controllers.base import Controller
+from .controllers.registry import CLASSIC_NAMES, CONTROLLER_NAMES, make_controller
+from .evaluation.metrics import METRICS
+from .evaluation.protocols import DEFAULT_K, PROTOCOLS, Scenario
+from .vehicle.params import PAPER, QuarterCarParams
+
+FORMAT = "suspensionlab-comparison"
+FORMAT_VERSION = 1
+ORACLE = "oracle"
+DEFAULT_ORACLE_OBJECTIVES = ("v_b", "a_b")
+"""Objectives of the rows that ``oracle`` expands to."""
+ORACLE_WARM_STARTS = ("skyhook-stiffness", "lqr")
+"""Classic laws whose sequences on the same roads seed extra oracle restarts, so that the
+bound is never above them (the optimiser keeps the best it has seen, starts included)."""
+PAPER_COLUMNS = (("mean_abs_v_b", "mean|ẋb|"), ("q3_abs_v_b", "Q3|ẋb|"),
+                 ("mean_abs_a_b", "mean|ẍb|"), ("q3_abs_a_b", "Q3|ẍb|"))
+"""The seed's four metrics (% change vs passive): (metric, column heading)."""
+STANDARD_COLUMNS = (("wk_rms_a_b", "Wk a_w", 1.0, "m/s²"), ("vdv", "VDV", 1.0, "m/s^1.75"),
+                    ("rms_deflection", "RMS defl", 1000.0, "mm"),
+                    ("max_abs_deflection", "max defl", 1000.0, "mm"),
+                    ("rms_tyre_load_ratio", "RMS tyre", 1.0, "-"),
+                    ("mean_actuator_power", "power", 1.0, "W"))
+"""Standard metrics (absolute): (metric, heading, display scale, display unit)."""
+DEFAULT_FIGURE_SCENARIOS = {"paper": ("hump", "multihump", "iso_E"),
+                            "standard": ("iso_B@20", "iso_D@20", "hump@5")}
+"""Scenarios drawn in the trade-off figure unless chosen."""
+
+
+@dataclass(frozen=True)
+class Row:
+    """One controller on every scenario of a protocol (metrics only, records dropped)."""
+
+    name: str
+    """Controller label."""
+    kind: str
+    """"passive", "classic", "policy" or "oracle" (a limit row)."""
+    metrics: dict[str, dict[str, float]]
+    """scenario name → metric → absolute value (`evaluation.metrics.METRICS`)."""
+    change: dict[str, dict[str, float]]
+    """scenario name → metric → % change vs passive."""
+    info: dict = field(default_factory=dict)
+    """Extra facts (the oracle's settings, time and cache use per scenario)."""
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """The rows of a comparison and the scenarios they were measured on."""
+
+    protocol: str
+    """Protocol name."""
+    k: int
+    """Runs per scenario."""
+    scenarios: tuple[Scenario, ...]
+    """Scenarios, in protocol order."""
+    rows: tuple[Row, ...]
+    """One row per controller, in the order asked."""
+    params: QuarterCarParams = PAPER
+    """Vehicle parameters."""
+
+
+def parse_controllers(spec: str, objectives: Sequence[str] = DEFAULT_ORACLE_OBJECTIVES
+                      ) -> list[str]:
+    """Comma-separated controller list → names; ``oracle`` → one ``oracle:<objective>`` each.
+
+    ``all`` stands for every classic law, ``pretrained`` when it is shipped, and
+    ``oracle``. Accepts names of `CONTROLLER_NAMES`, policy file paths and
+    ``oracle:<objective>``.
+    """
+    from .controllers.policy import PRETRAINED_DIR, PRETRAINED_NAME
+
+    out: list[str] = []
+    for token in (t.strip() for t in str(spec).split(",")):
+        if not token:
+            continue
+        if token == "all":
+            shipped = (PRETRAINED_DIR / f"{PRETRAINED_NAME}.safetensors").is_file()
+            out += [*CLASSIC_NAMES, *([PRETRAINED_NAME] if shipped else []),
+                    *(f"{ORACLE}:{o}" for o in objectives)]
+        elif token == ORACLE:
+            out += [f"{ORACLE}:{o}" for o in objectives]
+        elif token.startswith(f"{ORACLE}:"):
+            _parse_objective(token.split(":", 1)[1])
+            out.append(token)
+        elif token.lower() in CONTROLLER_NAMES or Path(token).suffix or Path(token).exists():
+            out.append(token.lower() if token.lower() in CONTROLLER_NAMES else token)
+        else:
+            raise InputError(f"--controllers entry {token!r}: must be one of "
+                             f"{', '.join(CONTROLLER_NAMES)}, oracle, oracle:OBJECTIVE, all "
+                             "or a policy file path")
+    require(bool(out), "--controllers", spec, "a non-empty comma-separated list")
+    repeated = sorted({n for i, n in enumerate(out) if n in out[:i]})
+    require(not repeated, "--controllers", spec,
+            f"a list without repeats (repeated: {', '.join(repeated)})")
+    return out
+
+
+def _parse_objective(objective: str) -> None:
+    # The oracle's own check, without importing torch.
+    ok = objective in ("v_b", "a_b")
+    if objective.startswith("mix:"):
+        try:
+            ok = 0.0 <= float(objective[4:]) <= 1.0
+        except ValueError:
+            ok = False
+    require(ok, "oracle objective", objective, "v_b, a_b or mix:W with W in [0, 1]")
+
+
+def _oracle_factory(objective: str, protocol: str, params: QuarterCarParams, config_kw: dict,
+                    cache_dir: Path | None, info: dict, progress: bool):
+    """Scenario → ReplayController of the oracle's sequences (torch imported here)."""
+    from .agents.oracle import OracleConfig, oracle_sequences
+    from .controllers.oracle import ReplayController
+    from .evaluation.protocols import run_scenario
+    from .simulation import road_inputs
+    from .vehicle.params import actuator_to_action
+
+    config = OracleConfig(objective=objective, **config_kw)
+    info["config"] = asdict(config)
+    info["warm_starts"] = list(ORACLE_WARM_STARTS)
+    info["scenarios"] = {}
+
+    def build(sc: Scenario) -> Controller:
+        road = road_inputs(list(sc.roads), sc.speed, sc.dt, sc.steps, sc.substeps)
+        t0 = time.perf_counter()
+        warm = [run_scenario(make_controller(n, params), sc, params) for n in ORACLE_WARM_STARTS]
+        initial = [actuator_to_action(rec.k_a, rec.c_a, params) for rec in warm]
+        res, cached = oracle_sequences(road, params, sc.dt, sc.steps, sc.substeps, config,
+                                       cache_dir, label=f"{protocol}_{sc.name}",
+                                       initial=initial)
+        wall = time.perf_counter() - t0
+        info["scenarios"][sc.name] = {"seconds": res.seconds, "cached": cached,
+                                      "wall_seconds": wall}
+        if progress:
+            how = "from cache" if cached else f"optimised in {res.seconds:.1f} s"
+            print(f"oracle:{objective} on {sc.name}: {sc.k} roads, {how}", file=sys.stderr)
+        return ReplayController(res.actions, name=f"{ORACLE}:{objective}")
+
+    return build
+
+
+def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
+            k: int | None = None, params: QuarterCarParams = PAPER,
+            oracle_config: dict | None = None, cache_dir: str | Path | None = None,
+            progress: bool = False) -> Comparison:
+    """Evaluate each controller (and oracle rows) on the same roads of a protocol.
+
+    Parameters
+    ----------
+    controllers : sequence of str or Controller
+        Names for `make_controller`, policy paths, ``oracle:<objective>``, or
+        Controller objects.
+    protocol : {"paper", "standard"}
+    k : int, optional
+        Runs per scenario (the protocol's default if None).
+    params : QuarterCarParams
+    oracle_config : dict, optional
+        Fields of `agents.oracle.OracleConfig` other than the objective.
+    cache_dir : str or Path, optional
+        Oracle cache folder (None: no cache).
+    progress : bool
+        Progress on stderr.
+    """
+    from .evaluation.runner import baseline, evaluate
+
+    passive = baseline(protocol, k, params, progress)
+    cache = None if cache_dir is None else Path(cache_dir)
+    rows = []
+    for spec in controllers:
+        info: dict = {}
+        if isinstance(spec, str) and spec.startswith(f"{ORACLE}:"):
+            objective = spec.split(":", 1)[1]
+            _parse_objective(objective)
+            ctrl = _oracle_factory(objective, protocol, params, dict(oracle_config or {}),
+                                   cache, info, progress)
+            kind = "oracle"
+        else:
+            ctrl = make_controller(spec, params) if isinstance(spec, str) else spec
+            name = getattr(ctrl, "name", str(spec))
+            kind = ("passive" if name == "passive" else
+                    "classic" if name in CLASSIC_NAMES else "policy")
+        t0 = time.perf_counter()
+        result = evaluate(ctrl, protocol, k, progress, params, passive)
+        info["evaluate_seconds"] = time.perf_counter() - t0
+        rows.append(Row(name=result.controller, kind=kind,
+                        metrics={r.scenario.name: dict(r.metrics) for r in result.results},
+                        change={r.scenario.name: dict(r.change) for r in result.results},
+                        info=info))
+        del result                                          # records are large; keep metrics
+    return Comparison(protocol, passive.k, passive.scenarios, tuple(rows), params)
+
+
+def _fmt(v: float, width: int, pct: bool = False) -> str:
+    if v is None or not math.isfinite(v):
+        return f"{'n/a':>{width}}"
+    return f"{v:>+{width}.2f}" if pct else f"{v:>{width}.4g}"
+
+
+def format_comparison(comp: Comparison) -> str:
+    """One table per scenario: rows controllers, columns the seed's four metrics and the
+    standard metrics; oracle rows (limits) below a rule."""
+    w_name = max(12, *(len(r.name) for r in comp.rows)) + 2
+    heads = [h for _, h in PAPER_COLUMNS] + [h for _, h, _, _ in STANDARD_COLUMNS]
+    units = ["%"] * len(PAPER_COLUMNS) + [u for _, _, _, u in STANDARD_COLUMNS]
+    w = 10
+    lines = [f"Comparison on protocol {comp.protocol}, K = {comp.k} runs per scenario. "
+             "Seed's metrics: % change vs passive on the same roads (negative = reduction); "
+             "standard metrics: absolute values."]
+    for sc in comp.scenarios:
+        lines += ["", f"{sc.label} ({sc.name}): {sc.speed:g} m/s, {sc.steps} steps of "
+                  f"{sc.dt:g} s, {sc.substeps} road sample(s) per step",
+                  f"{'controller':<{w_name}}" + "".join(f"{h:>{w}}" for h in heads),
+                  f"{'':<{w_name}}" + "".join(f"{'[' + u + ']':>{w}}" for u in units)]
+        limit_rule = False
+        for row in comp.rows:
+            if row.kind == "oracle" and not limit_rule:
+                lines.append("-" * (w_name + w * len(heads)) + "  limits (oracle):")
+                limit_rule = True
+            cells = [_fmt(row.change[sc.name][m], w, pct=True) for m, _ in PAPER_COLUMNS]
+            cells += [_fmt(row.metrics[sc.name][m] * s, w) for m, _, s, _ in STANDARD_COLUMNS]
+            lines.append(f"{row.name:<{w_name}}" + "".join(cells))
+    oracle_rows = [r for r in comp.rows if r.kind == "oracle"]
+    if oracle_rows:
+        cfg = oracle_rows[0].info.get("config", {})
+        warm = ", ".join(oracle_rows[0].info.get("warm_starts", ()))
+        lines += ["", "Oracle: each road's (k_a, c_a) sequence optimised with the road known "
+                  f"(Adam on tanh-bounded settings, {cfg.get('iterations')} iterations, "
+                  f"{cfg.get('restarts')} restarts from passive and noise"
+                  + (f", plus warm starts from {warm}" if warm else "")
+                  + "), replayed in the numpy simulator. Optimisation time per scenario [s]:"]
+        for r in oracle_rows:
+            times = ", ".join(f"{n} {v['seconds']:.1f}{' (cached)' if v['cached'] else ''}"
+                              for n, v in r.info.get("scenarios", {}).items())
+            lines.append(f"  {r.name}: {times}")
+    return "\n".join(lines)
+
+
+def comparison_json(comp: Comparison) -> dict:
+    """The comparison as a JSON-ready dict (NaN → null)."""
+    from .evaluation.report import _clean
+
+    doc = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "suspensionlab_version": __version__,
+        "protocol": comp.protocol,
+        "k": comp.k,
+        "params": asdict(comp.params),
+        "controllers": [{"name": r.name, "kind": r.kind, "info": r.info} for r in comp.rows],
+        "definitions": {
+            "change_pct": "100·(controller − passive)/passive on the same roads [%]",
+            "metrics": {m: {"unit": u, "definition": d} for m, (u, d) in METRICS.items()},
+            "oracle": "per-road (k_a, c_a) sequence optimised with the road known in advance "
+                      "(a bound, not a controller), replayed in the numpy simulator",
+        },
+        "scenarios": {
+            sc.name: {
+                "label": sc.label, "speed": sc.speed, "dt": sc.dt, "steps": sc.steps,
+                "substeps": sc.substeps, "k": sc.k,
+                "seeds": None if sc.seeds is None else list(sc.seeds),
+                "rows": {r.name: {"metrics": r.metrics[sc.name],
+                                  "change_pct": r.change[sc.name]} for r in comp.rows},
+            } for sc in comp.scenarios},
+    }
+    return _clean(doc)
+
+
+def tradeoff_figure(comp: Comparison, path: str | Path,
+                    scenario_names: Sequence[str] | None = None) -> Path:
+    """Wk-RMS a_w against RMS deflection and against RMS tyre load, a point per controller.
+
+    One row of two panels per scenario (`DEFAULT_FIGURE_SCENARIOS` if None).
+    """
+    from .evaluation.plots import tradeoff_figure as draw
+
+    known = [sc.name for sc in comp.scenarios]
+    names = [n for n in (scenario_names or DEFAULT_FIGURE_SCENARIOS.get(comp.protocol, ()))
+             if n in known] or known[:3]
+    return draw(comp, path, names)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--protocol", default="paper", choices=PROTOCOLS,
+                   help="paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + humps")
+    p.add_argument("--controllers", default="all",
+                   help="comma-separated: " + ", ".join(CONTROLLER_NAMES) + ", PATH, oracle "
+                        "(= oracle:v_b,oracle:a_b), oracle:mix:W, all (default)")
+    p.add_argument("--k", type=int, default=None,
+                   help=f"runs per scenario (default {DEFAULT_K['paper']} paper, "
+                        f"{DEFAULT_K['standard']} standard)")
+    p.add_argument("--json", default=None, help="write the comparison to this JSON file")
+    p.add_argument("--figure", default=None, help="write the trade-off figure to this PNG")
+    p.add_argument("--figure-scenarios", default=None,
+                   help="comma-separated scenario names for the figure (default: "
+                        + "; ".join(f"{k}: {','.join(v)}"
+                                    for k, v in DEFAULT_FIGURE_SCENARIOS.items()) + ")")
+    p.add_argument("--oracle-objectives", default=",".join(DEFAULT_ORACLE_OBJECTIVES),
+                   help="objectives that `oracle` expands to: v_b, a_b, mix:W")
+    p.add_argument("--oracle-iterations", type=int, default=None,
+                   help="Adam steps of the oracle (default 500)")
+    p.add_argument("--oracle-restarts", type=int, default=None,
+                   help="starting points per road (default 2)")
+    p.add_argument("--oracle-cache", default="results/oracle",
+                   help="oracle cache folder (default results/oracle)")
+    p.add_argument("--no-oracle-cache", action="store_true", help="do not read or write it")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.k is not None:
+        require(args.k >= 1, "--k", args.k, "an integer >= 1")
+    objectives = [o.strip() for o in args.oracle_objectives.split(",") if o.strip()]
+    for o in objectives:
+        _parse_objective(o)
+    names = parse_controllers(args.controllers, objectives)
+    oracle_kw = {}
+    if args.oracle_iterations is not None:
+        require(args.oracle_iterations >= 1, "--oracle-iterations", args.oracle_iterations,
+                ">= 1")
+        oracle_kw["iterations"] = args.oracle_iterations
+    if args.oracle_restarts is not None:
+        require(args.oracle_restarts >= 1, "--oracle-restarts", args.oracle_restarts, ">= 1")
+        oracle_kw["restarts"] = args.oracle_restarts
+    fig_names = None
+    if args.figure_scenarios:
+        from .evaluation.protocols import scenarios
+
+        fig_names = [n.strip() for n in args.figure_scenarios.split(",") if n.strip()]
+        known = [sc.name for sc in scenarios(args.protocol, 1)]
+        bad = [n for n in fig_names if n not in known]
+        require(not bad, "--figure-scenarios", ",".join(bad),
+                f"scenario names of protocol {args.protocol}: {', '.join(known)}")
+    start = time.perf_counter()
+    comp = compare(names, args.protocol, args.k, oracle_config=oracle_kw,
+                   cache_dir=None if args.no_oracle_cache else args.oracle_cache, progress=True)
+    print(format_comparison(comp))
+    if args.json:
+        from .evaluation.report import write_json
+
+        write_json(comparison_json(comp), args.json)
+        print(f"\nJSON written to {args.json}")
+    if args.figure:
+        tradeoff_figure(comp, args.figure, fig_names)
+        print(f"figure written to {args.figure}")
+    print(f"compare finished in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+COMMANDS = {"compare": ("compare controllers and the oracle bound on one protocol, one table",
+                        add_arguments, run)}

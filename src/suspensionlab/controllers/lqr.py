@@ -1,0 +1,134 @@
+"""Clipped-optimal LQR: an LQR force on the seed's linear model, realised with (k_a, c_a).
+
+The seed's linear model (`vehicle.linear.state_space`, x = [x_b, ẋ_b, x_w, ẋ_w],
+U = [x_r, f_a]) is rewritten in relative coordinates
+
+    z = [d, ẋ_b, x_w − x_r, ẋ_w],  d = x_b − x_w,
+    ż = A_z z + B_z f_a + E ẋ_r,
+
+(a rigid shift of body, wheel and road together produces no force, so x_r
+enters only through its rate ẋ_r, treated as the disturbance). The LQR
+minimises
+
+    J = ∫ ẍ_b² + q_v·ẋ_b² + q_d·d² + q_t·(x_w − x_r)² + r·f_a² dt,
+
+with ẍ_b = C_a z + D_a f_a (a cross term between state and force), through
+`scipy.linalg.solve_continuous_are`. The desired force f_a = −K z is then
+realised by the (k_a, c_a) in bounds whose force is closest to it
+(`actuator.realise_force`): the clipped-optimal law. It reads the full state
+and road height (observation set "state").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import solve_continuous_are
+
+from .._validation import require_nonnegative
+from ..vehicle.linear import state_space
+from ..vehicle.params import PAPER, QuarterCarParams
+from .actuator import (
+    STATE_V_B,
+    STATE_V_W,
+    STATE_X_B,
+    STATE_X_R,
+    STATE_X_W,
+    FeedbackLaw,
+    realise_force,
+)
+from .tuned import tuned
+
+# x = M z + e·x_r: x_b = d + (x_w − x_r) + x_r, ẋ_b, x_w = (x_w − x_r) + x_r, ẋ_w.
+_M = np.array([[1.0, 0.0, 1.0, 0.0],
+               [0.0, 1.0, 0.0, 0.0],
+               [0.0, 0.0, 1.0, 0.0],
+               [0.0, 0.0, 0.0, 1.0]])
+_E = np.array([1.0, 0.0, 1.0, 0.0])
+
+
+def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
+             N: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous-time LQR: u = −K x minimising ∫ xᵀQx + 2xᵀNu + uᵀRu dt.
+
+    Returns
+    -------
+    K : ndarray, shape (m, n)
+        K = R⁻¹(BᵀP + Nᵀ).
+    P : ndarray, shape (n, n)
+        The stabilising solution of AᵀP + PA − (PB + N)R⁻¹(BᵀP + Nᵀ) + Q = 0.
+    """
+    A, B, Q, R = (np.atleast_2d(np.asarray(x, dtype=np.float64)) for x in (A, B, Q, R))
+    N = np.zeros((A.shape[0], B.shape[1])) if N is None else np.atleast_2d(N)
+    P = solve_continuous_are(A, B, Q, R, s=N)
+    K = np.linalg.solve(R, B.T @ P + N.T)
+    return K, P
+
+
+def relative_state_space(params: QuarterCarParams = PAPER
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A_z, B_z, E) of the seed's model in z = [d, ẋ_b, x_w − x_r, ẋ_w]; inputs f_a and ẋ_r."""
+    A, B, _, _ = state_space(params)
+    Minv = np.linalg.inv(_M)
+    # A e + B_r = 0 (a rigid shift with the road produces no force), so x_r drops out
+    # (tests/test_controllers_lqr.py checks it).
+    return Minv @ A @ _M, Minv @ B[:, 1:2], -(Minv @ _E)[:, None]
+
+
+class ClippedLQR(FeedbackLaw):
+    """LQR force on the linear model, realised within the actuator bounds.
+
+    Parameters
+    ----------
+    params : QuarterCarParams
+    q_v : float, [1/s²]
+        Weight of ẋ_b² relative to ẍ_b².
+    q_d : float, [1/s⁴]
+        Weight of the deflection d².
+    q_t : float, [1/s⁴]
+        Weight of the tyre deflection (x_w − x_r)².
+    r : float, [1/kg²]
+        Extra weight of f_a² (ẍ_b² already weighs f_a by 1/m_b²).
+    """
+
+    name = "lqr"
+    observation = "state"
+
+    def __init__(self, params: QuarterCarParams = PAPER, q_v: float | None = None,
+                 q_d: float | None = None, q_t: float | None = None, r: float | None = None,
+                 name: str | None = None) -> None:
+        super().__init__(params, name)
+        self.q_v = float(tuned("lqr", "q_v") if q_v is None else q_v)
+        self.q_d = float(tuned("lqr", "q_d") if q_d is None else q_d)
+        self.q_t = float(tuned("lqr", "q_t") if q_t is None else q_t)
+        self.r = float(tuned("lqr", "r") if r is None else r)
+        for field in ("q_v", "q_d", "q_t", "r"):
+            require_nonnegative(getattr(self, field), field)
+        self.K = self.gain_matrix()
+
+    def gains(self) -> dict[str, float]:
+        return {"q_v": self.q_v, "q_d": self.q_d, "q_t": self.q_t, "r": self.r}
+
+    def gain_matrix(self) -> np.ndarray:
+        """K of f_a = −K z, z = [d, ẋ_b, x_w − x_r, ẋ_w]; shape (1, 4)."""
+        A_z, B_z, _ = relative_state_space(self.params)
+        _, _, C, D = state_space(self.params)
+        # ẍ_b in z: the seed's output row 2 acts on x = M z + e·x_r (C e = 0 for that row).
+        c_a = (C[1] @ _M)[None, :]
+        d_a = D[1:2, 1:2]
+        W = np.diag([self.q_d, self.q_v, self.q_t, 0.0])
+        Q = c_a.T @ c_a + W
+        N = c_a.T @ d_a
+        R = d_a.T @ d_a + self.r
+        K, _ = lqr_gain(A_z, B_z, Q, R, N)
+        return K
+
+    def desired_force(self, obs: np.ndarray) -> np.ndarray:
+        """f_a = −K z [N] from "state" observations."""
+        z = np.stack([obs[:, STATE_X_B] - obs[:, STATE_X_W], obs[:, STATE_V_B],
+                      obs[:, STATE_X_W] - obs[:, STATE_X_R], obs[:, STATE_V_W]], axis=-1)
+        return -(z @ self.K.T)[:, 0]
+
+    def actuator(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d = obs[:, STATE_X_B] - obs[:, STATE_X_W]
+        d_dot = obs[:, STATE_V_B] - obs[:, STATE_V_W]
+        return realise_force(self.desired_force(obs), d, d_dot, self.params)

@@ -1,0 +1,86 @@
+"""Controllers by name: `make_controller("skyhook")`, `make_controller("pretrained")`, a path.
+
+==================  =================================================  ===========
+name                controller                                         observation
+==================  =================================================  ===========
+passive             k_a = c_a = 0                                      paper
+skyhook-onoff       `SkyhookOnOff`                                     paper
+skyhook             `Skyhook` (continuous, clipped)                    paper
+skyhook-stiffness   `SkyhookStiffness` (with stiffness switching)      extended
+groundhook          `Groundhook` (continuous, clipped)                 paper
+hybrid              `Hybrid` skyhook–groundhook                        paper
+add                 `ADD`                                              extended
+add-stiffness       `ADD` switching k_a too                            extended
+sh-add              `SkyhookADD` (mixed SH–ADD)                        extended
+lqr                 `ClippedLQR`                                       state
+pretrained          the shipped policy (`policy.load_policy`)          its own
+PATH                a .safetensors policy file or the authors' .pt     its own
+==================  =================================================  ===========
+
+Classic laws take their tuned gains (`controllers.tuned`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from .._validation import InputError
+from ..vehicle.params import PAPER, QuarterCarParams
+from .add import ADD, SkyhookADD
+from .base import Controller, Passive
+from .groundhook import Groundhook, Hybrid
+from .lqr import ClippedLQR
+from .policy import PRETRAINED_NAME, load_policy
+from .skyhook import Skyhook, SkyhookOnOff, SkyhookStiffness
+
+_CLASSIC: dict[str, Callable[[QuarterCarParams], Controller]] = {
+    "passive": lambda p: Passive(),
+    "skyhook-onoff": lambda p: SkyhookOnOff(p),
+    "skyhook": lambda p: Skyhook(p),
+    "skyhook-stiffness": lambda p: SkyhookStiffness(p),
+    "groundhook": lambda p: Groundhook(p),
+    "hybrid": lambda p: Hybrid(p),
+    "add": lambda p: ADD(p),
+    "add-stiffness": lambda p: ADD(p, stiffness=True, name="add-stiffness"),
+    "sh-add": lambda p: SkyhookADD(p),
+    "lqr": lambda p: ClippedLQR(p),
+}
+
+CLASSIC_NAMES: tuple[str, ...] = tuple(_CLASSIC)
+"""Names of passive and the classic laws."""
+CONTROLLER_NAMES: tuple[str, ...] = (*CLASSIC_NAMES, PRETRAINED_NAME)
+"""Every name `make_controller` accepts besides a policy file path."""
+POLICY_SUFFIXES = (".safetensors", ".pt", ".pth")
+"""File suffixes read as policy files."""
+
+
+def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER) -> Controller:
+    """The controller a name (see the module docstring) or a policy file path names.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        One of `CONTROLLER_NAMES`, or a path to a policy file (.safetensors, or
+        the authors' PyTorch state_dict .pt/.pth).
+    params : QuarterCarParams
+        The car the classic laws act on (bounds, c_b, the linear model for LQR).
+        Learned policies carry their own action map and ignore it.
+
+    Raises
+    ------
+    InputError
+        For an unknown name.
+    FileNotFoundError
+        For a missing policy file (or "pretrained" when none is shipped).
+    """
+    spec = str(name_or_path).strip()
+    key = spec.lower()
+    if key in _CLASSIC:
+        return _CLASSIC[key](params)
+    if key == PRETRAINED_NAME or Path(spec).suffix.lower() in POLICY_SUFFIXES:
+        return load_policy(PRETRAINED_NAME if key == PRETRAINED_NAME else spec)
+    if Path(spec).is_file():
+        return load_policy(spec)
+    raise InputError(f"controller = {spec!r}: must be one of {', '.join(CONTROLLER_NAMES)} "
+                     f"or a policy file path ({', '.join(POLICY_SUFFIXES)})")
