@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from . import envs  # noqa: E402  (registers the Gymnasium ids)
 from .controllers import (  # noqa: E402
     CONTROLLER_NAMES,
     ClippedLQR,
@@ -21,6 +22,7 @@ from .controllers import (  # noqa: E402
     make_controller,
 )
 from .controllers.policy import MLPPolicy, load_policy  # noqa: E402
+from .envs import EnvConfig, QuarterCarEnv, QuarterCarVectorEnv  # noqa: E402
 from .evaluation import evaluate, scenarios  # noqa: E402
 from .roads import RoadProfile, iso8608_road, paper_hump_road, paper_iso_road  # noqa: E402
 from .simulation import SimulationRecord, simulate  # noqa: E402
@@ -31,10 +33,13 @@ __all__ = [
     "PAPER",
     "ClippedLQR",
     "Controller",
+    "EnvConfig",
     "MLPPolicy",
     "Passive",
     "QuarterCar",
+    "QuarterCarEnv",
     "QuarterCarParams",
+    "QuarterCarVectorEnv",
     "ReplayController",
     "RoadProfile",
     "SB3Policy",
@@ -42,6 +47,7 @@ __all__ = [
     "Skyhook",
     "SkyhookStiffness",
     "__version__",
+    "envs",
     "evaluate",
     "iso8608_road",
     "load_policy",

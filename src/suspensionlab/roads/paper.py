@@ -16,10 +16,12 @@ observation after the last of the 1000 steps has a road height.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .._validation import InputError
-from .iso8608 import N0, harmonic_heights
+from .iso8608 import N0
 from .profile import RoadProfile
 
 PAPER_CLASSES: dict[str, float] = {c: 32e-6 * 4.0**i for i, c in enumerate("ABCDEF")}
@@ -61,17 +63,60 @@ def paper_iso_road(road_class: str, rng: np.random.Generator) -> RoadProfile:
     RoadProfile
         1001 samples at x = 0, 0.01, …, 10 m, named ``"paper:<class>"``.
     """
+    key = paper_class_key(road_class)
+    heights = paper_iso_heights(key, draw_paper_phases(rng))[0]
+    return RoadProfile(paper_distances(), heights, name=f"paper:{key}")
+
+
+def paper_class_key(road_class: str) -> str:
+    """The class letter A–F of the authors' table, validated."""
     key = str(road_class).strip().upper()
     if key not in PAPER_CLASSES:
         raise InputError(f"paper road class = {road_class!r}: must be one of "
                          f"{', '.join(PAPER_CLASSES)}")
+    return key
+
+
+@lru_cache(maxsize=1)
+def _paper_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Distances x (1001,), cos and sin of 2π n_i x_j (500, 1001), and (n/n0)^−2·2Δn (500,)."""
     n_min, n_max = PAPER_BAND
     n = np.linspace(n_min, n_max, PAPER_N_HARMONICS)
     dn = (n_max - n_min) / PAPER_N_HARMONICS
-    amplitude = np.sqrt(PAPER_CLASSES[key] * (n / N0) ** -2 * 2 * dn)
-    phase = rng.uniform(0.0, 2 * np.pi, PAPER_N_HARMONICS)
     x = PAPER_DX * np.arange(PAPER_STEPS + 1)
-    return RoadProfile(x, harmonic_heights(x, n, amplitude, phase), name=f"paper:{key}")
+    arg = 2 * np.pi * np.outer(x, n)
+    shape = (n / N0) ** -2 * 2 * dn
+    return x, np.ascontiguousarray(np.cos(arg).T), np.ascontiguousarray(np.sin(arg).T), shape
+
+
+def paper_distances() -> np.ndarray:
+    """Distances of the paper roads' samples, x = 0, 0.01, …, 10 m (a copy) [m]."""
+    return _paper_tables()[0].copy()
+
+
+def draw_paper_phases(rng: np.random.Generator) -> np.ndarray:
+    """The 500 phases of one road: one ``rng.uniform(0, 2π, 500)`` call [rad]."""
+    return rng.uniform(0.0, 2 * np.pi, PAPER_N_HARMONICS)
+
+
+def paper_iso_heights(road_class: str, phases: np.ndarray) -> np.ndarray:
+    """Heights of K roads of one class at x = 0, 0.01, …, 10 m, shape (K, 1001) [m].
+
+    A_i·cos(2π n_i x + φ_i) = A_i cos φ_i · cos(2π n_i x) − A_i sin φ_i · sin(2π n_i x):
+    the cosine and sine tables are shared by every road, so K roads cost two
+    (K, 500) × (500, 1001) matrix products.
+
+    Parameters
+    ----------
+    road_class : str
+        A–F, the authors' class table.
+    phases : ndarray, shape (K, 500) or (500,), [rad]
+        One `draw_paper_phases` row per road.
+    """
+    _, cos_t, sin_t, shape = _paper_tables()
+    amplitude = np.sqrt(PAPER_CLASSES[paper_class_key(road_class)] * shape)
+    phases = np.atleast_2d(phases)
+    return (amplitude * np.cos(phases)) @ cos_t - (amplitude * np.sin(phases)) @ sin_t
 
 
 def hump_height(t: np.ndarray, start: float, height: float = HUMP_HEIGHT,

@@ -1,0 +1,179 @@
+"""Env-steps per second of QuarterCarVectorEnv, and a per-step solve_ivp loop for scale.
+
+    .venv/bin/python benchmarks/bench_env.py            # the table in BENCHMARKS.md
+    .venv/bin/python benchmarks/bench_env.py --n 1 64   # a subset
+    .venv/bin/python benchmarks/bench_env.py --profile 4096 --configs paper
+
+For each env (paper, iso) and N:
+
+- ``physics``: `vehicle.quarter_car.step` alone on the same batch (the floor);
+- ``steady``: `QuarterCarVectorEnv.step` with random actions inside an episode
+  (no episode ends, no road generation); ``steady/CPU-s`` the same per second
+  of CPU time of all threads (robust to other jobs on a shared machine);
+- ``with resets``: whole 1000-step episodes back to back, NEXT_STEP autoreset,
+  so the time includes the reset step and the new roads of every episode;
+  env-steps counted are transitions (N·1000 per episode);
+- ``reset``: one reset of all N envs [ms].
+
+The first call of every kernel (numba compile or cache load) is excluded by
+a warm-up. Times are the best of several runs (see `bench_vector`): the
+machine is shared. Last, one env stepped the way the seed's authors do it:
+`scipy.integrate.solve_ivp` (RK45, default tolerances) per 0.01 s step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from suspensionlab.envs import QuarterCarVectorEnv
+from suspensionlab.roads import paper_iso_road
+from suspensionlab.vehicle import PAPER, action_to_actuator, derivatives, quarter_car
+
+
+def _best(fn, repeat: int) -> tuple[float, float]:
+    """Smallest wall time and smallest CPU time (all threads) of `repeat` calls [s].
+
+    The machine is shared: the best run is the least disturbed one, and CPU time
+    does not count the time other jobs held the cores.
+    """
+    wall = cpu = np.inf
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall = min(wall, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - c0)
+    return wall, cpu
+
+
+def bench_vector(config: str, n: int, episodes: int, chunk: int = 50) -> dict[str, float]:
+    """Rates [env-steps/s] and the reset time [s] of one config at n envs.
+
+    steady and physics: best of the 19 chunks of `chunk` steps inside one episode;
+    with resets: best of `episodes` whole episodes, each 1000 steps plus the
+    autoreset step (a reset of all n envs with new roads).
+    """
+    env = QuarterCarVectorEnv(n, config)
+    steps = env.config.max_steps
+    n_chunks = (steps - 10) // chunk
+    pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
+    env.reset(seed=0)
+    for k in range(3):                                  # warm-up: compile / cache load
+        env.step(pool[k])
+    env.reset(seed=1)
+
+    def steady() -> None:
+        for k in range(chunk):
+            env.step(pool[k & 15])
+
+    t_steady, cpu_steady = _best(steady, n_chunks)
+
+    def episode() -> None:
+        for k in range(steps):
+            env.step(pool[k & 15])
+        env.step(pool[0])                               # NEXT_STEP: the autoreset step
+
+    env.reset(seed=2)
+    t_episode = _best(episode, episodes)[0]
+    t_reset = _best(lambda: env.reset(seed=3), 3)[0]
+
+    state = np.zeros((n, 4))
+    k_a = np.zeros(n)
+    x_sub = np.zeros((n, env.config.substeps))
+    quarter_car.step(state, k_a, k_a, x_sub, PAPER, env.config.dt)
+
+    def physics() -> None:
+        for _ in range(chunk):
+            quarter_car.step(state, k_a, k_a, x_sub, PAPER, env.config.dt)
+
+    t_physics = _best(physics, n_chunks)[0]
+    return {"physics": n * chunk / t_physics, "steady": n * chunk / t_steady,
+            "steady/cpu": n * chunk / cpu_steady, "with resets": n * steps / t_episode,
+            "reset_ms": 1e3 * t_reset}
+
+
+def profile_step(config: str, n: int, repeat: int = 300) -> dict[str, float]:
+    """Time of one env step and of its parts [µs], mid-episode, best of 5 × `repeat` calls.
+
+    The parts are timed on their own on the env's own arrays; "rest" is the
+    step minus the parts (bookkeeping, checks, info, Python glue).
+    """
+    from suspensionlab.vehicle.quarter_car import actuator_force, tyre_force
+
+    env = QuarterCarVectorEnv(n, config)
+    b, p, m, dt = env._batch, env.config.params, env.config.substeps, env.config.dt
+    action = np.random.default_rng(0).uniform(-1, 1, (n, 2)).astype(np.float32)
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(action)
+    k_a, c_a = action_to_actuator(np.asarray(action, dtype=np.float64), p)
+    x_sub = b.road[5 * m:6 * m].T
+
+    def per_call(fn) -> float:
+        return 1e6 * _best(lambda: [fn() for _ in range(repeat)], 5)[0] / repeat
+
+    parts = {
+        "action_to_actuator": per_call(lambda: action_to_actuator(action, p)),
+        "quarter_car.step": per_call(lambda: quarter_car.step(b.state, k_a, c_a, x_sub, p, dt)),
+        "info forces": per_call(lambda: (tyre_force(b.state, b.x_r, p),
+                                         actuator_force(b.state, k_a, c_a))),
+        "observation": per_call(b.observe),
+    }
+    total = per_call(lambda: env.step(action))
+    return {"step": total, **parts, "rest": total - sum(parts.values())}
+
+
+def bench_solve_ivp(steps: int = 1000) -> float:
+    """Steps/s of one car integrated by solve_ivp (RK45) per 0.01 s step, as the authors do."""
+    rng = np.random.default_rng(0)
+    x_r = paper_iso_road("E", rng).height
+    k_a, c_a = action_to_actuator(rng.uniform(-1, 1, (steps, 2)))
+    y = np.array([x_r[0], x_r[0], 0.0, 0.0])
+    t0 = time.perf_counter()
+    for k in range(steps):
+        def f(_t, z, k=k):
+            return derivatives(z, k_a[k], c_a[k], x_r[k], PAPER)[0]
+        y = solve_ivp(f, (0.0, 0.01), y, method="RK45").y[:, -1]
+    return steps / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, nargs="+", default=[1, 64, 1024, 4096],
+                        help="numbers of envs")
+    parser.add_argument("--configs", nargs="+", default=["paper", "iso"],
+                        help="env presets")
+    parser.add_argument("--episodes", type=int, default=3,
+                        help="timed episodes with resets, best kept")
+    parser.add_argument("--profile", type=int, default=None, metavar="N",
+                        help="only time the parts of one step at N envs (per --configs)")
+    args = parser.parse_args()
+    if args.profile is not None:
+        for config in args.configs:
+            parts = profile_step(config, args.profile)
+            print(f"{config}, N = {args.profile}: " + ", ".join(
+                f"{k} {v:.0f} µs ({100 * v / parts['step']:.0f} %)" if k != "step"
+                else f"step {v:.0f} µs" for k, v in parts.items()))
+        return
+    print(f"# {platform.processor() or platform.machine()}, Python {platform.python_version()}")
+    print(f"{'env':<6} {'N':>5} {'physics':>10} {'steady':>10} {'steady/CPU-s':>12} "
+          f"{'with resets':>11} {'reset [ms]':>10}   (env-steps/s)")
+    for config in args.configs:
+        for n in args.n:
+            r = bench_vector(config, n, args.episodes)
+            print(f"{config:<6} {n:>5} {r['physics']:>10.3g} {r['steady']:>10.3g} "
+                  f"{r['steady/cpu']:>12.3g} {r['with resets']:>11.3g} {r['reset_ms']:>10.1f}",
+                  flush=True)
+    print(f"solve_ivp RK45 per 0.01 s step, one env: {bench_solve_ivp():.3g} steps/s")
+    loadavg = Path("/proc/loadavg")
+    if loadavg.exists():
+        print(f"load average at the end: {' '.join(loadavg.read_text().split()[:3])}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,112 @@
+"""Configuration of the quarter-car environments: one frozen dataclass and its presets."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+from .. import observations
+from .._validation import InputError, require, require_positive
+from ..roads.paper import PAPER_DT, PAPER_SPEED, PAPER_STEPS
+from ..vehicle.params import PAPER, QuarterCarParams
+from .rewards import RewardConfig
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines a quarter-car environment; the defaults are the ISO env.
+
+    ``roads`` and ``reward`` also accept a single string (``roads="iso:C"``,
+    ``reward="comfort"``); they are normalized to a tuple and a `RewardConfig`.
+    """
+
+    params: QuarterCarParams = field(default_factory=lambda: PAPER)
+    """Vehicle parameters (the seed's Table I)."""
+    roads: tuple[str, ...] = ("iso:B", "iso:C", "iso:D")
+    """Road specs (`suspensionlab.roads.road_from_spec`), one drawn uniformly per episode."""
+    speed: float | tuple[float, float] = 20.0
+    """Vehicle speed [m/s], or a (min, max) range drawn uniformly per episode."""
+    dt: float = 0.01
+    """Control step [s]."""
+    max_steps: int = 1000
+    """Control steps per episode; the episode is truncated after the last one."""
+    substeps: int = 10
+    """Road samples per control step fed to the integrator (1 = the seed's hold) [-]."""
+    observation: str = "paper"
+    """Observation set (`suspensionlab.observations`): paper, state, extended, preview:N."""
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    """Reward function and its weights."""
+    stroke: float | None = 0.15
+    """Suspension stroke [m]: |x_b − x_w| beyond it terminates the episode; None = no limit."""
+
+    def __post_init__(self) -> None:
+        roads = (self.roads,) if isinstance(self.roads, str) else tuple(self.roads)
+        object.__setattr__(self, "roads", roads)
+        if isinstance(self.reward, str):
+            object.__setattr__(self, "reward", RewardConfig(name=self.reward))
+        if not isinstance(self.speed, (int, float)):
+            object.__setattr__(self, "speed", tuple(float(v) for v in self.speed))
+        require(isinstance(self.params, QuarterCarParams), "params", type(self.params).__name__,
+                "a QuarterCarParams")
+        require(len(roads) >= 1 and all(isinstance(r, str) and r.strip() for r in roads),
+                "roads", self.roads, "one or more road spec strings, e.g. ('iso:C',)")
+        if isinstance(self.speed, tuple):
+            lo_hi = self.speed
+            require(len(lo_hi) == 2 and all(math.isfinite(v) for v in lo_hi)
+                    and 0 < lo_hi[0] <= lo_hi[1], "speed", self.speed,
+                    "a number > 0 or a range (min, max) with 0 < min <= max [m/s]")
+        else:
+            require_positive(self.speed, "speed")
+        require_positive(self.dt, "dt")
+        for name in ("max_steps", "substeps"):
+            value = getattr(self, name)
+            require(isinstance(value, int) and not isinstance(value, bool) and value >= 1,
+                    name, value, "an integer >= 1")
+        try:
+            observations.parse(self.observation)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+        require(isinstance(self.reward, RewardConfig), "reward", self.reward,
+                "a reward name or a RewardConfig")
+        if self.stroke is not None:
+            require_positive(self.stroke, "stroke")
+
+    @property
+    def speed_range(self) -> tuple[float, float]:
+        """(min, max) vehicle speed [m/s]; equal for a fixed speed."""
+        if isinstance(self.speed, tuple):
+            return self.speed
+        return float(self.speed), float(self.speed)
+
+    @property
+    def episode_time(self) -> float:
+        """Episode duration max_steps·dt [s]."""
+        return self.max_steps * self.dt
+
+
+ISO_ENV = EnvConfig()
+"""The physical default: ISO 8608 classes B–D at their geometric means, 20 m/s, 10 road
+samples per 0.01 s step, 10 s episodes, a 0.15 m stroke."""
+
+PAPER_ENV = EnvConfig(roads=("paper:E",), speed=PAPER_SPEED, dt=PAPER_DT,
+                      max_steps=PAPER_STEPS, substeps=1, stroke=None)
+"""The seed's set-up: a fresh class-E road of the authors' generator each episode, 1 m/s,
+1000 steps of 0.01 s, one road sample per step, no stroke limit."""
+
+PRESETS: dict[str, EnvConfig] = {"iso": ISO_ENV, "paper": PAPER_ENV}
+"""Named configurations, for ``config="paper"`` and the registered ids."""
+
+
+def resolve_config(config: EnvConfig | str | None = None, **overrides) -> EnvConfig:
+    """An `EnvConfig` from a preset name or instance (default "iso"), with field overrides."""
+    if config is None:
+        config = ISO_ENV
+    elif isinstance(config, str):
+        require(config in PRESETS, "config", config, f"one of {', '.join(PRESETS)}")
+        config = PRESETS[config]
+    require(isinstance(config, EnvConfig), "config", type(config).__name__,
+            "an EnvConfig or a preset name")
+    names = {f.name for f in fields(EnvConfig)}
+    for key in overrides:
+        require(key in names, "env argument", key, f"one of {', '.join(sorted(names))}")
+    return replace(config, **overrides) if overrides else config

@@ -1,0 +1,161 @@
+"""Rewards of the quarter-car environments: small pure functions of one step's outputs.
+
+==========================  ==========================================================
+name                        r_t
+==========================  ==========================================================
+``paper`` (the seed's)      −w_v·|ẋ_b(t+1)|, w_v = 0.1 s/m
+``acceleration``            −w_a·|ẍ_b(t)|
+``velocity_acceleration``   −(w_v·|ẋ_b(t+1)| + w_a·|ẍ_b(t)|)
+``comfort``                 −w_c·|a_w(t)| − w_travel·max(0, |Δ(t+1)| − Δ_lim)/Δ_lim
+                            − w_tyre·max(0, |F_t(t+1)| − F_static)/F_static
+==========================  ==========================================================
+
+ẍ_b(t) is the body acceleration at the start of step t with the step's action
+applied (the action's immediate effect); ẋ_b(t+1), the deflection
+Δ = x_b − x_w and the dynamic tyre force F_t = k_w(x_r − x_w) are taken at the
+end of the step, the state the action led to. a_w is ẍ_b weighted by ISO
+2631-1 Wk (`suspensionlab.iso2631.wk_sos`), filtered causally per env at the
+control rate (`WkFilter`). F_static = (m_b + m_w)·g: a dynamic tyre force
+beyond it means the wheel leaves the road (or twice the static load).
+
+On a step that terminates the episode (physical failure, never the time
+limit) the env subtracts ``termination_penalty`` as well: with rewards that
+are all negative, ending an episode early would otherwise pay.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .._validation import require, require_nonnegative, require_positive
+from ..iso2631 import wk_sos
+
+REWARDS = ("paper", "acceleration", "velocity_acceleration", "comfort")
+"""Names of the reward functions."""
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Which reward, and its weights (only those of the named reward are used)."""
+
+    name: str = "paper"
+    """One of `REWARDS`."""
+    w_v: float = 0.1
+    """Weight of |ẋ_b| [s/m] (paper, velocity_acceleration)."""
+    w_a: float = 0.01
+    """Weight of |ẍ_b| [s²/m] (acceleration, velocity_acceleration)."""
+    w_c: float = 0.1
+    """Weight of the Wk-weighted |a_w| [s²/m] (comfort)."""
+    travel_limit: float = 0.08
+    """Deflection |x_b − x_w| beyond which travel is penalized [m] (comfort)."""
+    w_travel: float = 1.0
+    """Weight of the relative travel excess [-] (comfort)."""
+    w_tyre: float = 1.0
+    """Weight of the relative tyre-load excess [-] (comfort)."""
+    termination_penalty: float = 10.0
+    """Subtracted on a terminating step (physical failure), any reward [-]."""
+
+    def __post_init__(self) -> None:
+        require(self.name in REWARDS, "reward", self.name, f"one of {', '.join(REWARDS)}")
+        for name in ("w_v", "w_a", "w_c", "w_travel", "w_tyre", "termination_penalty"):
+            require_nonnegative(getattr(self, name), f"reward.{name}")
+        require_positive(self.travel_limit, "reward.travel_limit")
+
+
+@dataclass(frozen=True, eq=False)
+class StepOutputs:
+    """What one step of n cars produced, the arguments of the reward functions."""
+
+    v_b: np.ndarray
+    """Body velocity ẋ_b at the end of the step [m/s], shape (n,)."""
+    a_b: np.ndarray
+    """Body acceleration ẍ_b at the start of the step, with the step's action [m/s²]."""
+    deflection: np.ndarray | None = None
+    """x_b − x_w at the end of the step [m] (comfort only)."""
+    tyre_force: np.ndarray | None = None
+    """Dynamic tyre force at the end of the step [N] (comfort only)."""
+    a_w: np.ndarray | None = None
+    """Wk-weighted ẍ_b up to this step [m/s²] (comfort only)."""
+
+
+def paper_reward(v_b: np.ndarray, w_v: float = 0.1) -> np.ndarray:
+    """The seed's −w_v·|ẋ_b(t+1)|."""
+    return -w_v * np.abs(v_b)
+
+
+def acceleration_reward(a_b: np.ndarray, w_a: float = 0.01) -> np.ndarray:
+    """−w_a·|ẍ_b(t)|."""
+    return -w_a * np.abs(a_b)
+
+
+def velocity_acceleration_reward(v_b: np.ndarray, a_b: np.ndarray, w_v: float = 0.1,
+                                 w_a: float = 0.01) -> np.ndarray:
+    """−(w_v·|ẋ_b(t+1)| + w_a·|ẍ_b(t)|)."""
+    return -(w_v * np.abs(v_b) + w_a * np.abs(a_b))
+
+
+def comfort_reward(a_w: np.ndarray, deflection: np.ndarray, tyre_force: np.ndarray,
+                   static_load: float, travel_limit: float = 0.08, w_c: float = 0.1,
+                   w_travel: float = 1.0, w_tyre: float = 1.0) -> np.ndarray:
+    """ISO 2631 comfort with travel and tyre-load penalties (module docstring)."""
+    travel = np.maximum(np.abs(deflection) - travel_limit, 0.0) / travel_limit
+    tyre = np.maximum(np.abs(tyre_force) - static_load, 0.0) / static_load
+    return -(w_c * np.abs(a_w) + w_travel * travel + w_tyre * tyre)
+
+
+def compute_reward(config: RewardConfig, out: StepOutputs, static_load: float) -> np.ndarray:
+    """The configured reward of one step, shape (n,)."""
+    c = config
+    if c.name == "paper":
+        return paper_reward(out.v_b, c.w_v)
+    if c.name == "acceleration":
+        return acceleration_reward(out.a_b, c.w_a)
+    if c.name == "velocity_acceleration":
+        return velocity_acceleration_reward(out.v_b, out.a_b, c.w_v, c.w_a)
+    return comfort_reward(out.a_w, out.deflection, out.tyre_force, static_load,
+                          c.travel_limit, c.w_c, c.w_travel, c.w_tyre)
+
+
+@numba.njit(cache=True)
+def _sos_step(sos, zi, x, y):
+    """One sample of a cascade of transposed direct-form II sections, per row of zi."""
+    for i in range(x.shape[0]):
+        v = x[i]
+        for s in range(sos.shape[0]):
+            out = sos[s, 0] * v + zi[i, s, 0]
+            zi[i, s, 0] = sos[s, 1] * v - sos[s, 4] * out + zi[i, s, 1]
+            zi[i, s, 1] = sos[s, 2] * v - sos[s, 5] * out
+            v = out
+        y[i] = v
+
+
+class WkFilter:
+    """ISO 2631-1 Wk as a causal filter with one state per env, stepped one sample at a time.
+
+    The same sections and arithmetic as ``scipy.signal.sosfilt(wk_sos(fs), ·)``
+    with zero initial state, so a stepped sequence equals the offline filter.
+    At fs = 100 Hz (the 0.01 s control step) the bilinear transform keeps |Wk|
+    within 0.1 dB of the analog filter up to 10 Hz and 1.2 dB at 20 Hz.
+    """
+
+    def __init__(self, n: int, fs: float) -> None:
+        require(math.isfinite(fs) and fs > 0, "fs", fs, "a finite number > 0 [Hz]")
+        self.sos = np.ascontiguousarray(wk_sos(fs), dtype=np.float64)
+        if not np.allclose(self.sos[:, 3], 1.0):
+            raise ValueError("Wk sections must be normalized (a0 = 1)")
+        self.zi = np.zeros((n, self.sos.shape[0], 2))
+
+    def reset(self, idx: np.ndarray | slice = slice(None)) -> None:
+        """Zero the state of the envs `idx` (a car at rest has ẍ_b = 0)."""
+        self.zi[idx] = 0.0
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        """Filter one sample per env: x (n,) [m/s²] → a_w (n,) [m/s²]."""
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        y = np.empty_like(x)
+        _sos_step(self.sos, self.zi, x, y)
+        return y
