@@ -16,6 +16,7 @@ from . import __version__
 COMMAND_MODULES = (
     "suspensionlab.commands_simulate",
     "suspensionlab.evaluation.commands",
+    "suspensionlab.agents.ddpg.command",
     "suspensionlab.compare",
 )
 

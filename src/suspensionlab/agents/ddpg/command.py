@@ -1,0 +1,117 @@
+"""`suspensionlab train`: train the DDPG agent (paper or fast preset), resume a run.
+
+No torch at import time: everything heavy is imported inside `run`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+from pathlib import Path
+
+from ..._validation import InputError, require
+
+PRESET_NAMES = ("paper", "fast")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--preset", choices=PRESET_NAMES, default=None,
+                   help="paper: the seed's Table I (700 episodes, 1 env); fast: tuned for "
+                        "wall-clock (default paper)")
+    p.add_argument("--seed", type=int, default=None, help="run seed (default 0)")
+    p.add_argument("--out", default=None, help="run folder to create, e.g. runs/NAME")
+    p.add_argument("--resume", default=None, metavar="RUN",
+                   help="continue the run in this folder from its last checkpoint")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="trainer episodes (rounds of --envs parallel episodes)")
+    p.add_argument("--envs", type=int, default=None, help="parallel envs")
+    p.add_argument("--minutes", type=float, default=None,
+                   help="wall-clock budget [min], counted over resumes: stop after the episode "
+                        "that ends past it (the fast preset: 5)")
+    p.add_argument("--steps", type=int, default=None, help="steps per episode (default 1000)")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override any DDPGConfig field, e.g. --set batch_size=256 (repeatable)")
+    p.add_argument("--export", default=None, metavar="DIR",
+                   help="at the end, write DIR/pretrained.safetensors and pretrained.json "
+                        "(best actor, the command, and its 50-road paper ISO E evaluation)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _overrides(args: argparse.Namespace) -> dict:
+    """Config field overrides from --episodes/--envs/--steps/--minutes/--seed and --set."""
+    from .presets import DDPGConfig
+
+    names = {f.name: f for f in dataclasses.fields(DDPGConfig)}
+    out: dict = {}
+    for item in args.set:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        require(bool(sep) and key in names, "--set", item,
+                f"FIELD=VALUE with FIELD one of {', '.join(sorted(names))}")
+        try:
+            value = ast.literal_eval(text.strip())
+        except (ValueError, SyntaxError):
+            value = text.strip()
+        out[key] = value
+    for flag in ("seed", "episodes", "envs", "steps", "minutes"):
+        value = getattr(args, flag)
+        if value is not None:
+            out[flag] = value
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    import time
+
+    t_start = time.perf_counter()
+    from .presets import preset
+    from .trainer import CHECKPOINT_FILE, CONFIG_FILE, Trainer
+
+    progress = not args.no_progress
+    if args.resume is not None:
+        run_dir = Path(args.resume)
+        require(args.out is None or Path(args.out) == run_dir, "--out", args.out,
+                f"omitted or equal to --resume ({run_dir})")
+        fixed = [f"--{k}" for k in ("preset", "seed", "envs", "steps")
+                 if getattr(args, k) is not None] + (["--set"] if args.set else [])
+        require(not fixed, "--resume", " ".join(fixed),
+                "combined only with --episodes, --minutes, --export (the run's config is fixed)")
+        trainer = Trainer.resume(run_dir, episodes=args.episodes, minutes=args.minutes,
+                                 progress=progress)
+        print(f"resuming {run_dir} at episode {trainer.episode} of {trainer.config.episodes}")
+    else:
+        require(args.out is not None, "--out", None, "a run folder (or use --resume RUN)")
+        run_dir = Path(args.out)
+        if (run_dir / CONFIG_FILE).exists() or (run_dir / CHECKPOINT_FILE).exists():
+            raise InputError(f"--out = {str(run_dir)!r}: holds a run already; resume it with "
+                             f"--resume {run_dir} or choose another folder")
+        try:
+            config = preset(args.preset or "paper", **_overrides(args))
+        except TypeError as exc:
+            raise InputError(f"--set: {exc}") from None
+        trainer = Trainer(config, run_dir, progress=progress)
+    result = trainer.train()
+    c = trainer.config
+    m = result.best_metrics
+    print(f"{result.episodes} episodes × {c.envs} envs ({result.env_steps:,} env steps, "
+          f"{result.grad_steps:,} gradient steps) in {result.wall_s:.1f} s, stopped by "
+          f"{result.stopped_by}")
+    print(f"best actor: episode {result.best_episode}, validation on {c.validation_roads} roads "
+          f"mean |ẋ_b| {m.get('velocity', float('nan')):+.2f} %, mean |ẍ_b| "
+          f"{m.get('acceleration', float('nan')):+.2f} % vs passive")
+    print(f"run folder: {run_dir} (best_policy.safetensors, checkpoint.pt, log.csv, "
+          "reward_curve.png, tb/)")
+    if args.export is not None:
+        from .export import command_line, write_pretrained
+
+        info = write_pretrained(trainer, result, args.export, command=command_line(args),
+                                total_wall_s=time.perf_counter() - t_start)
+        ev = info["evaluation"]
+        print(f"exported to {args.export}: paper ISO E, {ev['roads']} evaluation roads: mean "
+              f"|ẋ_b| {ev['velocity_pct']:+.2f} %, mean |ẍ_b| {ev['acceleration_pct']:+.2f} %")
+    return 0
+
+
+COMMANDS = {"train": ("train the DDPG agent (paper or fast preset), or resume a run",
+                      add_arguments, run)}

@@ -1,0 +1,181 @@
+"""The trainer's configuration: one frozen dataclass and the named presets PAPER and FAST.
+
+An *episode* of the trainer is one round of `envs` parallel episodes on
+fresh roads (with ``envs = 1``, the seed's episode). Episode numbers are
+1-based, as in the seed's noise schedule.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, fields
+
+from ..._validation import InputError, require
+from .noise import NOISE_KINDS, check_schedule
+
+SELECTIONS = ("velocity", "claims")
+"""Validation scores a run can keep its best actor by (`validation.score`)."""
+REWARDS = ("paper", "velocity_acceleration")
+"""Rewards the trainer knows how to pass to the env (`envs.rewards`)."""
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    """Everything that defines a training run; the defaults are the seed's Table I."""
+
+    preset: str = "paper"
+    """Name of the preset this config started from (informational)."""
+    env_id: str = "suspensionlab/QuarterCarPaper-v0"
+    """Gymnasium id of the env (`gymnasium.make_vec` builds `envs` of it)."""
+    reward: str = "paper"
+    """Env reward: "paper" −w_v·|ẋ_b(t+1)|, or "velocity_acceleration" −(w_v·|ẋ_b(t+1)| +
+    w_a·|ẍ_b(t)|)."""
+    w_v: float = 0.1
+    """Weight of |ẋ_b| in the reward [s/m]."""
+    w_a: float = 0.01
+    """Weight of |ẍ_b| in the reward [s²/m] (velocity_acceleration only)."""
+    steps: int = 1000
+    """Control steps per episode (0.01 s each in the paper env) [-]."""
+    envs: int = 1
+    """Parallel envs; one trainer episode is one round of `envs` episodes [-]."""
+    episodes: int = 700
+    """Trainer episodes (rounds) [-]."""
+    seed: int = 0
+    """Seed of the weights, the noise, the replay sampling and the training roads [-]."""
+    actor_hidden: tuple[int, ...] = (16, 16)
+    """Actor hidden widths (obs → 16 → 16 → 2, ReLU, tanh) [-]."""
+    critic_hidden: tuple[int, ...] = (32, 32)
+    """Critic hidden widths ([obs, action] → 32 → 32 → 1, ReLU) [-]."""
+    obs_scale: tuple[float, ...] | None = None
+    """Fixed per-component observation scale inside the networks [1/(m/s)]; None = 1."""
+    actor_lr: float = 1e-4
+    """Adam learning rate of the actor [-]."""
+    critic_lr: float = 1e-3
+    """Adam learning rate of the critic [-]."""
+    batch_size: int = 512
+    """Transitions per gradient step [-]."""
+    buffer_size: int = 100_000
+    """Replay capacity in transitions [-]."""
+    gamma: float = 0.95
+    """Discount per step [-]."""
+    tau: float = 0.01
+    """Soft-update weight on the online network, θ' ← (1 − τ)θ' + τθ (the seed writes 0.99,
+    the weight on the old target) [-]."""
+    updates_per_step: float = 1.0
+    """Gradient steps per vector-env step once `learning_starts` transitions are stored [-]."""
+    learning_starts: int = 512
+    """Stored transitions before the first gradient step (the seed: one batch) [-]."""
+    noise: str = "gaussian"
+    """Exploration noise: "gaussian" (the seed's text) or "ou" (the authors' code)."""
+    noise_schedule: tuple[tuple[int, float], ...] = ((1, 0.5), (100, 0.3), (200, 0.15),
+                                                     (500, 0.05))
+    """(first episode, σ) pairs: σ of the noise from that episode on [-]."""
+    ou_theta: float = 0.15
+    """Mean reversion of the OU noise [1/s] (its time step is the env's dt)."""
+    validate_every: int = 10
+    """Episodes between validations of the deterministic actor (and at the last one) [-]."""
+    validation_roads: int = 20
+    """Roads of the fixed validation set (`seeds.validation_seeds`) [-]."""
+    select_on: str = "velocity"
+    """Validation score the best actor is kept by: "velocity" (−Δ mean|ẋ_b| %) or "claims"
+    (min of the two reductions over the seed's ISO E claims, >= 1 meets both)."""
+    checkpoint_every: int = 10
+    """Episodes between checkpoints (and at the end) [-]."""
+    save_replay: bool = True
+    """Store the replay buffer in checkpoints (else a resumed run restarts it empty)."""
+    torch_threads: int = 1
+    """torch intra-op threads (1 is fastest for these small networks on 2 cores) [-]."""
+    minutes: float | None = None
+    """Wall-clock budget [min]: stop after the first episode that ends past it; None = off."""
+
+    def __post_init__(self) -> None:
+        for name in ("actor_hidden", "critic_hidden"):
+            object.__setattr__(self, name, tuple(int(v) for v in getattr(self, name)))
+        if self.obs_scale is not None:
+            object.__setattr__(self, "obs_scale", tuple(float(v) for v in self.obs_scale))
+        object.__setattr__(self, "noise_schedule",
+                           tuple((int(a), float(b)) for a, b in self.noise_schedule))
+        for name in ("steps", "envs", "episodes", "batch_size", "buffer_size",
+                     "validate_every", "validation_roads", "checkpoint_every", "torch_threads"):
+            value = getattr(self, name)
+            require(isinstance(value, int) and not isinstance(value, bool) and value >= 1,
+                    name, value, "an integer >= 1")
+        require(isinstance(self.seed, int) and self.seed >= 0, "seed", self.seed,
+                "an integer >= 0")
+        require(isinstance(self.learning_starts, int) and self.learning_starts >= 1,
+                "learning_starts", self.learning_starts, "an integer >= 1")
+        require(all(h >= 1 for h in self.actor_hidden + self.critic_hidden) and
+                self.actor_hidden and self.critic_hidden, "hidden", (self.actor_hidden,
+                self.critic_hidden), "one or more widths >= 1")
+        for name in ("actor_lr", "critic_lr", "updates_per_step"):
+            value = getattr(self, name)
+            require(math.isfinite(value) and value > 0, name, value, "a finite number > 0")
+        for name in ("w_v", "w_a", "ou_theta"):
+            value = getattr(self, name)
+            require(math.isfinite(value) and value >= 0, name, value, "a finite number >= 0")
+        require(0 <= self.gamma < 1, "gamma", self.gamma, "in [0, 1)")
+        require(0 < self.tau <= 1, "tau", self.tau, "in (0, 1]")
+        require(self.reward in REWARDS, "reward", self.reward, f"one of {', '.join(REWARDS)}")
+        require(self.noise in NOISE_KINDS, "noise", self.noise,
+                f"one of {', '.join(NOISE_KINDS)}")
+        require(self.select_on in SELECTIONS, "select_on", self.select_on,
+                f"one of {', '.join(SELECTIONS)}")
+        check_schedule(self.noise_schedule)
+        require(self.minutes is None or (math.isfinite(self.minutes) and self.minutes > 0),
+                "minutes", self.minutes, "a number > 0 or None")
+        if self.obs_scale is not None:
+            require(all(math.isfinite(v) and v > 0 for v in self.obs_scale), "obs_scale",
+                    self.obs_scale, "finite numbers > 0")
+
+    def to_json(self) -> str:
+        """The config as JSON (tuples become lists), for the run folder."""
+        return json.dumps(dataclasses.asdict(self), indent=2)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> DDPGConfig:
+        """The config from `to_json` output; unknown keys are an error."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise InputError(f"config keys {unknown}: not fields of DDPGConfig "
+                             f"(allowed: {', '.join(sorted(names))})")
+        return cls(**data)
+
+
+PAPER = DDPGConfig()
+"""The seed's Table I: 700 episodes of 1000 steps on fresh class-E roads of the authors'
+generator, one env, reward −0.1·|ẋ_b|, Gaussian noise σ 0.5/0.3/0.15/0.05 from episodes
+1/100/200/500, Adam 1e-4/1e-3, batch 512, buffer 1e5, γ 0.95, τ 0.01, one gradient step
+per env step; mean-reduced losses, no actor action bonus, no done at time limits. The
+actor kept is the best on 20 validation roads by mean |ẋ_b| (validated every 10 episodes),
+not the authors' best training return."""
+
+FAST = dataclasses.replace(
+    PAPER, preset="fast", envs=32, episodes=30, reward="velocity_acceleration", w_v=0.1,
+    w_a=0.01, obs_scale=(10.0, 4.0, 3.0, 10.0, 4.0, 3.0), actor_lr=1e-3, critic_lr=3e-3,
+    batch_size=1024, buffer_size=1_000_000, learning_starts=1024,
+    noise_schedule=((1, 0.5), (5, 0.3), (10, 0.15), (16, 0.1), (22, 0.05)),
+    validate_every=1, select_on="claims", checkpoint_every=5, minutes=5.0)
+"""Tuned for wall-clock on 2 CPU cores: the seed's networks, observation, γ, τ and
+Gaussian noise; 32 envs in parallel, one gradient step of 1024 transitions per vector step
+(an update-to-data ratio of 1/32), Adam 1e-3 / 3e-3, a 1e6 buffer, 30 rounds with the noise
+schedule compressed to them; reward −(0.1·|ẋ_b(t+1)| + 0.01·|ẍ_b(t)|) (a velocity-only
+reward trades acceleration away); the observation scaled by about 1/std of each velocity
+on passive class-E roads (10, 4, 3 s/m); validation every round on 20 roads, the best
+actor kept by the seed's two ISO E claims; a 5-minute wall-clock cap (about 72 s on a quiet
+2-core machine, BENCHMARKS.md; a run that hits the cap stops early, so only then does its
+result depend on the machine's speed)."""
+
+PRESETS: dict[str, DDPGConfig] = {"paper": PAPER, "fast": FAST}
+"""Named presets for ``suspensionlab train --preset``."""
+
+
+def preset(name: str, **overrides) -> DDPGConfig:
+    """A named preset with field overrides (validated)."""
+    require(name in PRESETS, "preset", name, f"one of {', '.join(PRESETS)}")
+    names = {f.name for f in fields(DDPGConfig)}
+    for key in overrides:
+        require(key in names, "config field", key, f"one of {', '.join(sorted(names))}")
+    return dataclasses.replace(PRESETS[name], **overrides) if overrides else PRESETS[name]

@@ -1,0 +1,386 @@
+"""The DDPG training loop over the batched quarter-car vector env, with resume.
+
+One trainer *episode* is a round of `envs` parallel episodes: every env is
+reset on a fresh road drawn from the trainer's own road stream
+(``SeedSequence([seed, 1])``, disjoint by construction from the validation
+and evaluation roads, which come from ``default_rng(seed)`` with the
+`seeds` module's seeds), then stepped until all have ended (the time limit,
+or a physical failure). Each vector step stores the live envs' transitions
+(terminated = physical failure only; a time limit is not a terminal state)
+and, once `learning_starts` transitions are stored, takes `updates_per_step`
+gradient steps. (The env's own generators, seeded once with the run seed,
+only draw the roads of its automatic resets after a failure, whose
+transitions are never stored.)
+
+A run folder holds::
+
+    config.json              the resolved DDPGConfig
+    checkpoint.pt            the last checkpoint (`checkpoint` module)
+    log.csv                  one row per episode (`logging.COLUMNS`)
+    tb/                      TensorBoard scalars
+    best_policy.safetensors  the best validated actor as an `MLPPolicy` file
+    reward_curve.png         the seed's Fig. 3, return per episode
+    summary.json             how the run ended, the best episode and its score
+
+Resume restores the networks, both Adam states, the replay buffer (unless
+``save_replay=False``: then it restarts empty), the noise state, the torch
+generator and the road stream, the step counters, the best actor and the log
+rows, so a resumed run continues exactly as the uninterrupted one would.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from ... import envs as _envs  # noqa: F401  (registers the env ids)
+from ..._io import atomic_write_bytes
+from ..._validation import InputError, require
+from ...controllers.policy import MLPPolicy
+from ...envs.episode_roads import draw_episodes
+from ...envs.rewards import RewardConfig
+from ...seeds import validation_seeds
+from . import checkpoint as ckpt
+from .logging import TensorBoardLog, plot_reward_curve, write_csv
+from .networks import Actor, actor_to_policy
+from .noise import make_noise, sigma_at
+from .presets import DDPGConfig
+from .replay import ReplayBuffer
+from .update import DDPG
+from .validation import road_set, score
+
+ROAD_STREAM = 1
+"""Second word of the training roads' SeedSequence([seed, ROAD_STREAM])."""
+CONFIG_FILE = "config.json"
+CHECKPOINT_FILE = "checkpoint.pt"
+LOG_FILE = "log.csv"
+TB_DIR = "tb"
+BEST_POLICY_FILE = "best_policy.safetensors"
+CURVE_FILE = "reward_curve.png"
+SUMMARY_FILE = "summary.json"
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """How a `Trainer.train` call ended."""
+
+    run_dir: Path | None
+    """The run folder (None for an in-memory run)."""
+    episodes: int
+    """Trainer episodes done in total."""
+    env_steps: int
+    """Transitions collected in total."""
+    grad_steps: int
+    """Gradient steps taken in total."""
+    wall_s: float
+    """Cumulative wall-clock of the run, over resumes [s]."""
+    stopped_by: str
+    """"episodes" (all done) or "minutes" (the time budget)."""
+    best_episode: int
+    """Episode of the best validated actor."""
+    best_score: float
+    """Its validation score (`validation.score`, higher is better)."""
+    best_metrics: dict
+    """Its validation % changes against passive, {"velocity", "acceleration"}."""
+    policy: MLPPolicy
+    """The best actor as a numpy policy."""
+    rows: list
+    """The log rows."""
+
+
+def make_env(config: DDPGConfig):
+    """The vector env of a config: `gymnasium.make_vec(env_id, num_envs=envs, ...)`."""
+    reward = RewardConfig(name=config.reward, w_v=config.w_v, w_a=config.w_a)
+    try:
+        return gym.make_vec(config.env_id, num_envs=config.envs, max_steps=config.steps,
+                            reward=reward)
+    except gym.error.Error as exc:
+        raise InputError(f"env_id = {config.env_id!r}: {exc}") from exc
+
+
+class Trainer:
+    """Train a DDPG agent; optionally write a run folder and resume from it.
+
+    Parameters
+    ----------
+    config : DDPGConfig
+    run_dir : path, optional
+        Where to write the run (nothing is written if None).
+    progress : bool
+        Show a tqdm progress bar.
+    tensorboard : bool
+        Write TensorBoard scalars (needs a run_dir).
+
+    Notes
+    -----
+    Sets ``torch.set_num_threads(config.torch_threads)`` for the process.
+    """
+
+    def __init__(self, config: DDPGConfig, run_dir: str | Path | None = None,
+                 progress: bool = True, tensorboard: bool = True) -> None:
+        self.config = config
+        self.run_dir = None if run_dir is None else Path(run_dir)
+        self.progress = progress
+        self.tensorboard = tensorboard and self.run_dir is not None
+        torch.set_num_threads(config.torch_threads)
+        self.env = make_env(config)
+        self.env_config = self.env.unwrapped.config
+        self.obs_dim = int(self.env.single_observation_space.shape[0])
+        self.generator = torch.Generator().manual_seed(config.seed)
+        self.road_rng = np.random.Generator(np.random.PCG64(
+            np.random.SeedSequence([config.seed, ROAD_STREAM])))
+        self.agent = DDPG(self.obs_dim, config.actor_hidden, config.critic_hidden,
+                          config.obs_scale, config.actor_lr, config.critic_lr, config.gamma,
+                          config.tau, self.generator)
+        self.buffer = ReplayBuffer(config.buffer_size, self.obs_dim,
+                                   int(self.env.single_action_space.shape[0]))
+        self.noise = make_noise(config.noise, config.envs, theta=config.ou_theta,
+                                dt=self.env_config.dt)
+        self.validation = road_set(self.env_config, validation_seeds(config.validation_roads))
+        self.episode = 0
+        self.env_steps = 0
+        self.grad_steps = 0
+        self.credit = 0.0
+        self.wall_s = 0.0
+        self.best_score = -math.inf
+        self.best_episode = 0
+        self.best_metrics: dict = {}
+        self.best_actor: dict | None = None
+        self.rows: list[dict] = []
+        self._seeded = False
+
+    # ----------------------------------------------------------------- resume
+    @classmethod
+    def resume(cls, run_dir: str | Path, episodes: int | None = None,
+               minutes: float | None = None, progress: bool = True,
+               tensorboard: bool = True) -> Trainer:
+        """A trainer that continues the run in `run_dir` from its last checkpoint.
+
+        `episodes` and `minutes` may extend the run; every other setting is the
+        saved config's. Without a checkpoint (killed before the first one) the
+        run restarts from episode 0 with its saved config.
+        """
+        run_dir = Path(run_dir)
+        cfg_path = run_dir / CONFIG_FILE
+        if not cfg_path.is_file():
+            raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} there (not a run "
+                                    "folder)")
+        try:
+            config = DDPGConfig.from_dict(json.loads(cfg_path.read_text()))
+        except (json.JSONDecodeError, TypeError) as exc:
+            raise InputError(f"{cfg_path}: not a valid run config ({exc})") from exc
+        changes = {}
+        if episodes is not None:
+            changes["episodes"] = episodes
+        if minutes is not None:
+            changes["minutes"] = minutes
+        config = dataclasses.replace(config, **changes)
+        for stale in run_dir.glob("*.tmp"):             # a kill mid-write leaves its temp file
+            stale.unlink(missing_ok=True)
+        state = None
+        if (run_dir / CHECKPOINT_FILE).exists():
+            state = ckpt.load_checkpoint(run_dir / CHECKPOINT_FILE)
+        trainer = cls(config, run_dir, progress=progress, tensorboard=tensorboard)
+        if state is not None:
+            trainer.load_state(state)
+        return trainer
+
+    def state(self) -> dict:
+        """Everything a checkpoint holds."""
+        c = self.config
+        return {"config": c.to_json(), "episode": self.episode, "env_steps": self.env_steps,
+                "grad_steps": self.grad_steps, "credit": self.credit, "wall_s": self.wall_s,
+                "agent": self.agent.state_dict(),
+                "replay": self.buffer.state_dict() if c.save_replay else None,
+                "noise": self.noise.state_dict(), "torch_rng": self.generator.get_state(),
+                "road_rng": json.dumps(self.road_rng.bit_generator.state),
+                "best": {"score": self.best_score, "episode": self.best_episode,
+                         "metrics": dict(self.best_metrics), "actor": self.best_actor},
+                "rows": json.dumps(self.rows)}
+
+    def load_state(self, state: dict) -> None:
+        """Restore from `state` (a verified checkpoint of a run with the same settings)."""
+        saved = DDPGConfig.from_dict(json.loads(state["config"]))
+        mine = dataclasses.replace(self.config, episodes=saved.episodes, minutes=saved.minutes)
+        require(saved == mine, "checkpoint config", "differs from this run's config",
+                "the config the checkpoint was written with (only episodes and minutes may "
+                "change on resume)")
+        self.episode = int(state["episode"])
+        self.env_steps = int(state["env_steps"])
+        self.grad_steps = int(state["grad_steps"])
+        self.credit = float(state["credit"])
+        self.wall_s = float(state["wall_s"])
+        self.agent.load_state_dict(state["agent"])
+        if state["replay"] is not None:
+            self.buffer.load_state_dict(state["replay"])
+        self.noise.load_state_dict(state["noise"])
+        self.generator.set_state(state["torch_rng"])
+        self.road_rng.bit_generator.state = json.loads(state["road_rng"])
+        best = state["best"]
+        self.best_score = float(best["score"])
+        self.best_episode = int(best["episode"])
+        self.best_metrics = dict(best["metrics"])
+        self.best_actor = best["actor"]
+        self.rows = json.loads(state["rows"])
+
+    # ------------------------------------------------------------------ train
+    def train(self) -> TrainResult:
+        """Run episodes until `config.episodes` are done or the time budget is spent."""
+        c = self.config
+        t_start = time.perf_counter()
+        wall0 = self.wall_s
+        tb = None
+        if self.run_dir is not None:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            atomic_write_bytes(self.run_dir / CONFIG_FILE, c.to_json().encode())
+            write_csv(self.run_dir / LOG_FILE, self.rows)
+            if self.tensorboard:
+                tb = TensorBoardLog(self.run_dir / TB_DIR, purge_step=self.episode + 1)
+        bar = tqdm(total=c.episodes, initial=self.episode, unit="ep", disable=not self.progress,
+                   dynamic_ncols=True, desc=f"train {c.preset}")
+        stopped_by = "episodes"
+        try:
+            while self.episode < c.episodes:
+                t0 = time.perf_counter()
+                row = self._run_episode()
+                steps = row.pop("_steps")
+                self.wall_s = wall0 + time.perf_counter() - t_start
+                last = self.episode >= c.episodes
+                if not last and c.minutes is not None and self.wall_s >= 60.0 * c.minutes:
+                    last, stopped_by = True, "minutes"
+                if self.episode % c.validate_every == 0 or last:
+                    self._validate(row)
+                row["best_score"], row["best_episode"] = self.best_score, self.best_episode
+                self.wall_s = wall0 + time.perf_counter() - t_start
+                row["wall_s"] = self.wall_s
+                self.rows.append(row)
+                if self.run_dir is not None:
+                    if self.episode % c.checkpoint_every == 0 or last:
+                        ckpt.save_checkpoint(self.run_dir / CHECKPOINT_FILE, self.state())
+                    write_csv(self.run_dir / LOG_FILE, self.rows)
+                if tb is not None:
+                    tb.log(row)
+                rate = steps / max(time.perf_counter() - t0, 1e-9)
+                bar.set_postfix_str(f"{rate:,.0f} env-steps/s, return {row['return_mean']:.3f}"
+                                    + (f", best {self.best_score:.3f}" if self.best_actor
+                                       is not None else ""))
+                bar.update(1)
+                if last:
+                    break
+        finally:
+            bar.close()
+            if tb is not None:
+                tb.close()
+        return self._finish(stopped_by)
+
+    def _run_episode(self) -> dict:
+        """One round of `envs` episodes with exploration and learning; its log row."""
+        c, n, buf, agent, g = self.config, self.config.envs, self.buffer, self.agent, \
+            self.generator
+        self.episode += 1
+        sigma = sigma_at(c.noise_schedule, self.episode)
+        roads, speeds = draw_episodes(self.env_config, [self.road_rng] * n)
+        obs, _ = self.env.reset(seed=None if self._seeded else c.seed,
+                                options={"road": roads, "speed": [float(v) for v in speeds]})
+        self._seeded = True
+        self.noise.reset()
+        obs_t = torch.from_numpy(obs)
+        alive = np.ones(n, dtype=bool)
+        returns = np.zeros(n)
+        losses: list[tuple[torch.Tensor, torch.Tensor]] = []
+        steps = 0
+        for _ in range(c.steps):
+            with torch.no_grad():
+                action = (agent.actor(obs_t) + self.noise.sample(sigma, g)).clamp_(-1.0, 1.0)
+            next_obs, reward, terminated, truncated, _ = self.env.step(action.numpy())
+            next_t = torch.from_numpy(next_obs)
+            r_t = torch.from_numpy(reward.astype(np.float32))
+            d_t = torch.from_numpy(terminated.astype(np.float32))
+            if alive.all():
+                buf.add(obs_t, action, r_t, next_t, d_t)
+                returns += reward
+                steps += n
+            else:
+                m = torch.from_numpy(alive)
+                buf.add(obs_t[m], action[m], r_t[m], next_t[m], d_t[m])
+                returns += np.where(alive, reward, 0.0)
+                steps += int(alive.sum())
+            alive &= ~(terminated | truncated)
+            if len(buf) >= c.learning_starts:
+                self.credit += c.updates_per_step
+                while self.credit >= 1.0:
+                    self.credit -= 1.0
+                    losses.append(agent.update(*buf.sample(c.batch_size, g)))
+                    self.grad_steps += 1
+            obs_t = next_t
+            if not alive.any():
+                break
+        self.env_steps += steps
+        if losses:
+            stacked = torch.stack([torch.stack(pair) for pair in losses])
+            critic_loss, actor_loss = (float(v) for v in stacked.mean(0))
+        else:
+            critic_loss = actor_loss = None
+        return {"episode": self.episode, "env_steps": self.env_steps,
+                "grad_steps": self.grad_steps, "sigma": sigma,
+                "return_mean": float(returns.mean()), "return_min": float(returns.min()),
+                "return_max": float(returns.max()), "critic_loss": critic_loss,
+                "actor_loss": actor_loss, "val_velocity": None, "val_acceleration": None,
+                "val_score": None, "_steps": steps}
+
+    def policy(self, name: str = "ddpg") -> MLPPolicy:
+        """The current actor as a numpy policy."""
+        return actor_to_policy(self.agent.actor, self.env_config.observation, name=name)
+
+    def _validate(self, row: dict) -> None:
+        metrics = self.validation.metrics(self.policy())
+        s = score(metrics, self.config.select_on)
+        row.update(val_velocity=metrics["velocity"], val_acceleration=metrics["acceleration"],
+                   val_score=s)
+        if s > self.best_score:
+            self.best_score, self.best_episode, self.best_metrics = s, self.episode, metrics
+            self.best_actor = {k: v.clone() for k, v in self.agent.actor.state_dict().items()}
+            if self.run_dir is not None:
+                self.best_policy().save(self.run_dir / BEST_POLICY_FILE, self._metadata())
+
+    def best_policy(self) -> MLPPolicy:
+        """The best validated actor as a numpy policy (the current one if none yet)."""
+        if self.best_actor is None:
+            return self.policy("ddpg-best")
+        c = self.config
+        actor = Actor(self.obs_dim, c.actor_hidden, c.obs_scale)
+        actor.load_state_dict(self.best_actor)
+        return actor_to_policy(actor, self.env_config.observation, name="ddpg-best")
+
+    def _metadata(self) -> dict[str, str]:
+        c = self.config
+        return {"trainer": "suspensionlab.agents.ddpg", "preset": c.preset, "seed": str(c.seed),
+                "episode": str(self.best_episode), "select_on": c.select_on,
+                "validation_score": f"{self.best_score:.6g}",
+                "validation_metrics": json.dumps(self.best_metrics), "config": c.to_json()}
+
+    def _finish(self, stopped_by: str) -> TrainResult:
+        result = TrainResult(self.run_dir, self.episode, self.env_steps, self.grad_steps,
+                             self.wall_s, stopped_by, self.best_episode, self.best_score,
+                             dict(self.best_metrics), self.best_policy(), list(self.rows))
+        if self.run_dir is not None:
+            plot_reward_curve(self.rows, self.run_dir / CURVE_FILE,
+                              title=f"DDPG {self.config.preset}, seed {self.config.seed}")
+            summary = {"stopped_by": stopped_by, "episodes": self.episode,
+                       "env_steps": self.env_steps, "grad_steps": self.grad_steps,
+                       "wall_s": round(self.wall_s, 3), "best_episode": self.best_episode,
+                       "best_score": self.best_score, "select_on": self.config.select_on,
+                       "best_validation": self.best_metrics,
+                       "validation_roads": self.config.validation_roads}
+            atomic_write_bytes(self.run_dir / SUMMARY_FILE,
+                               json.dumps(summary, indent=2).encode())
+        return result
