@@ -14,6 +14,12 @@ def _agent(gamma=0.9, tau=0.01, seed=0):
     return DDPG(6, (16, 16), (32, 32), None, 1e-4, 1e-3, gamma, tau, g)
 
 
+def test_td_target_of_a_failed_terminal_state_stays_finite():
+    r = torch.tensor([-1.0, -0.5])
+    y = td_target(r, torch.tensor([1.0, 0.0]), torch.tensor([float("nan"), 2.0]), gamma=0.9)
+    assert torch.equal(y, torch.tensor([-1.0, -0.5 + 0.9 * 2.0]))
+
+
 def test_td_target_bootstraps_through_truncation_only():
     r = torch.tensor([1.0, 2.0, -0.5])
     terminated = torch.tensor([0.0, 1.0, 0.0])      # env 0 and 2: alive or merely truncated

@@ -119,6 +119,7 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
     v_r_prev = np.zeros(K)
     actuator = np.zeros((K, model.n_actuators))
     params = getattr(model, "params", None)
+    tyre_damped = params is not None and params.c_w > 0
     rec = {k: np.empty((K, steps)) for k in RECORD_SIGNALS}
     controller.reset(K, rng)
     for k in range(steps):
@@ -132,8 +133,14 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
             preview=(xr_ctrl[:, k + 1:k + 1 + n_ahead] - x_r[:, None]) if n_ahead else None)
         action = np.asarray(controller.act(observations.build(controller.observation, sig)))
         actuator = model.actuator(action)
-        out = model.outputs(state, actuator, x_r)
-        next_state, a_b = model.step(state, actuator, zr[:, k * m:(k + 1) * m], dt)
+        x_sub = zr[:, k * m:(k + 1) * m]
+        if tyre_damped:     # road velocity over each sub-step, felt through c_w
+            v_sub = (zr[:, k * m + 1:(k + 1) * m + 1] - x_sub) / (dt / m)
+            out = model.outputs(state, actuator, x_r, v_sub[:, 0])
+            next_state, a_b = model.step(state, actuator, x_sub, dt, v_r=v_sub)
+        else:
+            out = model.outputs(state, actuator, x_r)
+            next_state, a_b = model.step(state, actuator, x_sub, dt)
         for i, name in enumerate(model.state_names):
             rec[name][:, k] = state[:, i]
         rec["a_b"][:, k] = a_b

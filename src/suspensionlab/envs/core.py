@@ -138,17 +138,20 @@ class QuarterCarBatch:
         last = c.max_steps - 1
         if np.all(self.t == t0):                       # all envs at the same step: rows
             j = min(t0, last)
-            x_sub = self.road[j * m:(j + 1) * m].T
-            x_r_next = self.road[(j + 1) * m].copy()
+            x_sub = self.road[j * m:(j + 1) * m + 1].T   # the m sub-steps and the next
         else:
             j = np.minimum(self.t, last)
-            x_sub = self.road[j[:, None] * m + np.arange(m), self._rows[:, None]]
-            x_r_next = self.road[(j + 1) * m, self._rows]
+            x_sub = self.road[j[:, None] * m + np.arange(m + 1), self._rows[:, None]]
+        x_r_next = x_sub[:, m].copy()
+        v_sub = None
+        if p.c_w > 0:       # road velocity over each sub-step, felt through c_w
+            v_sub = np.diff(x_sub, axis=1) / (c.dt / m)
+        x_sub = x_sub[:, :m]
         state, x_r = self.state, self.x_r
-        next_state, a_b = quarter_car.step(state, k_a, c_a, x_sub, p, c.dt)
+        next_state, a_b = quarter_car.step(state, k_a, c_a, x_sub, p, c.dt, v_r=v_sub)
         info = {"a_b": a_b, "deflection": state[:, 0] - state[:, 1],
-                "tyre_force": tyre_force(state, x_r, p), "k_a": k_a, "c_a": c_a,
-                "actuator_force": actuator_force(state, k_a, c_a)}
+                "tyre_force": tyre_force(state, x_r, p, 0.0 if v_sub is None else v_sub[:, 0]),
+                "k_a": k_a, "c_a": c_a, "actuator_force": actuator_force(state, k_a, c_a)}
 
         self.prev_state, self.state = state, next_state
         self.prev_v_r, self.v_r = self.v_r, (x_r_next - x_r) / c.dt

@@ -37,13 +37,17 @@ class VehicleModel(Protocol):
         """Normalized actions (n, n_actuators) → physical actuator settings (n, n_actuators)."""
         ...
 
-    def step(self, state: np.ndarray, actuator: np.ndarray, x_r: np.ndarray, dt: float
-             ) -> tuple[np.ndarray, np.ndarray]:
-        """Next state and body acceleration at the start of the step."""
+    def step(self, state: np.ndarray, actuator: np.ndarray, x_r: np.ndarray, dt: float,
+             v_r: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Next state and body acceleration at the start of the step.
+
+        x_r (n,) or (n, m) road heights held over m sub-steps; v_r the road
+        velocities over the same sub-steps (zero if None).
+        """
         ...
 
-    def outputs(self, state: np.ndarray, actuator: np.ndarray, x_r: np.ndarray
-                ) -> dict[str, np.ndarray]:
+    def outputs(self, state: np.ndarray, actuator: np.ndarray, x_r: np.ndarray,
+                v_r: np.ndarray | float = 0.0) -> dict[str, np.ndarray]:
         """Named physical outputs (forces, deflection) at a state, each shape (n,)."""
         ...
 
@@ -76,16 +80,17 @@ class QuarterCar:
         k_a, c_a = action_to_actuator(action, self.params)
         return np.stack([k_a, c_a], axis=-1)
 
-    def step(self, state: np.ndarray, actuator: np.ndarray, x_r: np.ndarray, dt: float
-             ) -> tuple[np.ndarray, np.ndarray]:
-        return quarter_car.step(state, actuator[:, 0], actuator[:, 1], x_r, self.params, dt)
+    def step(self, state: np.ndarray, actuator: np.ndarray, x_r: np.ndarray, dt: float,
+             v_r: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        return quarter_car.step(state, actuator[:, 0], actuator[:, 1], x_r, self.params, dt,
+                                v_r=v_r)
 
-    def outputs(self, state: np.ndarray, actuator: np.ndarray, x_r: np.ndarray
-                ) -> dict[str, np.ndarray]:
+    def outputs(self, state: np.ndarray, actuator: np.ndarray, x_r: np.ndarray,
+                v_r: np.ndarray | float = 0.0) -> dict[str, np.ndarray]:
         k_a, c_a = actuator[:, 0], actuator[:, 1]
         return {
             "deflection": state[:, 0] - state[:, 1],
             "suspension_force": quarter_car.suspension_force(state, k_a, c_a, self.params),
             "actuator_force": quarter_car.actuator_force(state, k_a, c_a),
-            "tyre_force": quarter_car.tyre_force(state, x_r, self.params),
+            "tyre_force": quarter_car.tyre_force(state, x_r, self.params, v_r),
         }

@@ -26,8 +26,12 @@ from .networks import Actor, Critic
 
 def td_target(reward: torch.Tensor, terminated: torch.Tensor, next_q: torch.Tensor,
               gamma: float) -> torch.Tensor:
-    """y = r + γ·(1 − terminated)·Q'(s', μ'(s')); truncation is not termination."""
-    return reward + gamma * (1.0 - terminated) * next_q
+    """y = r + γ·(1 − terminated)·Q'(s', μ'(s')); truncation is not termination.
+
+    A terminal row's target is r alone, also when its next state is not finite
+    (a physical failure): 0·NaN would otherwise poison the critic.
+    """
+    return torch.where(terminated > 0.5, reward, reward + gamma * next_q)
 
 
 def soft_update_(target: Sequence[torch.Tensor], online: Sequence[torch.Tensor],
