@@ -148,6 +148,12 @@ def _f_vjp(lam, s, K, C, m_b, m_w, k_w, c_w, g_s):
     return -(s[0] - s[1]) * lF, -(s[2] - s[3]) * lF
 
 
+RK4_C = (0.0, 0.5, 0.5, 1.0)
+"""RK4 stage offsets: s_j = s + c_j·h·k_{j−1}."""
+RK4_B = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
+"""RK4 weights: s' = s + h·Σ b_j k_j."""
+
+
 @numba.njit(cache=True)
 def _backward(k_a, c_a, x_r, states, grad_states, grad_a_b, m_b, m_w, k_b, c_b, k_w, c_w, dt,
               n_int, grad_k, grad_c, grad_s0):
@@ -160,7 +166,7 @@ def _backward(k_a, c_a, x_r, states, grad_states, grad_a_b, m_b, m_w, k_b, c_b, 
     st = np.empty((4, 4))                                  # stage states s1..s4
     lk = np.empty((4, 4))                                  # adjoints of k1..k4
     ls = np.empty(4)
-    g1, g2, g3, g4 = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
+    g = np.empty(4)
     for i in range(n):
         for r in range(4):
             lam[r] = grad_states[i, T, r]
@@ -180,57 +186,32 @@ def _backward(k_a, c_a, x_r, states, grad_states, grad_a_b, m_b, m_w, k_b, c_b, 
             gK = 0.0
             gC = 0.0
             for q in range(n_sub - 1, -1, -1):
-                # Recompute the stages of internal step q.
+                # Recompute the stages of internal step q: s_j = s + c_j·h·k_{j−1}.
                 fr = frs[q]
                 for r in range(4):
                     st[0, r] = path[q, r]
-                k1 = _f(st[0, 0], st[0, 1], st[0, 2], st[0, 3], K, C, fr, m_b, m_w, k_w, c_w)
-                for r in range(4):
-                    st[1, r] = path[q, r] + 0.5 * h * k1[r]
-                k2 = _f(st[1, 0], st[1, 1], st[1, 2], st[1, 3], K, C, fr, m_b, m_w, k_w, c_w)
-                for r in range(4):
-                    st[2, r] = path[q, r] + 0.5 * h * k2[r]
-                k3 = _f(st[2, 0], st[2, 1], st[2, 2], st[2, 3], K, C, fr, m_b, m_w, k_w, c_w)
-                for r in range(4):
-                    st[3, r] = path[q, r] + h * k3[r]
+                for j in range(1, 4):
+                    kj = _f(st[j - 1, 0], st[j - 1, 1], st[j - 1, 2], st[j - 1, 3], K, C, fr,
+                            m_b, m_w, k_w, c_w)
+                    for r in range(4):
+                        st[j, r] = path[q, r] + RK4_C[j] * h * kj[r]
                 # s' = s + h/6 (k1 + 2 k2 + 2 k3 + k4); lam = ∂L/∂s'.
                 for r in range(4):
                     ls[r] = lam[r]
-                    lk[0, r] = h / 6.0 * lam[r]
-                    lk[1, r] = h / 3.0 * lam[r]
-                    lk[2, r] = h / 3.0 * lam[r]
-                    lk[3, r] = h / 6.0 * lam[r]
-                # k4 = f(s4), s4 = s + h k3
-                g4[:] = 0.0
-                a, b = _f_vjp(lk[3], st[3], K, C, m_b, m_w, k_w, c_w, g4)
-                gK += a
-                gC += b
+                    for j in range(4):
+                        lk[j, r] = RK4_B[j] * h * lam[r]
+                # k_j = f(s_j), back from k4 to k1; each s_j feeds s and k_{j−1}.
+                for j in range(3, -1, -1):
+                    g[:] = 0.0
+                    a, b = _f_vjp(lk[j], st[j], K, C, m_b, m_w, k_w, c_w, g)
+                    gK += a
+                    gC += b
+                    for r in range(4):
+                        ls[r] += g[r]
+                        if j > 0:
+                            lk[j - 1, r] += RK4_C[j] * h * g[r]
                 for r in range(4):
-                    ls[r] += g4[r]
-                    lk[2, r] += h * g4[r]
-                # k3 = f(s3), s3 = s + h/2 k2
-                g3[:] = 0.0
-                a, b = _f_vjp(lk[2], st[2], K, C, m_b, m_w, k_w, c_w, g3)
-                gK += a
-                gC += b
-                for r in range(4):
-                    ls[r] += g3[r]
-                    lk[1, r] += 0.5 * h * g3[r]
-                # k2 = f(s2), s2 = s + h/2 k1
-                g2[:] = 0.0
-                a, b = _f_vjp(lk[1], st[1], K, C, m_b, m_w, k_w, c_w, g2)
-                gK += a
-                gC += b
-                for r in range(4):
-                    ls[r] += g2[r]
-                    lk[0, r] += 0.5 * h * g2[r]
-                # k1 = f(s)
-                g1[:] = 0.0
-                a, b = _f_vjp(lk[0], st[0], K, C, m_b, m_w, k_w, c_w, g1)
-                gK += a
-                gC += b
-                for r in range(4):
-                    lam[r] = ls[r] + g1[r]
+                    lam[r] = ls[r]
             # a_b[k] = (−K (xb − xw) − C (vb − vw)) / m_b at the step's start state.
             ga = grad_a_b[i, k] / m_b
             d = states[i, k, 0] - states[i, k, 1]
