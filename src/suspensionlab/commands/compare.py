@@ -7,7 +7,7 @@ import time
 
 from ..common.files import check_output_file, check_output_folder
 from ..common.validation import require
-from . import add_vehicle_argument
+from . import add_preview_arguments, add_vehicle_argument, preview_from_args
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,6 +40,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--oracle-cache", default="results/oracle",
                    help="oracle cache folder (default results/oracle)")
     p.add_argument("--no-oracle-cache", action="store_true", help="do not read or write it")
+    add_preview_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
     from ..vehicle.registry import make_vehicle
 
     vehicle = make_vehicle(args.vehicle)
+    preview = preview_from_args(args)
     names = parse_controllers(args.controllers, objectives, car=vehicle.n_corners > 1)
     if not args.no_oracle_cache and any(str(n).startswith("oracle") for n in names):
         check_output_folder(args.oracle_cache, "--oracle-cache")
@@ -85,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
                 f"scenario names of protocol {args.protocol}: {', '.join(known)}")
     start = time.perf_counter()
     comp = compare(names, args.protocol, args.k, vehicle=vehicle, oracle_config=oracle_kw,
-                   cache_dir=None if args.no_oracle_cache else args.oracle_cache, progress=True)
+                   cache_dir=None if args.no_oracle_cache else args.oracle_cache, progress=True,
+                   preview=preview)
     print(format_comparison(comp))
     if args.json:
         from ..evaluation.report import write_json

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ..common.files import check_output_file, check_output_folder
 from ..common.validation import require
-from . import add_vehicle_argument
+from . import add_preview_arguments, add_vehicle_argument, preview_from_args
 
 
 def load_controller(spec: str):
@@ -55,6 +55,7 @@ def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--figures", default=None,
                    help="write the six-panel figure of each scenario (PNG) to this folder")
     add_vehicle_argument(p)
+    add_preview_arguments(p)
 
 
 def _check_outputs(json_path: str | None, figures: str | None) -> None:
@@ -68,11 +69,13 @@ def _check_outputs(json_path: str | None, figures: str | None) -> None:
 def run_evaluate(args: argparse.Namespace) -> int:
     _check_k(args.k)
     _check_outputs(args.json, args.figures)
+    from ..controllers.previewed import with_preview
     from ..controllers.registry import make_controller
     from ..vehicle.registry import make_vehicle
 
     vehicle = make_vehicle(args.vehicle)
-    controller = make_controller(args.policy, vehicle=vehicle)
+    preview = preview_from_args(args)
+    controller = with_preview(make_controller(args.policy, vehicle=vehicle), preview)
     _evaluate_and_write(controller, args.policy, args.protocol, args.k, args.json, args.figures,
                         vehicle)
     return 0

@@ -7,7 +7,7 @@ import argparse
 from ..common.files import check_output_file
 from ..common.limits import require_memory, require_seed
 from ..common.validation import require, require_positive
-from . import add_vehicle_argument
+from . import add_preview_arguments, add_vehicle_argument, preview_from_args
 
 DEFAULT_SUBSTEPS = 10
 """Road samples per control step outside the paper's roads (1 kHz at dt = 0.01 s)."""
@@ -43,6 +43,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="write the figure to this .png (the seed's six panels for the quarter "
                         "car; heave, pitch, roll and corner deflections for a car)")
     add_vehicle_argument(p)
+    add_preview_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -77,9 +78,17 @@ def run(args: argparse.Namespace) -> int:
     for path, field in ((args.out, "--out"), (args.plot, "--plot")):
         if path:
             check_output_file(path, field)
+    from ..actuation.preview import PreviewModel
+    from ..controllers.previewed import with_preview
+    from ..rollout.observations import preview_length
+
+    preview = preview_from_args(args)
+    controller = with_preview(_controller(args.controller, vehicle), preview)
+    n_ahead = preview_length(controller.observation)
+    ahead = (preview or PreviewModel()).distances(n_ahead, args.dt, speed)
+    look = float(ahead[-1]) if n_ahead else 0.0        # the road also covers the preview
     road = road_from_spec(args.road, np.random.default_rng(args.seed),
-                          length=speed * args.duration + 1.0)
-    controller = _controller(args.controller, vehicle)
+                          length=speed * args.duration + 1.0 + look)
     rec = simulate(vehicle, road, controller, dt=args.dt, steps=steps, speed=speed,
                    substeps=substeps)
     rms_a = float(np.sqrt(np.mean(rec.a_b**2)))

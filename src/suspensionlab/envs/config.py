@@ -7,6 +7,8 @@ from dataclasses import dataclass, field, fields, replace
 
 from ..actuation import ActuatorModel
 from ..actuation.model import validate as validate_actuator
+from ..actuation.preview import PreviewModel
+from ..actuation.preview import validate as validate_preview
 from ..common.validation import InputError, require, require_positive
 from ..roads.paper import PAPER_DT, PAPER_SPEED, PAPER_STEPS
 from ..rollout import observations
@@ -54,6 +56,19 @@ class EnvConfig:
     actuator_semi_active: tuple[float, float] | None = None
     """Semi-active damper (c_min, c_max) [N·s/m] instead of the seed's actuator: c_a clipped
     to it, k_a = 0; None = the seed's (k_a, c_a)."""
+    preview_basis: str = "time"
+    """Where a ``preview:N`` observation's samples are (`actuation.preview`): "time" (j·
+    preview_spacing seconds ahead) or "distance" (j·preview_spacing metres ahead)."""
+    preview_spacing: float | None = None
+    """Preview sample spacing [s] (time) or [m] (distance); None = one control step."""
+    preview_noise: float = 0.0
+    """Standard deviation of the preview's Gaussian error per sample and step [m]."""
+    preview_bias: float = 0.0
+    """Constant error of every preview sample [m]."""
+    preview_range: float | None = None
+    """Farthest distance the preview sees [m]; None = unlimited."""
+    preview_beyond: str = "zero"
+    """A preview sample beyond the range: "zero" (reads 0) or "hold" (the farthest seen)."""
 
     def __post_init__(self) -> None:
         roads = (self.roads,) if isinstance(self.roads, str) else tuple(self.roads)
@@ -90,12 +105,22 @@ class EnvConfig:
             object.__setattr__(self, "actuator_semi_active", tuple(self.actuator_semi_active))
         validate_actuator(self.actuator_lag, self.actuator_delay, self.actuator_rate,
                           self.actuator_semi_active, prefix="actuator_")
+        validate_preview(self.preview_basis, self.preview_spacing, self.preview_noise,
+                         self.preview_bias, self.preview_range, self.preview_beyond,
+                         prefix="preview_")
 
     @property
     def actuator(self) -> ActuatorModel:
         """The actuator dynamics of these fields (`actuation.ActuatorModel`)."""
         return ActuatorModel(self.actuator_lag, self.actuator_delay, self.actuator_rate,
                              self.actuator_semi_active)
+
+    @property
+    def preview(self) -> PreviewModel:
+        """The preview sensor of these fields (`actuation.PreviewModel`); the noise comes from
+        the env's Generator, not from a seed."""
+        return PreviewModel(self.preview_basis, self.preview_spacing, self.preview_noise,
+                            self.preview_bias, self.preview_range, self.preview_beyond)
 
     @property
     def vehicle(self) -> VehicleModel:

@@ -8,9 +8,12 @@ episode's road and speed from the env's Generators, and float32 observations.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..roads.profile import RoadProfile
+from ..rollout import observations
 from ..rollout.engine import NON_FINITE, STROKE, Rollout, sample_roads
 from .config import EnvConfig
 from .episode_roads import draw_episodes
@@ -32,9 +35,13 @@ class EnvBatch:
         self.n = n
         self.model = config.vehicle
         self.info_keys = info_keys(self.model)
+        n_ahead = observations.preview_length(config.observation)
+        look = config.preview.horizon(n_ahead, config.dt, config.speed_range[0])
+        self.ahead_steps = int(math.ceil(look / config.dt - 1e-9))
+        """Control steps of road the preview sees beyond the episode (the roads cover them)."""
         self.loop = Rollout(self.model, n, config.dt, config.max_steps, config.substeps,
                             config.observation, config.reward, config.stroke,
-                            actuator=config.actuator)
+                            actuator=config.actuator, preview=config.preview)
 
     def reset(self, idx: np.ndarray, rngs: list[np.random.Generator],
               roads: list[RoadProfile | None] | None = None,
@@ -45,10 +52,15 @@ class EnvBatch:
         float32 and {"speed": [m/s]}."""
         idx = np.asarray(idx, dtype=np.intp)
         c = self.config
-        road_list, speed = draw_episodes(c, rngs, self.loop.n_ahead, roads, speeds)
+        road_list, speed = draw_episodes(c, rngs, self.ahead_steps, roads, speeds)
         heights = sample_roads(road_list, speed, self.model,
                                c.dt / c.substeps, self.loop.n_road)
-        return self.loop.reset(idx, heights).astype(np.float32), {"speed": speed}
+        noise_rngs = None
+        if self.loop.preview is not None and c.preview.noise > 0:
+            # Each episode's preview noise from the env's own Generator (drawn only if noisy).
+            noise_rngs = [np.random.default_rng(r.integers(2**63)) for r in rngs]
+        obs = self.loop.reset(idx, heights, road_list, speed, noise_rngs)
+        return obs.astype(np.float32), {"speed": speed}
 
     def observe(self, idx: np.ndarray | None = None) -> np.ndarray:
         """The observation of envs `idx` (all if None), float32 (k, d)."""

@@ -213,7 +213,7 @@ def _evidence(res) -> dict:
 def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
             k: int | None = None, vehicle: VehicleModel | None = None,
             oracle_config: dict | None = None, cache_dir: str | Path | None = None,
-            progress: bool = False) -> Comparison:
+            progress: bool = False, preview=None) -> Comparison:
     """Evaluate each controller (and oracle rows) on the same roads of a protocol.
 
     Parameters
@@ -233,7 +233,11 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
         Oracle cache folder (None: no cache).
     progress : bool
         Progress on stderr.
+    preview : actuation.PreviewModel, optional
+        The preview sensor of every controller with a preview observation
+        (`controllers.previewed.with_preview`); None: each one's own (error-free by default).
     """
+    from ..controllers.previewed import with_preview
     from .runner import baseline, evaluate
 
     vehicle = QuarterCar() if vehicle is None else vehicle
@@ -253,6 +257,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
             kind = "oracle"
         else:
             ctrl = make_controller(spec, vehicle=vehicle) if isinstance(spec, str) else spec
+            ctrl = with_preview(ctrl, preview)
             name = getattr(ctrl, "name", str(spec))
             kind = ("passive" if name == "passive" else
                     "classic" if name in (*CLASSIC_NAMES, *PREVIEW_NAMES, *CAR_NAMES)

@@ -21,8 +21,9 @@ Per control step k (t_k = k·dt), with m road sub-steps of dt/m:
    true-time metrics are computed from; without it (the envs) nothing extra is computed;
 4. the reward of the step (`rewards.compute_reward`) and the termination checks
    use the state at t_{k+1};
-5. the sensors read the state at t_{k+1} with the setting of step k, and the next
-   observation is built from them (`observations.build`).
+5. the sensors read the state at t_{k+1} with the setting of step k, the preview sensor
+   (if the observation has a preview) reads the road ahead (`actuation.preview`), and
+   the next observation is built from them (`observations.build`).
 
 Roads live at the sub-step grid, time-major: row j is time j·dt/m, one column
 per car and corner, ``(steps + preview)·m + 2`` rows (the preview's look-ahead
@@ -37,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..actuation import Actuator, ActuatorModel
+from ..actuation.preview import PreviewModel, PreviewSensor
 from ..common.limits import require_memory
 from ..roads.profile import RoadProfile
 from ..roads.two_track import TwoTrackRoad, track_of
@@ -122,12 +124,17 @@ class Rollout:
         Actuator dynamics between the commanded and the realised setting: a spec (built
         here for the n cars) or a stateful `Actuator` for (n, n_actuators) settings.
         None or an ideal spec: the seed's actuator, the command realised as it is.
+    preview : PreviewModel or PreviewSensor, optional
+        Where the preview samples are and the sensor's errors (`actuation.preview`), for an
+        observation with a preview; a spec is built here. None or an ideal spec: the
+        error-free samples one control step apart, from the road grid.
     """
 
     def __init__(self, model, n: int, dt: float, steps: int, substeps: int = 1,
                  observation: str = "paper", reward: RewardConfig | None = None,
                  stroke: float | None = None, dense: bool = False,
-                 actuator: ActuatorModel | Actuator | None = None) -> None:
+                 actuator: ActuatorModel | Actuator | None = None,
+                 preview: PreviewModel | PreviewSensor | None = None) -> None:
         if dense and not callable(getattr(model, "step_dense", None)):
             raise ValueError(f"vehicle model {getattr(model, 'name', model)!r} has no "
                              "step_dense: true-time outputs need it (VehicleModel)")
@@ -167,8 +174,16 @@ class Rollout:
                              f"settings: the rollout needs ({self.n}, {model.n_actuators})")
         self.actuator = actuator
         """The actuator dynamics (`actuation.Actuator`), None for the ideal actuator."""
+        if isinstance(preview, PreviewModel):
+            preview = preview.build(self.n, model, self.dt, self.steps, self.n_ahead)
+        self.preview = preview
+        """The preview sensor (`actuation.PreviewSensor`), None for the ideal preview."""
+        self.ahead = np.zeros((self.n, C, self.n_ahead))
+        """The preview the observation holds, x̂_r(ahead_j) − x_r(t), (n, C, N) [m]."""
 
-    def reset(self, idx: np.ndarray, heights: np.ndarray) -> np.ndarray:
+    def reset(self, idx: np.ndarray, heights: np.ndarray, roads: Sequence | None = None,
+              speeds: Sequence[float] | None = None,
+              rngs: Sequence[np.random.Generator] | None = None) -> np.ndarray:
         """Start new episodes for cars `idx`, at rest on new roads.
 
         Parameters
@@ -176,6 +191,11 @@ class Rollout:
         idx : ndarray of int
         heights : ndarray, shape (len(idx), C, n_road), [m]
             Road under each corner at the sub-step grid (`sample_roads`).
+        roads, speeds : sequences, optional
+            The roads and speeds [m/s] of cars idx: the preview sensor needs them (its range
+            and, off the grid, the road ahead).
+        rngs : sequence of numpy.random.Generator, optional
+            The preview noise's generator of each car in idx (`PreviewSensor.reset`).
 
         Returns
         -------
@@ -200,19 +220,33 @@ class Rollout:
             self.actuator.reset(idx)
         if self.wk is not None:
             self.wk.reset(idx)
+        if self.preview is not None:
+            if speeds is None:
+                raise ValueError("a preview sensor needs the speeds (and roads) at reset")
+            self.preview.reset(idx, roads, speeds, rngs)
+        if self.n_ahead:
+            self.ahead = self.ahead.copy()
+            self.ahead[idx] = self._read_preview(idx)
         return self.observe(idx)
+
+    def _read_preview(self, idx: np.ndarray | slice) -> np.ndarray:
+        """What the preview sensor reads now for cars idx, (k, C, N) [m]."""
+        cars = self._cars[idx]
+        t = np.minimum(self.t[idx], self.steps)                     # ended cars: hold
+        sensor = self.preview
+        if sensor is not None and sensor.needs_roads:
+            ahead = sensor.true_ahead(cars, t)
+        else:
+            rows = (t[:, None] + np.arange(1, self.n_ahead + 1)) * self.m
+            ahead = np.moveaxis(self.road[rows, cars[:, None]], 1, 2)     # (k, C, N)
+        ahead = ahead - self.x_r[idx][:, :, None]
+        return ahead if sensor is None else sensor.measure(ahead, cars)
 
     def observe(self, idx: np.ndarray | None = None) -> np.ndarray:
         """The observation of cars `idx` (all if None), float64 (k, d)."""
         sel = slice(None) if idx is None else idx
         s = self.sensed
-        preview = None
-        if self.n_ahead:
-            cars = self._cars[sel][:, None]
-            t = np.minimum(self.t[sel], self.steps)[:, None]        # ended cars: hold
-            rows = (t + np.arange(1, self.n_ahead + 1)) * self.m
-            ahead = self.road[rows, cars]                             # (k, N, C)
-            preview = np.moveaxis(ahead, 1, 2) - self.x_r[sel][:, :, None]
+        preview = self.ahead[sel] if self.n_ahead else None
         sig = observations.Signals(
             state=self.state[sel], v_b=s["v_b"][sel], v_w=s["v_w"][sel],
             deflection=s["deflection"][sel], a_b=s["a_b"][sel], x_r=self.x_r[sel],
@@ -285,6 +319,8 @@ class Rollout:
             if over is not None:
                 reasons[over] = STROKE
             reasons[~finite] = NON_FINITE
+        if self.n_ahead:
+            self.ahead = self._read_preview(slice(None))
         return StepResult(self.observe(), reward, terminated, truncated, out, reasons, dense)
 
     def _reward(self, out: dict[str, np.ndarray], v_sub: np.ndarray | None) -> np.ndarray:

@@ -18,6 +18,11 @@ name                    dim        blocks
                         + N·C      (for the preview LQR and MPC, which need both)
 ======================  =========  ==============================================
 
+The preview block holds p_j = x̂_r(ahead_j) − x_r(t), j = 1..N: by default the
+error-free road j·dt later (as in the table), otherwise where and how the preview sensor
+(`actuation.preview.PreviewModel`: at times or distances ahead, with noise, bias and a
+range) reads it; the closed loop measures it (`rollout.Rollout`), this module lays it out.
+
 ẋ_b and ẍ_b are the body's velocity and acceleration at each corner, ẋ_w the
 wheel's. ẋ_r(t) = (x_r(t) − x_r(t−dt))/dt, as the seed. At t = 0 the previous
 values equal the current ones and ẋ_r(0) = 0 (the authors' training loop
@@ -69,7 +74,8 @@ class Signals:
     prev_v_r: np.ndarray
     """v_r at t − dt."""
     preview: np.ndarray | None = None
-    """x_r(t + j·dt) − x_r(t), j = 1..N [m], shape (n, C, N), for ``preview:N``."""
+    """The preview sensor's p_j, by default x_r(t + j·dt) − x_r(t), j = 1..N [m], shape
+    (n, C, N), for ``preview:N`` and ``state-preview:N``."""
 
 
 def parse(name: str) -> tuple[str, int]:

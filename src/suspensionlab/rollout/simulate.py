@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..actuation import Actuator, ActuatorModel
+from ..actuation.preview import PreviewModel
 from ..common.files import atomic_write_bytes
 from ..common.validation import InputError
 from ..roads.profile import RoadProfile
@@ -84,7 +85,8 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
              speed: float | list[float] = 1.0, substeps: int = 1,
              rng: np.random.Generator | None = None,
              reward: RewardConfig | None = None, dense: bool = True,
-             actuator: ActuatorModel | Actuator | None = None) -> SimulationRecord:
+             actuator: ActuatorModel | Actuator | None = None,
+             preview: PreviewModel | None = None) -> SimulationRecord:
     """Drive `controller` over each road (one car per road, all in one `Rollout` batch).
 
     Parameters
@@ -113,6 +115,12 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
     actuator : ActuatorModel or Actuator, optional
         Actuator dynamics (`Rollout`); the record's settings (the quarter car: ``c_a``,
         ``k_a``) and forces are the realised ones. None: the seed's ideal actuator.
+    preview : PreviewModel, optional
+        The preview sensor of a controller whose observation has a preview
+        (`actuation.preview`: where the samples are, noise, bias, range; car i's noise from
+        SeedSequence([preview.seed, i])). None: the controller's own ``preview``
+        attribute if it has one (`controllers.with_preview`), else the error-free samples
+        one control step apart. The record and the metrics use the true road.
     """
     model = QuarterCar() if model is None else model
     roads = [roads] if isinstance(roads, (RoadProfile, TwoTrackRoad)) else list(roads)
@@ -121,10 +129,12 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
                          "steps >= 1, substeps >= 1, dt > 0")
     K = len(roads)
     speeds = np.broadcast_to(np.asarray(speed, dtype=np.float64), (K,))
+    if preview is None:
+        preview = getattr(controller, "preview", None)
     loop = Rollout(model, K, dt, steps, substeps, controller.observation, reward, dense=dense,
-                   actuator=actuator)
+                   actuator=actuator, preview=preview)
     heights = sample_roads(roads, speeds, model, dt / substeps, loop.n_road)
-    obs = loop.reset(np.arange(K), heights)
+    obs = loop.reset(np.arange(K), heights, roads, speeds)
     controller.reset(K, rng)
     rec: dict[str, np.ndarray] = {}
     rewards = np.empty((K, steps))
