@@ -13,14 +13,14 @@ from pathlib import Path
 
 from ..common.validation import InputError, require
 
-PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full")
+PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full", "fast-preview")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", choices=PRESET_NAMES, default=None,
                    help="paper: the seed's Table I (700 episodes, 1 env); fast: tuned for "
-                        "wall-clock; fast-half, fast-full: fast on the half or full car "
-                        "(default paper)")
+                        "wall-clock; fast-half, fast-full: fast on the half or full car; "
+                        "fast-preview: fast with 0.5 s of road preview (default paper)")
     p.add_argument("--seed", type=int, default=None, help="run seed (default 0)")
     p.add_argument("--out", default=None, help="run folder to create, e.g. runs/NAME")
     p.add_argument("--resume", default=None, metavar="RUN",

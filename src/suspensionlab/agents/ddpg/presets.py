@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields
 
 from ...common.limits import format_bytes, require_memory, require_seed
 from ...common.validation import InputError, require
+from ...rollout import observations
 from .noise import NOISE_KINDS, check_schedule
 
 SELECTIONS = ("velocity", "claims")
@@ -27,7 +28,7 @@ _INT_FIELDS = ("steps", "envs", "episodes", "seed", "batch_size", "buffer_size",
                "torch_threads")
 _FLOAT_FIELDS = ("w_v", "w_a", "actor_lr", "critic_lr", "gamma", "tau", "updates_per_step",
                  "ou_theta")
-_STR_FIELDS = ("preset", "env_id", "reward", "noise", "select_on")
+_STR_FIELDS = ("preset", "env_id", "observation", "reward", "noise", "select_on")
 
 
 def _show(value: object) -> str:
@@ -71,6 +72,9 @@ class DDPGConfig:
     """Name of the preset this config started from (informational)."""
     env_id: str = "suspensionlab/QuarterCarPaper-v0"
     """Gymnasium id of the env (`gymnasium.make_vec` builds `envs` of it)."""
+    observation: str = "paper"
+    """The actor's observation set (`rollout.observations`): the seed's ``paper``, or
+    e.g. ``preview:N`` (paper + N road samples ahead, one control step apart)."""
     reward: str = "paper"
     """Env reward: "paper" −w_v·|ẋ_b(t+1)|, or "velocity_acceleration" −(w_v·|ẋ_b(t+1)| +
     w_a·|ẍ_b(t)|)."""
@@ -91,7 +95,8 @@ class DDPGConfig:
     critic_hidden: tuple[int, ...] = (32, 32)
     """Critic hidden widths ([obs, action] → 32 → 32 → 1, ReLU) [-]."""
     obs_scale: tuple[float, ...] | None = None
-    """Fixed per-component observation scale inside the networks [1/(m/s)]; None = 1."""
+    """Fixed observation scale inside the networks [1/unit]: one value per component, or
+    one per block of the observation set (`trainer.block_scale`); None = 1."""
     actor_lr: float = 1e-4
     """Adam learning rate of the actor [-]."""
     critic_lr: float = 1e-3
@@ -181,6 +186,10 @@ class DDPGConfig:
                 (self.actor_hidden, self.critic_hidden), "one or more widths >= 1")
         require(0 <= self.gamma < 1, "gamma", self.gamma, "in [0, 1)")
         require(0 < self.tau <= 1, "tau", self.tau, "in (0, 1]")
+        try:
+            observations.parse(self.observation)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
         require(self.reward in REWARDS, "reward", self.reward, f"one of {', '.join(REWARDS)}")
         require(self.noise in NOISE_KINDS, "noise", self.noise,
                 f"one of {', '.join(NOISE_KINDS)}")
@@ -247,8 +256,20 @@ validation roads' mean |ẋ_b| (the seed's ISO E claims are a quarter car's)."""
 FAST_FULL = dataclasses.replace(FAST_HALF, preset="fast-full", env_id="suspensionlab/FullCar-v0")
 """`FAST_HALF` on the full car (`FullCar-v0`): 24 observations, 8 actions."""
 
+PREVIEW_SCALE = 40.0
+"""Scale of the preview block [1/m]: about 1/std of x_r(t + j·dt) − x_r(t) on the seed's
+class-E roads at 1 m/s for j = 10..50 (0.013–0.029 m)."""
+
+FAST_PREVIEW = dataclasses.replace(
+    FAST, preset="fast-preview", observation="preview:50",
+    obs_scale=(*FAST.obs_scale, PREVIEW_SCALE))
+"""`FAST` with road preview: the seed's six velocities and the 50 road heights ahead,
+x_r(t + j·dt) − x_r(t) for j = 1..50 (0.5 s, 0.5 m at the paper's 1 m/s; the hump takes
+0.5 s to cross), scaled by `PREVIEW_SCALE`. Other horizons: ``--set
+observation=preview:N`` (the seven block scales apply to any N)."""
+
 PRESETS: dict[str, DDPGConfig] = {"paper": PAPER, "fast": FAST, "fast-half": FAST_HALF,
-                                  "fast-full": FAST_FULL}
+                                  "fast-full": FAST_FULL, "fast-preview": FAST_PREVIEW}
 """Named presets for ``suspensionlab train --preset``."""
 
 

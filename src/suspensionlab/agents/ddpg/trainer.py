@@ -51,6 +51,7 @@ from ...common.validation import InputError, require
 from ...controllers.policy import MLPPolicy
 from ...envs.episode_roads import draw_episodes
 from ...roads.seeds import validation_seeds
+from ...rollout import observations
 from ...rollout.rewards import RewardConfig
 from . import checkpoint as ckpt
 from .logging import TensorBoardLog, write_csv
@@ -100,16 +101,21 @@ class TrainResult:
     """The log rows."""
 
 
-def corner_scale(obs_scale, obs_dim: int, n_corners: int):
-    """The observation scale for a vehicle with C corners: a scale per block of a per-corner
-    observation set (the presets' six for ``paper``) applies to every corner's column of
-    that block (the sets are block-major, `rollout.observations`)."""
-    if obs_scale is None or len(obs_scale) == obs_dim:
+def block_scale(obs_scale, observation: str, n_states: int, n_corners: int):
+    """The per-component observation scale: `obs_scale` as is if it has a value per
+    component, else one value per block of the observation set (`rollout.observations`
+    layout: the presets' six for ``paper``, a seventh for the preview block of
+    ``preview:N``), each applied to every column of its block (every corner's, the N
+    samples ahead)."""
+    blocks = observations.layout(observation, n_states, n_corners)
+    dim = max(s.stop for s in blocks.values())
+    if obs_scale is None or len(obs_scale) == dim:
         return obs_scale
-    require(len(obs_scale) * n_corners == obs_dim, "obs_scale", list(obs_scale),
-            f"{obs_dim} values, or one per block ({obs_dim // max(n_corners, 1)}) for the "
-            f"{n_corners} corners")
-    return tuple(float(v) for v in obs_scale for _ in range(n_corners))
+    require(len(obs_scale) == len(blocks), "obs_scale", list(obs_scale),
+            f"{dim} values, or one per block of {observation!r} ({len(blocks)}: "
+            f"{', '.join(blocks)})")
+    return tuple(float(v) for v, s in zip(obs_scale, blocks.values(), strict=True)
+                 for _ in range(s.stop - s.start))
 
 
 def make_env(config: DDPGConfig):
@@ -117,7 +123,7 @@ def make_env(config: DDPGConfig):
     reward = RewardConfig(name=config.reward, w_v=config.w_v, w_a=config.w_a)
     try:
         return gym.make_vec(config.env_id, num_envs=config.envs, max_steps=config.steps,
-                            reward=reward)
+                            reward=reward, observation=config.observation)
     except gym.error.Error as exc:
         raise InputError(f"env_id = {config.env_id!r}: {exc}") from exc
 
@@ -151,8 +157,9 @@ class Trainer:
         self.env_config = self.env.unwrapped.config
         self.obs_dim = int(self.env.single_observation_space.shape[0])
         self.action_dim = int(self.env.single_action_space.shape[0])     # 2 per corner
-        self.obs_scale = corner_scale(config.obs_scale, self.obs_dim,
-                                      self.env_config.vehicle.n_corners)
+        vehicle = self.env_config.vehicle
+        self.obs_scale = block_scale(config.obs_scale, config.observation, vehicle.n_states,
+                                     vehicle.n_corners)
         self.generator = torch.Generator().manual_seed(config.seed)
         self.road_rng = np.random.Generator(np.random.PCG64(
             np.random.SeedSequence([config.seed, ROAD_STREAM])))
