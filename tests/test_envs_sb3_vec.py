@@ -138,3 +138,31 @@ def test_td3_trains_on_the_batched_env():
     obs = env.reset()
     actions, _ = model.predict(obs, deterministic=True)
     assert actions.shape == (4, 2) and np.all(np.abs(actions) <= 1)
+
+
+def test_sb3_run_stops_on_its_cpu_budget_and_scales_observations(tmp_path):
+    """A TD3 run with a 1 s CPU budget stops by it; on_step sees the steps and the clock;
+    the scaled env and the returned policy see observations times obs_scale."""
+    pytest.importorskip("stable_baselines3")
+    from suspensionlab.agents.sb3_trainer import _scaled_env, train_sb3
+    from suspensionlab.envs.sb3_vec_env import SB3VecEnv
+
+    seen = []
+    out = train_sb3("td3", tmp_path, "paper", {"max_steps": 50}, timesteps=10**9, n_envs=2,
+                    seconds=1.0, clock="cpu", learning_starts=50, batch_size=16,
+                    noise_sigma=0.1, obs_scale=(10, 4, 3, 10, 4, 3),
+                    on_step=lambda n, t, p: seen.append((n, t)))
+    assert out["stopped_by"] == "seconds" and 1.0 <= out["cpu_s"] < 5.0
+    assert seen[0][0] == 2 and all(b[0] - a[0] == 2 and b[1] >= a[1]
+                                   for a, b in zip(seen, seen[1:], strict=False))
+    assert seen[-1][1] >= 1.0 > seen[-2][1] and out["timesteps"] == seen[-1][0]
+    scale = np.array([10, 4, 3, 10, 4, 3], dtype=np.float32)
+    a, b = SB3VecEnv(2, "paper"), _scaled_env(SB3VecEnv(2, "paper"), scale)
+    a.seed(3)
+    b.seed(3)
+    np.testing.assert_array_equal(b.reset(), a.reset() * scale)
+    model = out["policy"].model
+    obs = np.random.default_rng(0).normal(size=(4, 6)).astype(np.float32)
+    np.testing.assert_allclose(out["policy"].act(obs),
+                               np.clip(model.policy.predict(obs * scale, deterministic=True)[0],
+                                       -1, 1), atol=1e-6)

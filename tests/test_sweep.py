@@ -191,3 +191,63 @@ def test_example_sweep_file_is_valid():
     ts = trials(spec)
     assert len(ts) == 6 and len({t["group"] for t in ts}) == 2
     assert spec.select == "iso_E.mean_abs_v_b" and spec.trainer == "ddpg"
+
+
+def test_curve_keeps_points_by_time_and_marks_and_reads_off_thresholds():
+    from suspensionlab.sweep.curve import Curve, time_to
+
+    c = Curve(every_s=10.0, steps=(100, 250))
+    calls = []
+
+    def policy(i):
+        def make():
+            calls.append(i)
+            return f"p{i}"
+        return make
+
+    for i, (steps, t) in enumerate([(50, 3.0), (100, 6.0), (150, 9.9), (200, 10.0),
+                                    (260, 12.0), (300, 35.0), (310, 36.0)]):
+        c.offer(steps, t, policy(i))
+    kept = [(p["env_steps"], p["time_s"], p["mark"]) for p in c.points]
+    # 100: mark; 200 @ 10 s: time; 260: mark 250; 300 @ 35 s: time (20 and 30 s passed)
+    assert kept == [(100, 6.0, 100), (200, 10.0, None), (260, 12.0, 250), (300, 35.0, None)]
+    assert calls == [1, 3, 4, 5] and [p["policy"] for p in c.points] == ["p1", "p3", "p4", "p5"]
+    pts = [{"time_s": 5.0, "velocity_pct": -10.0}, {"time_s": 15.0, "velocity_pct": -31.0},
+           {"time_s": 25.0, "velocity_pct": -29.0}]
+    assert time_to(pts, {"p30": -30.0, "authors": -36.12, "any": 0.0}) == {
+        "p30": 15.0, "authors": None, "any": 5.0}
+
+
+def test_time_to_statistics_count_never_as_latest():
+    spec = parse_spec({"space": {"seed": [0, 1, 2]}})
+    res = [{**t, "metrics": {"iso_E.mean_abs_v_b": -30.0}, "wall_s": 1.0, "cpu_s": 2.0,
+            "env_steps": 10, "time_to": {"a": v, "b": None}, "at_steps": {}}
+           for t, v in zip(trials(spec), [12.0, None, 30.0], strict=True)]
+    row = summarize(spec, res)["rows"][0]
+    assert row["time_to"]["a"]["median"] == 30.0 and row["time_to"]["a"]["reached"] == 2
+    assert row["time_to"]["a"]["high"] is None            # a resample of two nevers: never
+    assert row["time_to"]["b"]["median"] is None and row["time_to"]["b"]["reached"] == 0
+    text = table(summarize(spec, res))
+    assert "30 [12, never] (2/3)" in text and "never [never, never] (0/3)" in text
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"sweep": {"clock": "gpu"}}, "sweep.clock"),
+    ({"sweep": {"budget_s": -1}}, "sweep.budget_s"),
+    ({"evaluation": {"thresholds": {"p30": -30.0}}}, "curve_every_s"),
+    ({"evaluation": {"curve_every_s": 5, "thresholds": {"p30": "x"}}}, "thresholds"),
+    ({"evaluation": {"curve_steps": [0]}}, "curve_steps"),
+])
+def test_bad_budget_and_curve_fields_name_the_field(data, match):
+    with pytest.raises(InputError, match=match):
+        parse_spec({"space": {"seed": [0]}, **data})
+
+
+def test_algorithm_sweep_files_are_valid():
+    names = sorted(p.stem for p in (REPO / "examples" / "algorithms").glob("*.toml"))
+    assert names == ["ddpg_fast", "sb3_ddpg", "sb3_ppo", "sb3_sac", "sb3_td3"]
+    for name in names:
+        spec = load_spec(REPO / "examples" / "algorithms" / f"{name}.toml")
+        assert len(trials(spec)) == 5 and spec.clock == "cpu" and spec.budget_s == 75.0
+        assert spec.protocol == "paper" and spec.k == 50 and spec.tracks_curve
+        assert spec.thresholds == {"beat_passive_30": -30.0, "beat_authors": -36.12}

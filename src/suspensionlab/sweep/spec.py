@@ -9,6 +9,9 @@
     search = "grid"           # grid: every combination; random: `samples` draws
     samples = 8               # random only: configurations drawn
     seed = 0                  # seeds the random draws and the bootstrap
+    budget_s = 100.0          # training time budget per trial [s] (ddpg: as minutes)
+    clock = "wall"            # what budget_s and the curve's times count: wall or cpu (the
+                              # trial process's CPU time: a dedicated core's wall-clock)
 
     [set]                     # fixed fields: DDPGConfig fields (any --set of train), or for
     episodes = 10             # sb3: timesteps, n_envs and the algorithm's keyword arguments
@@ -24,6 +27,10 @@
     protocol = "paper"        # evaluation.protocols: paper or standard
     k = 10                    # roads per scenario
     select = "iso_E.mean_abs_v_b"   # the metric (% vs passive, lower is better) that picks the best
+    curve_every_s = 10.0      # keep the policy every 10 s of training (0: no curve) ...
+    curve_steps = [96000]     # ... and at these env-step counts; evaluated after training
+    curve_k = 20              # on the first 20 ISO E roads of the paper protocol
+    thresholds = {beat_passive_30 = -30.0, beat_authors = -36.12}   # % velocity: time to reach
 
     [resources]
     cpus_per_trial = 1        # Ray CPUs per trial; the trial's kernel and torch threads
@@ -84,6 +91,19 @@ class SweepSpec:
     """Metric that picks the best configuration ("" = the first scenario's mean |ẋ_b|)."""
     cpus_per_trial: int = 1
     """Ray CPUs per trial, and the trial's thread count."""
+    budget_s: float = 0.0
+    """Training time budget per trial [s] (0: none; ddpg: `minutes` = budget_s / 60)."""
+    clock: str = "wall"
+    """What `budget_s` and the curve's times count: "wall" (wall-clock) or "cpu" (the trial
+    process's CPU time; with one thread per trial, the wall-clock of a dedicated core)."""
+    curve_every_s: float = 0.0
+    """Seconds of training between learning-curve points (0: no points by time)."""
+    curve_steps: tuple[int, ...] = ()
+    """Env-step marks of the learning curve."""
+    curve_k: int = 20
+    """ISO E roads each curve point is evaluated on."""
+    thresholds: dict[str, float] = field(default_factory=dict)
+    """Name -> % change of ISO E mean |ẋ_b|: the wall-clock to reach each is recorded."""
     source: str = ""
     """The file it was read from."""
 
@@ -92,9 +112,16 @@ class SweepSpec:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         return json.dumps(d, indent=2, sort_keys=True, default=str)
 
+    @property
+    def tracks_curve(self) -> bool:
+        """Whether trials record a learning curve."""
+        return self.curve_every_s > 0 or bool(self.curve_steps)
+
     @classmethod
     def from_json(cls, text: str) -> SweepSpec:
-        return cls(**json.loads(text))
+        d = json.loads(text)
+        d["curve_steps"] = tuple(d.get("curve_steps", ()))
+        return cls(**d)
 
 
 def _fail(source: str, name: str, value: object, allowed: str) -> InputError:
@@ -105,6 +132,13 @@ def _int(source: str, name: str, value: object, lo: int = 0) -> int:
     if not (isinstance(value, int) and not isinstance(value, bool) and value >= lo):
         raise _fail(source, name, value, f"an integer >= {lo}")
     return value
+
+
+def _number(source: str, name: str, value: object) -> float:
+    if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value) and value >= 0):
+        raise _fail(source, name, value, "a number >= 0")
+    return float(value)
 
 
 def load_spec(path: str | Path) -> SweepSpec:
@@ -145,7 +179,8 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
         if not isinstance(data.get(name, {}), dict):
             raise _fail(src, name, data[name], "a table")
     sw = dict(data.get("sweep", {}))
-    allowed = {"name", "trainer", "preset", "search", "samples", "seed"}
+    allowed = {"name", "trainer", "preset", "search", "samples", "seed", "budget_s",
+               "clock"}
     extra = sorted(set(sw) - allowed)
     if extra:
         raise _fail(src, "sweep." + extra[0], sw[extra[0]], f"one of {', '.join(sorted(allowed))}")
@@ -162,6 +197,10 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
         raise _fail(src, "sweep.search", search, " or ".join(SEARCHES))
     samples = _int(src, "sweep.samples", sw.get("samples", 1), 1)
     seed = _int(src, "sweep.seed", sw.get("seed", 0), 0)
+    budget_s = _number(src, "sweep.budget_s", sw.get("budget_s", 0.0))
+    clock = sw.get("clock", "wall")
+    if clock not in ("wall", "cpu"):
+        raise _fail(src, "sweep.clock", clock, "wall or cpu")
     name = sw.get("name", Path(src).stem)
     if not (isinstance(name, str) and name.strip()):
         raise _fail(src, "sweep.name", name, "a non-empty string")
@@ -172,9 +211,25 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
     for key, value in space.items():
         _check_dimension(src, key, value, search)
     ev = dict(data.get("evaluation", {}))
-    extra = sorted(set(ev) - {"protocol", "k", "select"})
+    keys = ("protocol", "k", "select", "curve_every_s", "curve_steps", "curve_k", "thresholds")
+    extra = sorted(set(ev) - set(keys))
     if extra:
-        raise _fail(src, "evaluation." + extra[0], ev[extra[0]], "protocol, k or select")
+        raise _fail(src, "evaluation." + extra[0], ev[extra[0]], "one of " + ", ".join(keys))
+    curve_every_s = _number(src, "evaluation.curve_every_s", ev.get("curve_every_s", 0.0))
+    curve_steps = ev.get("curve_steps", [])
+    if not isinstance(curve_steps, list):
+        raise _fail(src, "evaluation.curve_steps", curve_steps, "a list of env-step counts")
+    curve_steps = tuple(_int(src, "evaluation.curve_steps", v, 1) for v in curve_steps)
+    curve_k = _int(src, "evaluation.curve_k", ev.get("curve_k", 20), 1)
+    thresholds = ev.get("thresholds", {})
+    if not (isinstance(thresholds, dict) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in thresholds.values())):
+        raise _fail(src, "evaluation.thresholds", thresholds,
+                    "a table of name = % change of ISO E mean |ẋ_b|")
+    if thresholds and not (curve_every_s > 0 or curve_steps):
+        raise _fail(src, "evaluation.thresholds", thresholds,
+                    "given with curve_every_s > 0 (the times come from the curve)")
     protocol = ev.get("protocol", "paper")
     if protocol not in ("paper", "standard"):
         raise _fail(src, "evaluation.protocol", protocol, "paper or standard")
@@ -194,6 +249,9 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
     spec = SweepSpec(name=name.strip(), trainer=trainer, preset=preset, search=search,
                      samples=samples, seed=seed, fixed=dict(data.get("set", {})), env=env,
                      space=space, protocol=protocol, k=k, select=select, cpus_per_trial=cpus,
+                     budget_s=budget_s, clock=clock, curve_every_s=curve_every_s,
+                     curve_steps=curve_steps,
+                     curve_k=curve_k, thresholds={str(n): float(v) for n, v in thresholds.items()},
                      source=src)
     n = len(trials(spec))
     if n > MAX_TRIALS:
@@ -269,11 +327,14 @@ def check_params(spec: SweepSpec, params: dict[str, Any]) -> None:
         from ..agents.ddpg.presets import check_size, preset
 
         cfg = {k: _tupled(v) for k, v in params.items()}
+        if spec.budget_s > 0:
+            cfg["minutes"] = spec.budget_s / 60.0
         check_size(preset(spec.preset, **cfg))
         return
+    from ..agents.sb3_trainer import sweep_env_overrides
     from ..envs.config import resolve_config
 
-    resolve_config(spec.preset, **{k: _tupled(v) for k, v in spec.env.items()})
+    resolve_config(spec.preset, **sweep_env_overrides({k: _tupled(v) for k, v in spec.env.items()}))
     for name in ("timesteps", "n_envs"):
         if name in params:
             _int(spec.source, name, params[name], 1)

@@ -146,6 +146,10 @@ class Trainer:
     Sets ``torch.set_num_threads(config.torch_threads)`` for the process.
     """
 
+    clock = staticmethod(time.perf_counter)
+    """The clock of `wall_s` and of the `minutes` budget [s] (a subclass may count process
+    CPU time instead, as the sweep's ``clock = "cpu"`` does)."""
+
     def __init__(self, config: DDPGConfig, run_dir: str | Path | None = None,
                  progress: bool = True, tensorboard: bool = True) -> None:
         self.config = config
@@ -275,7 +279,7 @@ class Trainer:
 
     def _train(self) -> TrainResult:
         c = self.config
-        t_start = time.perf_counter()
+        t_start = self.clock()
         wall0 = self.wall_s
         tb = None
         if self.run_dir is not None:
@@ -292,14 +296,14 @@ class Trainer:
                 t0 = time.perf_counter()
                 row = self._run_episode()
                 steps = row.pop("_steps")
-                self.wall_s = wall0 + time.perf_counter() - t_start
+                self.wall_s = wall0 + self.clock() - t_start
                 last = self.episode >= c.episodes
                 if not last and c.minutes is not None and self.wall_s >= 60.0 * c.minutes:
                     last, stopped_by = True, "minutes"
                 if self.episode % c.validate_every == 0 or last:
                     self._validate(row)
                 row["best_score"], row["best_episode"] = self.best_score, self.best_episode
-                self.wall_s = wall0 + time.perf_counter() - t_start
+                self.wall_s = wall0 + self.clock() - t_start
                 row["wall_s"] = self.wall_s
                 self.rows.append(row)
                 if self.run_dir is not None:   # the log first: never behind the checkpoint
