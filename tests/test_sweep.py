@@ -248,6 +248,6 @@ def test_algorithm_sweep_files_are_valid():
     assert names == ["ddpg_fast", "sb3_ddpg", "sb3_ppo", "sb3_sac", "sb3_td3"]
     for name in names:
         spec = load_spec(REPO / "examples" / "algorithms" / f"{name}.toml")
-        assert len(trials(spec)) == 5 and spec.clock == "cpu" and spec.budget_s == 75.0
+        assert len(trials(spec)) == 5 and spec.clock == "cpu" and spec.budget_s == 50.0
         assert spec.protocol == "paper" and spec.k == 50 and spec.tracks_curve
         assert spec.thresholds == {"beat_passive_30": -30.0, "beat_authors": -36.12}

@@ -22,6 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="continue the sweep in this folder; finished trials are not redone")
     p.add_argument("--address", default=None,
                    help="Ray cluster to join (default: RAY_ADDRESS, else Ray in this process)")
+    p.add_argument("--cpus", type=int, default=None,
+                   help="CPUs of the local Ray (default: one per core); e.g. 1 to run one "
+                        "trial at a time beside another sweep")
     p.add_argument("--export", default=None, metavar="DIR",
                    help="write the best configuration's policy and its JSON to DIR "
                         "(DDPG: pretrained.safetensors and pretrained.json, as train --export)")
@@ -70,10 +73,12 @@ def run(args: argparse.Namespace) -> int:
                              f"--resume {out} or choose another folder")
     if args.export is not None:
         check_output_folder(args.export, "--export")
+    require(args.cpus is None or args.cpus >= 1, "--cpus", args.cpus, "an integer >= 1")
     import_ray()                       # says how to install Ray before any work
     with RunLock(out, create=args.resume is None,
                  field="--resume" if args.resume is not None else "--out"):
-        summary = run_sweep(spec, out, address=args.address, resume=args.resume is not None)
+        summary = run_sweep(spec, out, address=args.address, resume=args.resume is not None,
+                            cpus=args.cpus)
     from ..sweep.results import table
 
     print(table(summary))

@@ -45,9 +45,9 @@ def import_ray():
     return ray, tune
 
 
-def _init_ray(ray, address: str | None) -> None:
+def _init_ray(ray, address: str | None, cpus: int | None = None) -> None:
     """Join the cluster at `address` (or RAY_ADDRESS), else start Ray in this process with
-    one CPU per core."""
+    `cpus` CPUs (default one per core)."""
     if ray.is_initialized():
         return
     address = address or os.environ.get("RAY_ADDRESS") or None
@@ -55,12 +55,16 @@ def _init_ray(ray, address: str | None) -> None:
     if address:
         ray.init(address=address, **common)
     else:
-        ray.init(num_cpus=os.cpu_count() or 1, **common)
+        ray.init(num_cpus=cpus or os.cpu_count() or 1, **common)
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
-              resume: bool = False, verbose: int = 0) -> dict[str, Any]:
+              resume: bool = False, verbose: int = 0, cpus: int | None = None
+              ) -> dict[str, Any]:
     """Run (or resume) every trial of `spec` into folder `out`; write the results.
+
+    `cpus`: CPUs of a local Ray (default: one per core; trials run `cpus // cpus_per_trial`
+    at a time); ignored when joining a cluster.
 
     Returns the summary (`results.summarize`) with ``"results"`` (each trial's result).
     """
@@ -73,7 +77,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
     todo = trials(spec)
     pending = [t for t in todo if not (root / t["key"] / RESULT_FILE).is_file()]
     if pending:
-        _init_ray(ray, address)
+        _init_ray(ray, address, cpus)
         trainable = tune.with_resources(tune_trainable, {"cpu": spec.cpus_per_trial})
         space = {"spec": spec.to_json(), "root": str(root),
                  "trial": tune.grid_search(todo)}
