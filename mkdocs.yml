@@ -20,6 +20,8 @@ nav:
       - Sweeps on Ray: guide/sweeps.md
       - Evaluation and metrics: guide/evaluation.md
       - Comparison and the oracle: guide/comparison.md
+      - Road preview: guide/preview.md
+      - The comfort frontier: guide/frontier.md
       - Reliability: guide/reliability.md
       - Export: guide/export.md
   - Reproducing the paper: paper.md

@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "suspensionlab.commands.evaluate",
     "suspensionlab.commands.train",
     "suspensionlab.commands.compare",
+    "suspensionlab.commands.frontier",
     "suspensionlab.commands.export",
     "suspensionlab.commands.report",
     "suspensionlab.commands.sweep",

@@ -129,6 +129,62 @@ def tradeoff_figure(comp, path: str | Path, names: Sequence[str]) -> Path:
     return save_figure(fig, path)
 
 
+def frontier_figure(doc: dict, path: str | Path,
+                    scenarios: Sequence[str] = ("hump", "iso_E")) -> Path:
+    """The comfort frontier (`evaluation.frontier.run`'s document): per scenario, the %
+    changes vs passive of mean |ẋ_b| against true-time mean |ẍ_b|, and Wk a_w against RMS
+    deflection (absolute; passive's in the title); a marker per (family, horizon, weight)
+    group at its median over seeds, bars from its min to max, the horizon in the colour."""
+    fams = {"skyhook-stiffness": "s", "LQR": "o", "causal DDPG": "D", "preview LQR": "^",
+            "MPC": "v", "preview DDPG": "P", "road-aware optimum": "*"}
+    horizons = sorted({g["horizon"] for g in doc["groups"] if g["horizon"] is not None})
+    cmap = plt.get_cmap("viridis")
+
+    def colour(h):
+        if h is None:
+            return "crimson"
+        return cmap(horizons.index(h) / max(len(horizons) - 1, 1) * 0.9)
+
+    fig, axes = plt.subplots(len(scenarios), 2, figsize=(12, 4.6 * len(scenarios)),
+                             squeeze=False)
+    panels = (("mean_abs_a_b", "Δ mean $|\\ddot x_b|$ vs passive, true time [%]", 1.0,
+               "mean_abs_v_b", "Δ mean $|\\dot x_b|$ vs passive [%]", "change_pct"),
+              ("rms_deflection", "RMS deflection [mm]", 1000.0, "wk_rms_a_b",
+               "Wk-weighted RMS $a_w$ [m/s²]", "value"))
+    seen = set()
+    for i, sc in enumerate(scenarios):
+        for j, (xm, xlabel, xs, ym, ylabel, kind) in enumerate(panels):
+            ax = axes[i, j]
+            ref = doc["passive"][sc]
+            for g in doc["groups"]:
+                s = g["scenarios"][sc]
+                x, y = s[xm][kind], s[ym][kind]
+                key = (g["family"], g["horizon"])
+                label = None
+                if key not in seen and (i, j) == (0, 0):
+                    h = "whole road" if g["horizon"] is None else f"{g['horizon']:g} s"
+                    label = f"{g['family']} ({h})"
+                    seen.add(key)
+                ax.errorbar(x["median"] * xs, y["median"],
+                            xerr=[[(x["median"] - x["min"]) * xs], [(x["max"] - x["median"]) * xs]],
+                            yerr=[[y["median"] - y["min"]], [y["max"] - y["median"]]],
+                            fmt=fams.get(g["family"], "o"), color=colour(g["horizon"]),
+                            ms=12 if g["family"] == "road-aware optimum" else 7, capsize=2,
+                            label=label)
+            ax.set_xlabel(xlabel)
+            ax.set_ylabel(ylabel)
+            title = ("velocity vs acceleration" if j == 0 else
+                     f"comfort vs travel (passive: a_w {ref[ym]:.3f} m/s², "
+                     f"{ref[xm] * xs:.1f} mm)")
+            ax.set_title(f"{sc}: {title}", fontsize=10)
+            ax.grid(alpha=0.3)
+    fig.legend(loc="lower center", ncol=4, fontsize=7, bbox_to_anchor=(0.5, -0.02))
+    fig.suptitle(f"Comfort frontier, paper protocol, K = {doc['k']} (lower left is better; "
+                 "colour: preview horizon)")
+    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
+    return save_figure(fig, path)
+
+
 def reward_curve(rows: Sequence[dict], path: str | Path, title: str = "") -> Path:
     """The seed's Fig. 3 (return per episode), with the validation metrics below it."""
     ep = [r["episode"] for r in rows]

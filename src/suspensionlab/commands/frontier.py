@@ -1,0 +1,69 @@
+"""`suspensionlab frontier`: the comfort frontier of every family, with and without preview.
+
+Resumable: each point's metrics are written to ``<out>/points/`` as soon as known and
+read back on the next run (`evaluation.frontier`); DDPG points are trained policies in
+``--train-dir`` (``--train`` trains the missing ones of the grid first).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from ..common.files import check_output_folder
+from ..common.validation import require
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default="results/frontier",
+                   help="output folder: frontier.json, frontier.txt, frontier.png and the "
+                        "per-point cache points/ (default results/frontier)")
+    p.add_argument("--k", type=int, default=None,
+                   help="roads per scenario (default 50, the seed's; --quick: 2)")
+    p.add_argument("--quick", action="store_true",
+                   help="the fast subset: horizons 0, 0.25, 0.5 s, two LQR weights, MPC at "
+                        "0.25 s, the optimum at W = 0.5 and 1, K = 2 (about a minute)")
+    p.add_argument("--train-dir", default=None,
+                   help="folder of DDPG runs ddpg_h<H>_wa<W>_s<SEED>/ (default <out>/train)")
+    p.add_argument("--train", action="store_true",
+                   help="first train the missing DDPG runs of the grid (horizons × seeds "
+                        "0, 1, 2 × w_a 0.01; ~75 CPU-s each on a quiet machine)")
+    p.add_argument("--no-oracle", action="store_true", help="leave out the road-aware optimum")
+    p.add_argument("--oracle-cache", default="results/oracle",
+                   help="oracle cache folder (default results/oracle)")
+    p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..evaluation import frontier as fr
+    from ..evaluation.report import write_json
+
+    k = args.k if args.k is not None else (2 if args.quick else 50)
+    require(k >= 1, "--k", k, "an integer >= 1")
+    check_output_folder(args.out, "--out")
+    out = Path(args.out)
+    train_dir = Path(args.train_dir) if args.train_dir else out / "train"
+    progress = not args.no_progress
+    start = time.perf_counter()
+    if args.train:
+        horizons = fr.QUICK_HORIZONS if args.quick else fr.HORIZONS
+        fr.train_grid(train_dir, horizons, fr.DDPG_SEEDS, fr.DDPG_W_A, progress)
+    points = fr.plan(args.quick, train_dir, oracle=not args.no_oracle)
+    doc = fr.run(points, k, out, None if args.no_oracle else args.oracle_cache, progress)
+    text = fr.format_frontier(doc) + "\n\n" + fr.format_table_ii(doc)
+    print(text)
+    write_json(doc, out / "frontier.json")
+    from ..common.files import atomic_write_bytes
+
+    atomic_write_bytes(out / "frontier.txt", (text + "\n").encode())
+    from ..evaluation.plots import frontier_figure
+
+    frontier_figure(doc, out / "frontier.png")
+    print(f"\nwritten to {out}/ (frontier.json, frontier.txt, frontier.png) in "
+          f"{time.perf_counter() - start:.1f} s")
+    return 0
+
+
+COMMANDS = {"frontier": ("the comfort frontier of every controller family, with and without "
+                         "road preview, and the road-aware optimum", add_arguments, run)}

@@ -1,0 +1,357 @@
+"""The comfort frontier: every controller family on the paper protocol, with and without
+road preview, and the road-aware optimum.
+
+A *point* is one controller (one family, one preview horizon, one weight, one seed) on
+the paper protocol's three scenarios (`protocols.paper_scenarios`: the single hump, the
+multi-hump and ISO E, K roads each, against passive on the same roads). The families:
+
+==================  ======================================================  ===============
+family              points                                                  preview [s]
+==================  ======================================================  ===============
+skyhook-stiffness   the tuned law                                           0
+LQR                 `ClippedLQR`, q_v swept (`LQR_Q_V`), the rest tuned     0
+preview LQR         `PreviewLQR`, tuned weights, N = horizon/dt samples     `HORIZONS`
+MPC                 `MPC`, H = max(N, 10) steps, N = horizon/dt             `HORIZONS` > 0
+causal DDPG         policy files (fast preset; w_a swept), and `pretrained`  0
+preview DDPG        policy files (fast-preview at ``preview:N``)            > 0
+road-aware optimum  `agents.oracle`, objective weight W swept (mix:W)       the whole road
+==================  ======================================================  ===============
+
+DDPG points come from trained runs, one folder per point named
+``ddpg_h<horizon>_wa<w_a>_s<seed>`` holding ``best_policy.safetensors`` (`ddpg_run_id`;
+`suspensionlab frontier --train` trains the missing ones of its grid, the fast and
+fast-preview presets with that seed and w_a). Each point's metrics are written to
+``<out>/points/<id>.json`` as soon as they are known, and a point whose file exists (for
+the same K) is read back, not recomputed: a frontier run is resumable, and adding a point
+costs only that point.
+
+Medians and spreads are over the seeds of a (family, horizon, weight) group. Metrics per
+scenario: mean |ẋ_b|, Q3 |ẋ_b| [m/s]; mean and Q3 |ẍ_b| in true time and seed-sampled
+[m/s²]; Wk a_w [m/s²]; RMS deflection [m] (`metrics.METRICS`), each absolute and as the
+% change against passive.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..common.files import atomic_write_bytes
+from ..common.validation import InputError, require
+from ..roads.paper import PAPER_DT, SEED_TABLE_II
+
+HORIZONS = (0.0, 0.1, 0.25, 0.5, 1.0)
+"""Preview horizons of the frontier [s]."""
+QUICK_HORIZONS = (0.0, 0.25, 0.5)
+"""The quick subset's horizons [s]."""
+LQR_Q_V = (100.0, 300.0, 734.7, 2000.0, 6000.0)
+"""LQR weights of ẋ_b² swept [1/s²] (734.7 is the tuned one, `controllers.tuned`)."""
+ORACLE_WEIGHTS = (0.0, 0.5, 1.0)
+"""Road-aware optimum objective weights W of mix:W (W = 1: mean |ẋ_b| only, objective
+"v_b"; 0: mean |ẍ_b| only, "a_b"; `agents.oracle.parse_objective`)."""
+DDPG_W_A = (0.01,)
+"""Reward weights w_a of |ẍ_b| of the DDPG grid (`--train`)."""
+DDPG_SEEDS = (0, 1, 2)
+"""Seeds of the DDPG grid (`--train`)."""
+SCENARIOS = ("hump", "multihump", "iso_E")
+"""The paper protocol's scenarios."""
+METRICS = ("mean_abs_v_b", "q3_abs_v_b", "mean_abs_a_b", "q3_abs_a_b", "sampled_mean_abs_a_b",
+           "sampled_q3_abs_a_b", "wk_rms_a_b", "rms_deflection")
+"""Metrics kept per point and scenario."""
+CAUSAL = ("skyhook-stiffness", "LQR", "causal DDPG", "preview LQR", "MPC", "preview DDPG")
+"""Families with a causal member (those with horizon 0)."""
+TABLE_II_COLUMNS = ("mean_abs_v_b", "q3_abs_v_b", "mean_abs_a_b", "q3_abs_a_b")
+"""The seed's Table II columns (true-time names; seed-sampled ones prefixed sampled_)."""
+
+
+@dataclass(frozen=True)
+class Point:
+    """One controller of the frontier."""
+
+    id: str
+    """File-safe identifier (the points/ file name)."""
+    family: str
+    """Family (module docstring)."""
+    horizon: float
+    """Preview horizon [s] (0 = causal; the road-aware optimum sees the whole road: inf)."""
+    param: str
+    """The swept weight, e.g. "q_v=734.7", "w_a=0.01", "W=0.5"; "" if none."""
+    seed: int | None = None
+    """Training seed (DDPG), else None."""
+    source: str = ""
+    """How it is built: a policy file path, "pretrained", or empty (from the fields)."""
+
+    @property
+    def group(self) -> tuple[str, float, str]:
+        """(family, horizon, param): the seeds of a group are summarised together."""
+        return self.family, self.horizon, self.param
+
+
+def ddpg_run_id(horizon: float, w_a: float, seed: int) -> str:
+    """The run folder name of a DDPG point."""
+    return f"ddpg_h{horizon:g}_wa{w_a:g}_s{seed}"
+
+
+def n_preview(horizon: float, dt: float = PAPER_DT) -> int:
+    """Preview samples of a horizon [s] at one sample per control step."""
+    return int(round(horizon / dt))
+
+
+def ddpg_points(train_dir: str | Path | None) -> list[Point]:
+    """The DDPG points whose run folders hold a policy (``ddpg_h*_wa*_s*``)."""
+    if train_dir is None or not Path(train_dir).is_dir():
+        return []
+    out = []
+    for run in sorted(Path(train_dir).glob("ddpg_h*_wa*_s*")):
+        policy = run / "best_policy.safetensors"
+        if not (run.is_dir() and policy.is_file() and (run / "summary.json").is_file()):
+            continue
+        h, w, s = run.name[len("ddpg_h"):].replace("_wa", " ").replace("_s", " ").split()
+        h = float(h)
+        out.append(Point(run.name, "preview DDPG" if h > 0 else "causal DDPG", h,
+                         f"w_a={float(w):g}", int(s), str(policy)))
+    return out
+
+
+def plan(quick: bool = False, train_dir: str | Path | None = None, oracle: bool = True,
+         pretrained: bool = True) -> list[Point]:
+    """The points of a frontier run: the full grid, or the quick subset (`QUICK_HORIZONS`,
+    two LQR weights, MPC at 0.25 s, the oracle at W = 0.5 and 1)."""
+    horizons = QUICK_HORIZONS if quick else HORIZONS
+    points = [Point("skyhook-stiffness", "skyhook-stiffness", 0.0, "")]
+    for q_v in ((300.0, 734.7) if quick else LQR_Q_V):
+        points.append(Point(f"lqr_qv{q_v:g}", "LQR", 0.0, f"q_v={q_v:g}"))
+    for h in horizons:
+        points.append(Point(f"preview-lqr_h{h:g}", "preview LQR", h, ""))
+    for h in ((0.25,) if quick else horizons):
+        if h > 0:
+            points.append(Point(f"mpc_h{h:g}", "MPC", h, ""))
+    if pretrained:
+        points.append(Point("pretrained", "causal DDPG", 0.0, "w_a=0.01", None, "pretrained"))
+    points += ddpg_points(train_dir)
+    if oracle:
+        for w in ((0.5, 1.0) if quick else ORACLE_WEIGHTS):
+            points.append(Point(f"oracle_W{w:g}", "road-aware optimum", math.inf, f"W={w:g}"))
+    return points
+
+
+def build(point: Point, dt: float = PAPER_DT):
+    """The controller of a point (the oracle's: its objective name, for `compare`)."""
+    from ..controllers.lqr import ClippedLQR
+    from ..controllers.mpc import MPC
+    from ..controllers.preview_lqr import PreviewLQR
+    from ..controllers.registry import make_controller
+
+    if point.family == "road-aware optimum":
+        w = float(point.param.split("=")[1])
+        return "oracle:" + {1.0: "v_b", 0.0: "a_b"}.get(w, f"mix:{w:g}")
+    if point.source:
+        ctrl = make_controller(point.source)
+        ctrl.name = point.id
+        return ctrl
+    if point.family == "skyhook-stiffness":
+        return make_controller("skyhook-stiffness")
+    if point.family == "LQR":
+        return ClippedLQR(q_v=float(point.param.split("=")[1]), name=point.id)
+    n = n_preview(point.horizon, dt)
+    if point.family == "preview LQR":
+        return PreviewLQR(n_preview=n, dt=dt, name=point.id)
+    if point.family == "MPC":
+        return MPC(horizon=max(n, 10), n_preview=n, dt=dt, name=point.id)
+    raise InputError(f"frontier point {point.id!r}: unknown family {point.family!r}")
+
+
+def _entry(metrics: dict, change: dict) -> dict:
+    return {sc: {m: {"value": float(metrics[sc][m]), "change_pct": float(change[sc][m])}
+                 for m in METRICS} for sc in metrics}
+
+
+def run_point(point: Point, k: int, out_dir: str | Path, passive=None,
+              oracle_cache: str | Path | None = None, progress: bool = False) -> dict:
+    """The point's metrics per scenario (cached in ``<out>/points/<id>.json`` for this K)."""
+    from .compare import compare
+    from .runner import evaluate
+
+    path = Path(out_dir) / "points" / f"{point.id}.json"
+    if path.is_file():
+        cached = json.loads(path.read_text())
+        if cached.get("k") == k and cached.get("point") == _point_json(point):
+            return cached
+    t0 = time.perf_counter()
+    ctrl = build(point)
+    if isinstance(ctrl, str):
+        comp = compare([ctrl], "paper", k, cache_dir=oracle_cache, progress=progress)
+        row = comp.rows[0]
+        scenarios = _entry(row.metrics, row.change)
+    else:
+        res = evaluate(ctrl, "paper", k, passive=passive)
+        scenarios = _entry({r.scenario.name: r.metrics for r in res.results},
+                           {r.scenario.name: r.change for r in res.results})
+    doc = {"point": _point_json(point), "k": k, "seconds": time.perf_counter() - t0,
+           "scenarios": scenarios}
+    atomic_write_bytes(path, json.dumps(doc, indent=1, allow_nan=True).encode())
+    return doc
+
+
+def _point_json(point: Point) -> dict:
+    d = asdict(point)
+    d["horizon"] = None if math.isinf(point.horizon) else point.horizon
+    return d
+
+
+def run(points: list[Point], k: int, out_dir: str | Path,
+        oracle_cache: str | Path | None = None, progress: bool = False) -> dict:
+    """Every point (cached ones read back), their group summaries and the Table II cells."""
+    from .runner import baseline
+
+    require(isinstance(k, int) and k >= 1, "k", k, "an integer >= 1")
+    passive = baseline("paper", k)
+    results = []
+    for i, p in enumerate(points):
+        if progress:
+            print(f"frontier [{i + 1}/{len(points)}] {p.id}", file=sys.stderr)
+        results.append(run_point(p, k, out_dir, passive, oracle_cache, progress))
+    passive_metrics = {sc.name: {m: float(v[m]) for m in METRICS}
+                       for sc, v in zip(passive.scenarios, passive.metrics, strict=True)}
+    return {"protocol": "paper", "k": k, "dt": PAPER_DT, "passive": passive_metrics,
+            "points": results, "groups": summarise(results), "table_ii": table_ii(results)}
+
+
+def summarise(results: list[dict]) -> list[dict]:
+    """Per (family, horizon, param) group and scenario: median, min and max of each metric's
+    value and % change over the group's points (its seeds)."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in results:
+        p = r["point"]
+        groups.setdefault((p["family"], p["horizon"], p["param"]), []).append(r)
+    out = []
+    for (family, horizon, param), members in groups.items():
+        scen = {}
+        for sc in members[0]["scenarios"]:
+            scen[sc] = {}
+            for m in METRICS:
+                for key in ("value", "change_pct"):
+                    v = np.array([x["scenarios"][sc][m][key] for x in members])
+                    scen[sc].setdefault(m, {})[key] = {
+                        "median": float(np.median(v)), "min": float(v.min()),
+                        "max": float(v.max())}
+        out.append({"family": family, "horizon": horizon, "param": param,
+                    "n": len(members), "seeds": [x["point"]["seed"] for x in members],
+                    "ids": [x["point"]["id"] for x in members], "scenarios": scen})
+    return out
+
+
+def _kind(point: dict) -> str:
+    if point["family"] == "road-aware optimum":
+        return "optimum"
+    return "causal" if not point["horizon"] else "preview"
+
+
+def table_ii(results: list[dict]) -> dict:
+    """For each of the seed's Table II cells (scenario × column), the seed's value and the
+    best causal, best preview and best road-aware-optimum point (lowest % change), true
+    time and seed-sampled (the velocity columns are the same both ways)."""
+    out: dict = {}
+    for sc, cols in SEED_TABLE_II.items():
+        out[sc] = {}
+        for col in TABLE_II_COLUMNS:
+            cell = {"seed": cols[col]}
+            for basis, name in (("true_time", col), ("seed_sampled", (
+                    "sampled_" + col) if "a_b" in col else col)):
+                for kind in ("causal", "preview", "optimum"):
+                    best = None
+                    for r in results:
+                        if _kind(r["point"]) != kind or sc not in r["scenarios"]:
+                            continue
+                        v = r["scenarios"][sc][name]["change_pct"]
+                        if best is None or v < best[0]:
+                            best = (v, r["point"]["id"])
+                    cell[f"{kind}_{basis}"] = None if best is None else best[0]
+                    cell[f"{kind}_{basis}_by"] = None if best is None else best[1]
+            out[sc][col] = cell
+    return out
+
+
+def format_table_ii(doc: dict) -> str:
+    """Text table of `table_ii`: one row per cell, true time / seed-sampled."""
+    def f(v):
+        return "—" if v is None else f"{v:+.2f}"
+
+    lines = [f"Table II cells, % change vs passive (paper protocol, K = {doc['k']}); "
+             "true time / seed-sampled",
+             f"{'cell':<24} {'seed':>8} {'best causal':>17} {'best preview':>17} "
+             f"{'road-aware opt.':>17}"]
+    for sc, cols in doc["table_ii"].items():
+        for col, c in cols.items():
+            row = [f"{sc} {col}".ljust(24), f"{c['seed']:+8.2f}"]
+            for kind in ("causal", "preview", "optimum"):
+                row.append(f"{f(c[kind + '_true_time'])} / {f(c[kind + '_seed_sampled'])}"
+                           .rjust(17))
+            lines.append(" ".join(row))
+    return "\n".join(lines)
+
+
+def format_frontier(doc: dict) -> str:
+    """Text table of the groups: median (min … max over seeds) % change per scenario."""
+    lines = [f"Frontier, paper protocol, K = {doc['k']}: % change vs passive, median over "
+             "seeds (min … max); a_b in true time",
+             f"{'family':<19} {'h [s]':>5} {'param':<11} {'n':>2}  " + "  ".join(
+                 f"{sc + ' v_b / a_b':<27}" for sc in SCENARIOS)]
+    for g in sorted(doc["groups"], key=lambda g: (g["family"], g["horizon"] or 99,
+                                                   g["param"])):
+        h = "all" if g["horizon"] is None else f"{g['horizon']:g}"
+        cells = []
+        for sc in SCENARIOS:
+            s = g["scenarios"].get(sc)
+            if s is None:
+                cells.append(" " * 27)
+                continue
+            v, a = s["mean_abs_v_b"]["change_pct"], s["mean_abs_a_b"]["change_pct"]
+            text = f"{v['median']:+.2f} / {a['median']:+.2f}"
+            if g["n"] > 1:
+                text += f" (±{max(v['max'] - v['min'], a['max'] - a['min']) / 2:.2f})"
+            cells.append(f"{text:<27}")
+        lines.append(f"{g['family']:<19} {h:>5} {g['param']:<11} {g['n']:>2}  "
+                     + "  ".join(cells))
+    return "\n".join(lines)
+
+
+def train_config(horizon: float, w_a: float, seed: int):
+    """The DDPG config of a grid point: `FAST` (horizon 0) or `FAST_PREVIEW` at
+    ``preview:N``, with that reward weight and seed; no wall-clock cap (the result then
+    does not depend on the machine's load)."""
+    from ..agents.ddpg.presets import preset
+
+    if horizon == 0:
+        return preset("fast", w_a=w_a, seed=seed, minutes=None)
+    return preset("fast-preview", observation=f"preview:{n_preview(horizon)}", w_a=w_a,
+                  seed=seed, minutes=None)
+
+
+def train_grid(train_dir: str | Path, horizons, seeds, w_as, progress: bool = False) -> list:
+    """Train the grid's runs that have no summary yet (a run folder each, `ddpg_run_id`)."""
+    from ..agents.ddpg.trainer import Trainer
+
+    done = []
+    for h in horizons:
+        for w in w_as:
+            for s in seeds:
+                run_dir = Path(train_dir) / ddpg_run_id(h, w, s)
+                if (run_dir / "summary.json").is_file():
+                    continue
+                if progress:
+                    print(f"frontier: training {run_dir.name}", file=sys.stderr)
+                if run_dir.exists() and (run_dir / "config.json").is_file():
+                    trainer = Trainer.resume(run_dir, progress=False, tensorboard=False)
+                else:
+                    trainer = Trainer(train_config(h, w, s), run_dir, progress=False,
+                                      tensorboard=False)
+                trainer.train()
+                done.append(run_dir.name)
+    return done

@@ -1,0 +1,77 @@
+"""The frontier: its points, the resumable per-point cache, the group summaries over
+seeds and the Table II cells (best of each kind), on one road per scenario."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from suspensionlab.evaluation import frontier as fr
+from suspensionlab.roads.paper import SEED_TABLE_II
+
+
+def test_plan_quick_and_full_and_the_ddpg_runs_found(tmp_path):
+    quick = fr.plan(True, None)
+    full = fr.plan(False, None)
+    assert {p.family for p in full} == {"skyhook-stiffness", "LQR", "preview LQR", "MPC",
+                                       "causal DDPG", "road-aware optimum"}
+    assert sorted({p.horizon for p in full if p.family == "preview LQR"}) == list(fr.HORIZONS)
+    assert len(quick) < len(full)
+    assert len({p.id for p in full}) == len(full)
+    run = tmp_path / fr.ddpg_run_id(0.25, 0.01, 3)
+    run.mkdir()
+    assert fr.ddpg_points(tmp_path) == []                   # no policy and summary yet
+    (run / "best_policy.safetensors").write_bytes(b"")
+    (run / "summary.json").write_text("{}")
+    (p,) = fr.ddpg_points(tmp_path)
+    assert (p.family, p.horizon, p.param, p.seed) == ("preview DDPG", 0.25, "w_a=0.01", 3)
+    assert fr.train_config(0.25, 0.01, 3).observation == "preview:25"
+    assert fr.train_config(0.0, 0.05, 1).observation == "paper"
+
+
+def test_run_is_resumable_and_its_table_picks_the_best(tmp_path):
+    points = [fr.Point("lqr_qv300", "LQR", 0.0, "q_v=300"),
+              fr.Point("preview-lqr_h0.1", "preview LQR", 0.1, "")]
+    doc = fr.run(points, 1, tmp_path)
+    cached = json.loads((tmp_path / "points" / "lqr_qv300.json").read_text())
+    again = fr.run(points, 1, tmp_path)
+    assert again["points"][0]["seconds"] == cached["seconds"]      # read back, not rerun
+    assert again["points"] == doc["points"]
+    cell = doc["table_ii"]["iso_E"]["mean_abs_v_b"]
+    assert cell["seed"] == SEED_TABLE_II["iso_E"]["mean_abs_v_b"]
+    lqr, prev = (r["scenarios"]["iso_E"]["mean_abs_v_b"]["change_pct"] for r in doc["points"])
+    assert cell["causal_true_time"] == lqr and cell["preview_true_time"] == prev
+    assert cell["optimum_true_time"] is None
+    a = doc["table_ii"]["hump"]["mean_abs_a_b"]
+    sampled = doc["points"][0]["scenarios"]["hump"]["sampled_mean_abs_a_b"]["change_pct"]
+    assert a["causal_seed_sampled"] == sampled != a["causal_true_time"]
+    assert "iso_E mean_abs_v_b" in fr.format_table_ii(doc)
+
+
+def test_summaries_are_median_min_max_over_seeds():
+    def res(seed, v):
+        sc = {m: {"value": v, "change_pct": -v} for m in fr.METRICS}
+        return {"point": {"id": f"d{seed}", "family": "preview DDPG", "horizon": 0.5,
+                          "param": "w_a=0.01", "seed": seed}, "scenarios": {"hump": sc}}
+
+    (g,) = fr.summarise([res(0, 1.0), res(1, 5.0), res(2, 2.0)])
+    s = g["scenarios"]["hump"]["mean_abs_v_b"]
+    assert g["n"] == 3 and g["seeds"] == [0, 1, 2]
+    assert s["value"] == {"median": 2.0, "min": 1.0, "max": 5.0}
+    assert s["change_pct"]["median"] == -2.0
+
+
+def test_build_makes_each_family():
+    from suspensionlab.controllers.mpc import MPC
+    from suspensionlab.controllers.preview_lqr import PreviewLQR
+
+    assert fr.build(fr.Point("o", "road-aware optimum", math.inf, "W=1")) == "oracle:v_b"
+    assert fr.build(fr.Point("o", "road-aware optimum", math.inf, "W=0.5")) == "oracle:mix:0.5"
+    ctrl = fr.build(fr.Point("p", "preview LQR", 0.25, ""))
+    assert isinstance(ctrl, PreviewLQR) and ctrl.observation == "state-preview:25"
+    m = fr.build(fr.Point("m", "MPC", 0.05, ""))
+    assert isinstance(m, MPC) and m.horizon == 10
+    with pytest.raises(ValueError):
+        fr.build(fr.Point("x", "unknown", 0.0, ""))
+    assert np.isclose(fr.n_preview(1.0), 100)
