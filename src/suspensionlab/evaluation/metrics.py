@@ -76,8 +76,14 @@ METRICS: dict[str, tuple[str, str]] = {
     "max_abs_deflection": ("m", "largest |x_b − x_w|"),
     "rms_tyre_load_ratio": ("-", "RMS dynamic tyre force over the static load (m_b + m_w)·g "
                                  "(each wheel's own, pooled over wheels for a car)"),
-    "tyre_liftoff_samples": ("-", "samples with dynamic tyre force < −static load (lift-off; "
-                                  "the linear tyre model keeps pulling, so this flags it)"),
+    "tyre_liftoff_samples": ("-", "samples with the wheel off the road: dynamic tyre force "
+                                  "<= −static load (the linear tyre keeps pulling, so this "
+                                  "flags it; the unilateral tyre holds it at −static in the air)"),
+    "tyre_liftoff_fraction": ("-", "fraction of the time the wheel is off the road: "
+                                   "tyre_liftoff_samples over all samples (control instants)"),
+    "bump_stop_contacts": ("-", "bump-stop contacts: times |x_b − x_w| goes beyond the model's "
+                                "bump_stop_gap (rising edges at the control instants, summed "
+                                "over runs and wheels); 0 without bump stops"),
     "mean_actuator_power": ("W", "mean |F_a·(ẋ_b − ẋ_w)| of the controlled spring and damper"),
     "wk_rms_a_seat": ("m/s²", "Wk-weighted RMS vertical acceleration at the seat (heave and the "
                               "pitch and roll lever arms to the seat; the body for a quarter car)"),
@@ -185,10 +191,34 @@ def metrics(record: SimulationRecord, vehicle: VehicleModel | QuarterCarParams =
         "rms_deflection": float(np.sqrt(np.mean(record.deflection**2))),
         "max_abs_deflection": float(np.abs(record.deflection).max()),
         "rms_tyre_load_ratio": float(np.sqrt(np.mean((record.tyre_force / static) ** 2))),
-        "tyre_liftoff_samples": float(np.count_nonzero(record.tyre_force < -static)),
+        **_contact_values(record, vehicle),
         "mean_actuator_power": float(np.mean(np.abs(record.actuator_power))),
         **_seat_values(record, a, h),
     }
+
+
+def lifted_off(tyre_force: np.ndarray, static: float | np.ndarray) -> np.ndarray:
+    """Where the wheel is off the road: dynamic tyre force <= −static load (the one
+    definition of lift-off, for the pooled and the per-corner metrics)."""
+    return tyre_force <= -np.asarray(static)
+
+
+def bump_stop_contacts(deflection: np.ndarray, gap: float | None) -> int:
+    """Times |deflection| goes beyond `gap` [m], rising edges along time (axis 1; an
+    excursion under way at the first sample counts), summed over runs and corners."""
+    if gap is None:
+        return 0
+    on = np.abs(deflection) > gap
+    return int(np.count_nonzero(on[:, :1]) + np.count_nonzero(on[:, 1:] & ~on[:, :-1]))
+
+
+def _contact_values(record: SimulationRecord, vehicle) -> dict[str, float]:
+    lifted = lifted_off(record.tyre_force, vehicle.static_tyre_load)
+    nl = getattr(getattr(vehicle, "params", vehicle), "nonlinear", None)
+    gap = None if nl is None else nl.bump_stop_gap
+    return {"tyre_liftoff_samples": float(np.count_nonzero(lifted)),
+            "tyre_liftoff_fraction": float(np.mean(lifted)),
+            "bump_stop_contacts": float(bump_stop_contacts(record.deflection, gap))}
 
 
 ROLL_FACTOR = 0.63
@@ -243,8 +273,8 @@ CORNER_METRICS: dict[str, tuple[str, str]] = {
     "rms_deflection": ("m", "RMS suspension deflection at the corner"),
     "max_abs_deflection": ("m", "largest |deflection| at the corner"),
     "rms_tyre_load_ratio": ("-", "RMS dynamic tyre force over the wheel's static load"),
-    "tyre_liftoff_samples": ("-", "samples with the wheel's dynamic tyre force < −its static "
-                                  "load"),
+    "tyre_liftoff_samples": ("-", "samples with the wheel's dynamic tyre force <= −its static "
+                                  "load (off the road)"),
 }
 """The per-corner safety metrics of a half or full car: name → (unit, definition)."""
 
@@ -264,5 +294,5 @@ def corner_metrics(record: SimulationRecord, vehicle) -> dict[str, dict[str, flo
         out[name] = {"rms_deflection": float(np.sqrt(np.mean(d**2))),
                      "max_abs_deflection": float(np.abs(d).max()),
                      "rms_tyre_load_ratio": float(np.sqrt(np.mean(f**2)) / static[c]),
-                     "tyre_liftoff_samples": float(np.count_nonzero(f < -static[c]))}
+                     "tyre_liftoff_samples": float(np.count_nonzero(lifted_off(f, static[c])))}
     return out

@@ -54,14 +54,16 @@ CHANGE_DEFINITION = ("100·(controller − passive)/passive on the same roads [%
                      "reduction; 0 when both are 0, null when only passive is 0")
 _STANDARD_ROWS = ("mean_abs_a_b", "sampled_mean_abs_a_b", "rms_a_b", "wk_rms_a_b", "vdv",
                   "rms_deflection", "max_abs_deflection", "rms_tyre_load_ratio",
-                  "tyre_liftoff_samples", "mean_actuator_power", "wk_rms_a_seat",
+                  "tyre_liftoff_samples", "tyre_liftoff_fraction", "bump_stop_contacts",
+                  "mean_actuator_power", "wk_rms_a_seat",
                   "we_rms_a_pitch", "we_rms_a_roll", "vibration_total_value")
 _LABELS = {
     "mean_abs_a_b": "mean |ẍ_b| (true time)", "sampled_mean_abs_a_b": "mean |ẍ_b| (seed-sampled)",
     "rms_a_b": "RMS ẍ_b", "wk_rms_a_b": "Wk-weighted RMS a_w", "vdv": "VDV (Wk)",
     "rms_deflection": "RMS deflection", "max_abs_deflection": "max |deflection|",
     "rms_tyre_load_ratio": "RMS dyn. tyre load / static", "tyre_liftoff_samples":
-    "tyre lift-off samples", "mean_actuator_power": "mean actuator power",
+    "tyre lift-off samples", "tyre_liftoff_fraction": "tyre lift-off time fraction",
+    "bump_stop_contacts": "bump-stop contacts", "mean_actuator_power": "mean actuator power",
     "wk_rms_a_seat": "Wk RMS at the seat", "we_rms_a_pitch": "We RMS pitch accel.",
     "we_rms_a_roll": "We RMS roll accel.", "vibration_total_value": "vibration total value",
 }

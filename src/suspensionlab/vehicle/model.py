@@ -125,9 +125,19 @@ class QuarterCar:
     n_corners = 1
     corner_offsets = (0.0,)
     corner_tracks = (0,)
-    output_units = {"a_b": "m/s²", "v_b": "m/s", "deflection": "m", "suspension_force": "N",
-                    "actuator_force": "N", "actuator_power": "W", "tyre_force": "N",
-                    "c_a": "N·s/m", "k_a": "N/m"}
+    LINEAR_OUTPUTS = {"a_b": "m/s²", "v_b": "m/s", "deflection": "m",
+                      "suspension_force": "N", "actuator_force": "N", "actuator_power": "W",
+                      "tyre_force": "N", "c_a": "N·s/m", "k_a": "N/m"}
+    """The outputs of the linear plant, with their units."""
+    NONLINEAR_OUTPUTS = {"lift_off": "-", "bump_stop": "-"}
+    """Added when a nonlinear term is on: 1.0 while the wheel is off the road (the tyre
+    would have to pull) / a bump stop is engaged, else 0.0."""
+
+    @property
+    def output_units(self) -> dict[str, str]:
+        if self.params.nonlinear.active:
+            return {**self.LINEAR_OUTPUTS, **self.NONLINEAR_OUTPUTS}
+        return dict(self.LINEAR_OUTPUTS)
 
     @property
     def uses_road_velocity(self) -> bool:
@@ -152,44 +162,54 @@ class QuarterCar:
         return actuator_to_action(setting[..., 1], setting[..., 0], self.params)
 
     def step(self, state: np.ndarray, setting: np.ndarray, x_r: np.ndarray,
-             v_r: np.ndarray | None, dt: float) -> np.ndarray:
+             v_r: np.ndarray | None, dt: float, rows: quarter_car.Rows | None = None
+             ) -> np.ndarray:
         n = state.shape[0]
         x = x_r.reshape(n, -1)
         v = None if v_r is None else v_r.reshape(n, -1)
-        return quarter_car.step(state, setting[:, 1], setting[:, 0], x, self.params, dt,
+        return quarter_car.step(state, setting[:, 1], setting[:, 0], x, self._table(rows), dt,
                                 v_r=v)[0]
 
     def step_dense(self, state: np.ndarray, setting: np.ndarray, x_r: np.ndarray,
-                   v_r: np.ndarray | None, dt: float
+                   v_r: np.ndarray | None, dt: float, rows: quarter_car.Rows | None = None
                    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         n = state.shape[0]
         x = x_r.reshape(n, -1)
         v = None if v_r is None else v_r.reshape(n, -1)
-        nxt, _, a_dense = quarter_car.step(state, setting[:, 1], setting[:, 0], x, self.params,
-                                           dt, v_r=v, dense=True)
+        nxt, _, a_dense = quarter_car.step(state, setting[:, 1], setting[:, 0], x,
+                                           self._table(rows), dt, v_r=v, dense=True)
         return nxt, {"a_b": a_dense}
 
-    def sensors(self, state: np.ndarray, setting: np.ndarray) -> dict[str, np.ndarray]:
-        rows = self._rows(state, setting, np.zeros((state.shape[0], 1)), None)
+    def sensors(self, state: np.ndarray, setting: np.ndarray,
+                rows: quarter_car.Rows | None = None) -> dict[str, np.ndarray]:
+        out = self._rows(state, setting, np.zeros((state.shape[0], 1)), None, rows)
         return {"v_b": state[:, 2:3], "v_w": state[:, 3:4],
-                "deflection": rows[1][:, None], "a_b": rows[0][:, None]}
+                "deflection": out[1][:, None], "a_b": out[0][:, None]}
 
     def outputs(self, state: np.ndarray, setting: np.ndarray, x_r: np.ndarray,
-                v_r: np.ndarray | None) -> dict[str, np.ndarray]:
-        rows = self._rows(state, setting, x_r, v_r)
-        out = dict(zip(quarter_car.OUTPUT_ROWS, rows, strict=True))
+                v_r: np.ndarray | None, rows: quarter_car.Rows | None = None
+                ) -> dict[str, np.ndarray]:
+        out = dict(zip(quarter_car.OUTPUT_ROWS, self._rows(state, setting, x_r, v_r, rows),
+                       strict=True))
+        if not self.params.nonlinear.active:
+            for name in quarter_car.NONLINEAR_OUTPUTS:
+                del out[name]
         out.update(v_b=state[:, 2], c_a=setting[:, 0], k_a=setting[:, 1])
         return out
 
-    def _rows(self, state, setting, x_r, v_r) -> np.ndarray:
-        p = self.params
+    def _table(self, rows: quarter_car.Rows | None) -> quarter_car.Rows | QuarterCarParams:
+        """Per-car parameter rows (the envs' parameter spread), or this model's params."""
+        return self.params if rows is None else rows
+
+    def _rows(self, state, setting, x_r, v_r, rows=None) -> np.ndarray:
+        table = quarter_car.rows(self.params) if rows is None else rows
         state = np.ascontiguousarray(state, dtype=np.float64)
         setting = np.ascontiguousarray(setting, dtype=np.float64)
         x = np.ascontiguousarray(x_r[:, 0], dtype=np.float64)
         v = x if v_r is None else np.ascontiguousarray(v_r[:, 0], dtype=np.float64)
         out = np.empty((len(quarter_car.OUTPUT_ROWS), state.shape[0]))
         quarter_car.outputs_kernel(state, setting[:, 0], setting[:, 1], x, v, v_r is not None,
-                                   p.m_b, p.k_b, p.c_b, p.k_w, p.c_w, out)
+                                   table.p, table.nl, out)
         return out
 
     def linear_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

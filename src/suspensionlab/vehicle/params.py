@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numba
 import numpy as np
 
-from ..common.validation import require, require_finite, require_nonnegative, require_positive
+from ..common.validation import (
+    InputError,
+    require,
+    require_finite,
+    require_nonnegative,
+    require_positive,
+)
+from .nonlinear import OFF, Nonlinearities
 
 
 @dataclass(frozen=True)
@@ -35,7 +42,8 @@ class ActuatorBounds:
         """Every field finite; the named ones positive or >= 0; the bounds ordered, and each
         named passive spring and damper kept physical over the actuator's whole range."""
         for f in fields(self):
-            require_finite(getattr(self, f.name), f.name)
+            if f.name != "nonlinear":
+                require_finite(getattr(self, f.name), f.name)
         for name in (*positive, "g"):
             require_positive(getattr(self, name), name)
         for name in nonnegative:
@@ -84,10 +92,22 @@ class QuarterCarParams:
     """Upper bound of the actuator's added damping c_a [N·s/m]."""
     g: float = ActuatorBounds.g
     """Gravitational acceleration [m/s²], for the static tyre load only."""
+    nonlinear: Nonlinearities = field(default_factory=lambda: OFF)
+    """Plant nonlinearities (unilateral tyre, bump stops, progressive spring, asymmetric
+    damper; `vehicle.nonlinear`), all off by default; a mapping of its fields is accepted."""
 
     _validate = ActuatorBounds._validate
 
     def __post_init__(self) -> None:
+        nl = self.nonlinear
+        if isinstance(nl, dict):
+            names = {f.name for f in fields(Nonlinearities)}
+            for key in nl:
+                require(key in names, "nonlinear", key, f"a field of {', '.join(sorted(names))}")
+            object.__setattr__(self, "nonlinear", Nonlinearities(**nl))
+        elif not isinstance(nl, Nonlinearities):
+            raise InputError(f"nonlinear = {nl!r}: must be a Nonlinearities or a mapping of "
+                             "its fields")
         self._validate(positive=("m_b", "m_w", "k_b", "k_w"), nonnegative=("c_b", "c_w"),
                        springs=("k_b",), dampers=("c_b",))
 

@@ -20,17 +20,38 @@ sub-step is integrated with classical RK4 on an internal step of at most
 about 1e-8 m in x_b and 2e-5 m/s² in ẍ_b over 10 s of the seed's roughest road
 (tests/test_vehicle_quarter_car.py).
 
+Nonlinear plant (`nonlinear.Nonlinearities`, ``params.nonlinear``, all off by default):
+the unilateral tyre, bump stops, a progressive spring and an asymmetric damper add
+continuous terms with kinks to F and the tyre force (equations in `vehicle.nonlinear`).
+RK4 is only first-order accurate across a kink, so with any term on each internal step
+is split at the kinks it crosses (event location): the switching functions (W + T,
+d ∓ gap, ḋ) are evaluated at both ends, the step is cut at the secant estimate of the
+first zero and the rest re-stepped, up to `MAX_SPLITS` times, so the kink falls within
+`SPLIT_TOL`·h of a step boundary. Against ``solve_ivp`` with events (mode-switched
+right-hand sides, rtol 1e-12) on a hump that lifts the wheel off and drives the
+suspension into both stops the error stays near the linear model's
+(tests/test_vehicle_nonlinear.py). With every term off the kernels run the linear
+arithmetic unchanged, to the bit.
+
+Parameters per car: the kernels read m_b, m_w, k_b, c_b, k_w, c_w (and the nonlinear
+terms) from rows of a table (`Rows`), one row shared by the batch or one per car, so
+the envs can draw parameters per episode (`vehicle.spread`) through the same kernel.
+
 The kernels are compiled with numba: a 4-state RK4 per env is a few hundred
 flops, far below numpy's per-call overhead at the batch sizes RL uses.
 """
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
+from .nonlinear import suspension_extra, tyre_contact
 from .params import QuarterCarParams
 from .threads import pick_kernel
 
@@ -49,20 +70,21 @@ def suspension_force_term(d, d_dot, K, C):
     return -K * d - C * d_dot
 
 
-def make_derivative(force):
+def make_derivative(force, extra=suspension_extra, contact=tyre_contact):
     """The equations of motion for a suspension law ``force(d, ḋ, K, C)``.
 
     Built once from `suspension_force_term` in plain Python (`derivative`) and once from its
-    numba form (`derivative_nb`); numba needs compiled callees, hence the factory.
+    numba form (`derivative_nb`); numba needs compiled callees, hence the factory. `extra`
+    and `contact` are the nonlinear terms (`nonlinear.suspension_extra`, `tyre_contact`).
     """
 
-    def derivative(x_b, x_w, v_b, v_w, K, C, f_r, m_b, m_w, k_w, c_w):
+    def derivative(x_b, x_w, v_b, v_w, K, C, f_r, m_b, m_w, k_w, c_w, nl=None):
         """The quarter car's equations of motion, written once.
 
         Every form of the model is built from this function: the numba RK4 kernel
         (`step`), the numpy reference `derivatives`, and the oracle's torch forward
         pass and its adjoint (`agents.oracle.dynamics`). Works on floats (numba),
-        numpy arrays and torch tensors alike.
+        numpy arrays and torch tensors alike (the nonlinear terms: floats and numpy).
 
         Parameters
         ----------
@@ -70,13 +92,18 @@ def make_derivative(force):
         K, C : total suspension stiffness k_b + k_a [N/m] and damping c_b + c_a [N·s/m]
         f_r : the road's force on the wheel k_w·x_r + c_w·ẋ_r [N]
         m_b, m_w, k_w, c_w : parameters (`QuarterCarParams`)
+        nl : None (the linear model) or a row of `nonlinear.KERNEL_COLUMNS`
+            The nonlinear terms: added to the suspension force, the tyre made unilateral.
 
         Returns
         -------
         (ẋ_b, ẋ_w, ẍ_b, ẍ_w)
         """
         F = force(x_b - x_w, v_b - v_w, K, C)
-        return v_b, v_w, F / m_b, (-F + f_r - k_w * x_w - c_w * v_w) / m_w
+        if nl is None:
+            return v_b, v_w, F / m_b, (-F + f_r - k_w * x_w - c_w * v_w) / m_w
+        F = F + extra(x_b - x_w, v_b - v_w, nl)
+        return v_b, v_w, F / m_b, (-F + contact(f_r - k_w * x_w - c_w * v_w, nl)) / m_w
 
     return derivative
 
@@ -88,14 +115,14 @@ derivative = make_derivative(suspension_force_term)
 def make_rk4(f):
     """One classical RK4 step of length h for a derivative ``f(x_b, x_w, v_b, v_w, *args)``."""
 
-    def rk4(xb, xw, vb, vw, h, K, C, f_r, m_b, m_w, k_w, c_w):
-        k1 = f(xb, xw, vb, vw, K, C, f_r, m_b, m_w, k_w, c_w)
+    def rk4(xb, xw, vb, vw, h, K, C, f_r, m_b, m_w, k_w, c_w, nl=None):
+        k1 = f(xb, xw, vb, vw, K, C, f_r, m_b, m_w, k_w, c_w, nl)
         k2 = f(xb + 0.5 * h * k1[0], xw + 0.5 * h * k1[1], vb + 0.5 * h * k1[2],
-               vw + 0.5 * h * k1[3], K, C, f_r, m_b, m_w, k_w, c_w)
+               vw + 0.5 * h * k1[3], K, C, f_r, m_b, m_w, k_w, c_w, nl)
         k3 = f(xb + 0.5 * h * k2[0], xw + 0.5 * h * k2[1], vb + 0.5 * h * k2[2],
-               vw + 0.5 * h * k2[3], K, C, f_r, m_b, m_w, k_w, c_w)
+               vw + 0.5 * h * k2[3], K, C, f_r, m_b, m_w, k_w, c_w, nl)
         k4 = f(xb + h * k3[0], xw + h * k3[1], vb + h * k3[2], vw + h * k3[3], K, C, f_r,
-               m_b, m_w, k_w, c_w)
+               m_b, m_w, k_w, c_w, nl)
         s = h / 6.0
         return (xb + s * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
                 xw + s * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
@@ -108,29 +135,117 @@ def make_rk4(f):
 rk4 = make_rk4(derivative)
 """RK4 on `derivative` in plain Python (numpy arrays or torch tensors)."""
 
-suspension_force_nb = numba.njit(inline="always", cache=True)(suspension_force_term)
-derivative_nb = numba.njit(inline="always", cache=True)(make_derivative(suspension_force_nb))
-rk4_nb = numba.njit(inline="always", cache=True)(make_rk4(derivative_nb))
+_jit = numba.njit(inline="always", cache=True)
+suspension_force_nb = _jit(suspension_force_term)
+suspension_extra_nb = _jit(suspension_extra)
+tyre_contact_nb = _jit(tyre_contact)
+derivative_nb = _jit(make_derivative(suspension_force_nb, suspension_extra_nb, tyre_contact_nb))
+rk4_nb = _jit(make_rk4(derivative_nb))
 """The same three functions compiled by numba (inlined into the kernels that call them)."""
 
 
 @numba.njit(inline="always", cache=True)
-def midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h, K, C, fr, m_b, m_w, k_w, c_w):
+def midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h, K, C, fr, m_b, m_w, k_w, c_w, nl=None):
     """ẍ_b at the middle of one RK4 step from s to s1, from `derivative`.
 
     The state there is the step's cubic Hermite interpolant (states and derivatives at
     both ends, the step's K, C and road force held): ½(s + s1) + h/8·(f(s) − f(s1)),
     accurate to h⁴/384 times the state's fourth derivative (about 1e-6 relative at the
-    wheel-hop frequency and h = 2 ms).
+    wheel-hop frequency and h = 2 ms; less across a nonlinear term's kink).
     """
-    f0 = derivative_nb(xb, xw, vb, vw, K, C, fr, m_b, m_w, k_w, c_w)
-    f1 = derivative_nb(xb1, xw1, vb1, vw1, K, C, fr, m_b, m_w, k_w, c_w)
+    f0 = derivative_nb(xb, xw, vb, vw, K, C, fr, m_b, m_w, k_w, c_w, nl)
+    f1 = derivative_nb(xb1, xw1, vb1, vw1, K, C, fr, m_b, m_w, k_w, c_w, nl)
     q = 0.125 * h
     return derivative_nb(0.5 * (xb + xb1) + q * (f0[0] - f1[0]),
                          0.5 * (xw + xw1) + q * (f0[1] - f1[1]),
                          0.5 * (vb + vb1) + q * (f0[2] - f1[2]),
                          0.5 * (vw + vw1) + q * (f0[3] - f1[3]),
-                         K, C, fr, m_b, m_w, k_w, c_w)[2]
+                         K, C, fr, m_b, m_w, k_w, c_w, nl)[2]
+
+
+MAX_SPLITS = 4
+"""Most cuts of one internal RK4 step at the nonlinear terms' kinks (`rk4_events`)."""
+SPLIT_TOL = 1.0e-6
+"""A kink estimated within this fraction of h of the step's start is left in the step."""
+
+
+@numba.njit(inline="always", cache=True)
+def switches(xb, xw, vb, vw, fr, k_w, c_w, nl):
+    """The switching functions of the nonlinear terms (a kink where one changes sign):
+    W + T (tyre contact), d − gap, d + gap (bump stops), ḋ (asymmetric damper; 0 if the
+    damper is symmetric). Absent terms are ±inf or 0 and never switch."""
+    d = xb - xw
+    return (fr - k_w * xw - c_w * vw + nl[6], d - nl[1], d + nl[1], (vb - vw) * nl[7])
+
+
+@numba.njit(inline="always", cache=True)
+def _crossing(g0, g1):
+    """Fraction of the step at the secant estimate of the first sign change, 1 if none."""
+    theta = 1.0
+    for j in range(4):
+        a = g0[j]
+        b = g1[j]
+        if (a > 0.0 and b < 0.0) or (a < 0.0 and b > 0.0):
+            th = a / (a - b)
+            if th < theta:
+                theta = th
+    return theta
+
+
+@numba.njit(inline="always", cache=True)
+def rk4_events(xb, xw, vb, vw, h, K, C, fr, m_b, m_w, k_w, c_w, nl):
+    """One internal step of length h of the nonlinear model, cut at the kinks it crosses.
+
+    RK4 over the remaining time; if a switching function changes sign, step to the
+    secant estimate of its zero instead and repeat from there (up to `MAX_SPLITS` cuts;
+    the secant estimates converge on the zero, so the kink ends within `SPLIT_TOL`·h of
+    a cut and every RK4 step sees a smooth right-hand side to that precision).
+    """
+    left = h
+    g0 = switches(xb, xw, vb, vw, fr, k_w, c_w, nl)
+    for _ in range(MAX_SPLITS):
+        xb1, xw1, vb1, vw1 = rk4_nb(xb, xw, vb, vw, left, K, C, fr, m_b, m_w, k_w, c_w, nl)
+        theta = _crossing(g0, switches(xb1, xw1, vb1, vw1, fr, k_w, c_w, nl))
+        if theta >= 1.0 or theta * left <= SPLIT_TOL * h:
+            return xb1, xw1, vb1, vw1
+        hh = theta * left
+        xb, xw, vb, vw = rk4_nb(xb, xw, vb, vw, hh, K, C, fr, m_b, m_w, k_w, c_w, nl)
+        left -= hh
+        g0 = switches(xb, xw, vb, vw, fr, k_w, c_w, nl)
+    return rk4_nb(xb, xw, vb, vw, left, K, C, fr, m_b, m_w, k_w, c_w, nl)
+
+
+PARAM_COLUMNS = ("m_b", "m_w", "k_b", "c_b", "k_w", "c_w")
+"""Columns of `Rows.p`: the parameters the kernels read per car."""
+
+
+class Rows(NamedTuple):
+    """Parameters in the kernels' form: one row for the whole batch, or one per car."""
+
+    p: np.ndarray
+    """(r, 6) in `PARAM_COLUMNS` order."""
+    nl: np.ndarray
+    """(r, 8) nonlinear terms (`nonlinear.KERNEL_COLUMNS`), or (r, 0) if all are off."""
+
+
+@functools.lru_cache(maxsize=64)
+def _rows_of(params: QuarterCarParams) -> Rows:
+    return rows([params])
+
+
+def rows(params: QuarterCarParams | Sequence[QuarterCarParams]) -> Rows:
+    """`Rows` of one parameter set (one shared row, cached) or of one set per car."""
+    if isinstance(params, QuarterCarParams):
+        return _rows_of(params)
+    ps = list(params)
+    p = np.array([[getattr(q, c) for c in PARAM_COLUMNS] for q in ps], dtype=np.float64)
+    p.setflags(write=False)
+    if any(q.nonlinear.active for q in ps):
+        nl = np.stack([q.nonlinear.kernel_row(q.c_b, q.static_tyre_load) for q in ps])
+    else:
+        nl = np.empty((len(ps), 0))
+    nl.setflags(write=False)
+    return Rows(p, nl)
 
 
 def internal_steps(dt: float, substeps: int) -> int:
@@ -147,29 +262,46 @@ def _make_kernel(parallel: bool):
     rng = numba.prange if parallel else range
 
     @numba.njit(parallel=parallel, cache=True, fastmath=False)
-    def kernel(state, k_a, c_a, x_r, v_r, m_b, m_w, k_b, c_b, k_w, c_w, dt, out, a_b0, dense):
+    def kernel(state, k_a, c_a, x_r, v_r, P, NL, dt, out, a_b0, dense):
         n = state.shape[0]
         m = x_r.shape[1]
         h_road = dt / m
         n_int = max(1, math.ceil(h_road / MAX_INTERNAL_DT - 1e-9))
         h = h_road / n_int
         want = dense.shape[1] > 0                  # true-time ẍ_b asked for: (n, m·n_int)
+        shared = P.shape[0] == 1                   # one parameter row for every car
+        nonlin = NL.shape[1] > 0                   # any nonlinear term on
         for i in rng(n):
+            r = 0 if shared else i
+            m_b, m_w, k_b, c_b, k_w, c_w = P[r, 0], P[r, 1], P[r, 2], P[r, 3], P[r, 4], P[r, 5]
+            nl = NL[r]
             K = k_b + k_a[i]
             C = c_b + c_a[i]
             xb = state[i, 0]
             xw = state[i, 1]
             vb = state[i, 2]
             vw = state[i, 3]
-            a_b0[i] = suspension_force_nb(xb - xw, vb - vw, K, C) / m_b
+            if nonlin:
+                a_b0[i] = derivative_nb(xb, xw, vb, vw, K, C, 0.0, m_b, m_w, k_w, c_w, nl)[2]
+            else:
+                a_b0[i] = suspension_force_nb(xb - xw, vb - vw, K, C) / m_b
             q = 0
             for j in range(m):
                 fr = k_w * x_r[i, j] + c_w * v_r[i, j]      # road force held over the sub-step
                 for _ in range(n_int):
-                    xb1, xw1, vb1, vw1 = rk4_nb(xb, xw, vb, vw, h, K, C, fr, m_b, m_w, k_w, c_w)
+                    if nonlin:
+                        xb1, xw1, vb1, vw1 = rk4_events(xb, xw, vb, vw, h, K, C, fr, m_b, m_w,
+                                                        k_w, c_w, nl)
+                        if want:
+                            dense[i, q] = midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h,
+                                                       K, C, fr, m_b, m_w, k_w, c_w, nl)
+                    else:
+                        xb1, xw1, vb1, vw1 = rk4_nb(xb, xw, vb, vw, h, K, C, fr, m_b, m_w, k_w,
+                                                    c_w)
+                        if want:
+                            dense[i, q] = midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h,
+                                                       K, C, fr, m_b, m_w, k_w, c_w)
                     if want:
-                        dense[i, q] = midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h, K, C,
-                                                   fr, m_b, m_w, k_w, c_w)
                         q += 1
                     xb, xw, vb, vw = xb1, xw1, vb1, vw1
             out[i, 0] = xb
@@ -184,30 +316,49 @@ _serial_kernel = _make_kernel(False)
 _parallel_kernel = _make_kernel(True)
 
 OUTPUT_ROWS = ("a_b", "deflection", "suspension_force", "actuator_force", "actuator_power",
-               "tyre_force")
+               "tyre_force", "lift_off", "bump_stop")
 """Rows of `outputs_kernel`'s result."""
+NONLINEAR_OUTPUTS = ("lift_off", "bump_stop")
+"""The rows that only mean something with nonlinear terms on (0 otherwise)."""
 
 
 @numba.njit(cache=True)
-def outputs_kernel(state, c_a, k_a, x_r, v_r, use_v_r, m_b, k_b, c_b, k_w, c_w, out):
-    """Every output of one instant in one pass, out (6, n) in `OUTPUT_ROWS` order.
+def outputs_kernel(state, c_a, k_a, x_r, v_r, use_v_r, P, NL, out):
+    """Every output of one instant in one pass, out (8, n) in `OUTPUT_ROWS` order.
 
-    ẍ_b = F/m_b, d = x_b − x_w, F (suspension, on the body), F_a (the controlled
-    part), F_a·ḋ, the dynamic tyre force k_w(x_r − x_w) + c_w(ẋ_r − ẋ_w) (ẋ_r = 0
-    unless `use_v_r`).
+    ẍ_b = F/m_b, d = x_b − x_w, F (suspension, on the body, with the nonlinear terms),
+    F_a (the controlled part), F_a·ḋ, the dynamic tyre force k_w(x_r − x_w) +
+    c_w(ẋ_r − ẋ_w) (ẋ_r = 0 unless `use_v_r`; with the unilateral tyre never below −W),
+    and two flags (1.0/0.0): the wheel off the road (W + k_w(x_r − x_w) + c_w(ẋ_r − ẋ_w)
+    < 0) and a bump stop engaged (|d| > gap).
     """
+    shared = P.shape[0] == 1
+    nonlin = NL.shape[1] > 0
     for i in range(state.shape[0]):
+        r = 0 if shared else i
+        m_b, k_b, c_b, k_w, c_w = P[r, 0], P[r, 2], P[r, 3], P[r, 4], P[r, 5]
         d = state[i, 0] - state[i, 1]
         d_dot = state[i, 2] - state[i, 3]
         f_s = suspension_force_nb(d, d_dot, k_b + k_a[i], c_b + c_a[i])
         f_a = suspension_force_nb(d, d_dot, k_a[i], c_a[i])
         v = v_r[i] if use_v_r else 0.0
+        t = k_w * (x_r[i] - state[i, 1]) + c_w * (v - state[i, 3])
+        lift = 0.0
+        stop = 0.0
+        if nonlin:
+            nl = NL[r]
+            f_s = f_s + suspension_extra_nb(d, d_dot, nl)
+            lift = 1.0 if t + nl[6] < 0.0 else 0.0
+            stop = 1.0 if abs(d) > nl[1] else 0.0
+            t = tyre_contact_nb(t, nl)
         out[0, i] = f_s / m_b
         out[1, i] = d
         out[2, i] = f_s
         out[3, i] = f_a
         out[4, i] = f_a * d_dot
-        out[5, i] = k_w * (x_r[i] - state[i, 1]) + c_w * (v - state[i, 3])
+        out[5, i] = t
+        out[6, i] = lift
+        out[7, i] = stop
 
 
 def _as_road(x: np.ndarray | float, n: int, name: str) -> np.ndarray:
@@ -223,7 +374,7 @@ def _as_road(x: np.ndarray | float, n: int, name: str) -> np.ndarray:
 
 
 def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
-         params: QuarterCarParams, dt: float, v_r: np.ndarray | None = None,
+         params: QuarterCarParams | Rows, dt: float, v_r: np.ndarray | None = None,
          dense: bool = False) -> tuple[np.ndarray, ...]:
     """Advance a batch of quarter cars by one control step.
 
@@ -237,7 +388,8 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
     x_r : ndarray, shape (n,) or (n, m)
         Road height [m]; with ``m`` columns, column j is held over
         ``[j·dt/m, (j+1)·dt/m)``.
-    params : QuarterCarParams
+    params : QuarterCarParams or Rows
+        One parameter set for the batch, or `Rows` (`rows`) with one row per car.
     dt : float
         Control step [s].
     v_r : ndarray, same shape as x_r, optional
@@ -272,31 +424,42 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
     a_b = np.empty(n)
     a_dense = np.empty((n, dense_points(dt, x_r.shape[1]) if dense else 0))
     kernel = pick_kernel(n, _serial_kernel, _parallel_kernel, PARALLEL_MIN_ENVS)
-    p = params
-    kernel(state, k_a, c_a, x_r, v_r, p.m_b, p.m_w, p.k_b, p.c_b, p.k_w, p.c_w,
-           float(dt), out, a_b, a_dense)
+    table = _table(params, n)
+    kernel(state, k_a, c_a, x_r, v_r, table.p, table.nl, float(dt), out, a_b, a_dense)
     return (out, a_b, a_dense) if dense else (out, a_b)
+
+
+def _table(params: QuarterCarParams | Rows, n: int) -> Rows:
+    """The `Rows` of `params`, checked against a batch of n cars."""
+    table = params if isinstance(params, Rows) else rows(params)
+    if table.p.shape[0] not in (1, n) or table.nl.shape[0] != table.p.shape[0]:
+        raise ValueError(f"parameter rows {table.p.shape[0]} (nonlinear {table.nl.shape[0]}): "
+                         f"must be 1 or the batch's {n}")
+    return table
 
 
 def derivatives(state: np.ndarray, k_a: np.ndarray | float, c_a: np.ndarray | float,
                 x_r: np.ndarray | float, params: QuarterCarParams,
                 v_r: np.ndarray | float = 0.0) -> np.ndarray:
     """Time derivative of the state, shape (n, 4): `derivative` on numpy arrays (the
-    reference for tests and solve_ivp)."""
+    reference for tests and solve_ivp), with the nonlinear terms of ``params.nonlinear``."""
     s = np.atleast_2d(np.asarray(state, dtype=np.float64))
     p = params
     f_r = p.k_w * np.asarray(x_r, dtype=np.float64) + p.c_w * np.asarray(v_r, dtype=np.float64)
     out = derivative(s[:, 0], s[:, 1], s[:, 2], s[:, 3], p.k_b + np.asarray(k_a),
-                     p.c_b + np.asarray(c_a), f_r, p.m_b, p.m_w, p.k_w, p.c_w)
+                     p.c_b + np.asarray(c_a), f_r, p.m_b, p.m_w, p.k_w, p.c_w, _nl(p))
     return np.stack(np.broadcast_arrays(*out), axis=-1)
 
 
 def suspension_force(state: np.ndarray, k_a: np.ndarray | float, c_a: np.ndarray | float,
                      params: QuarterCarParams) -> np.ndarray:
-    """Suspension force on the body F = −(k_b + k_a)(x_b − x_w) − (c_b + c_a)(ẋ_b − ẋ_w) [N]."""
+    """Suspension force on the body F = −(k_b + k_a)(x_b − x_w) − (c_b + c_a)(ẋ_b − ẋ_w) [N],
+    plus the nonlinear terms of ``params.nonlinear`` if any."""
     s = np.atleast_2d(state)
-    return suspension_force_term(s[:, 0] - s[:, 1], s[:, 2] - s[:, 3], params.k_b + k_a,
-                                 params.c_b + c_a)
+    d, d_dot = s[:, 0] - s[:, 1], s[:, 2] - s[:, 3]
+    f = suspension_force_term(d, d_dot, params.k_b + k_a, params.c_b + c_a)
+    nl = _nl(params)
+    return f if nl is None else f + suspension_extra(d, d_dot, nl)
 
 
 def actuator_force(state: np.ndarray, k_a: np.ndarray | float, c_a: np.ndarray | float
@@ -308,6 +471,15 @@ def actuator_force(state: np.ndarray, k_a: np.ndarray | float, c_a: np.ndarray |
 
 def tyre_force(state: np.ndarray, x_r: np.ndarray | float, params: QuarterCarParams,
                v_r: np.ndarray | float = 0.0) -> np.ndarray:
-    """Dynamic tyre force k_w(x_r − x_w) + c_w(ẋ_r − ẋ_w) [N] (positive pushes the wheel up)."""
+    """Dynamic tyre force k_w(x_r − x_w) + c_w(ẋ_r − ẋ_w) [N] (positive pushes the wheel up);
+    with the unilateral tyre (``params.nonlinear.tyre_lift_off``) never below −W."""
     s = np.atleast_2d(state)
-    return params.k_w * (x_r - s[:, 1]) + params.c_w * (v_r - s[:, 3])
+    t = params.k_w * (x_r - s[:, 1]) + params.c_w * (v_r - s[:, 3])
+    nl = _nl(params)
+    return t if nl is None else tyre_contact(t, nl)
+
+
+def _nl(params: QuarterCarParams) -> np.ndarray | None:
+    """The nonlinear row of `params` (`nonlinear.KERNEL_COLUMNS`), None if all terms are off."""
+    table = rows(params)
+    return table.nl[0] if table.nl.shape[1] else None

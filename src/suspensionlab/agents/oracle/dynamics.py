@@ -31,6 +31,7 @@ import numba
 import numpy as np
 import torch
 
+from ...common.validation import InputError
 from ...vehicle.params import QuarterCarParams
 from ...vehicle.quarter_car import (
     MAX_INTERNAL_DT,
@@ -40,6 +41,14 @@ from ...vehicle.quarter_car import (
     rk4,
     rk4_nb,
 )
+
+
+def require_linear(params: QuarterCarParams) -> None:
+    """`InputError` unless the plant is linear: the oracle's adjoint uses that the
+    derivative is affine in the state (the nonlinear terms of ``params.nonlinear`` are not)."""
+    if params.nonlinear.active:
+        raise InputError(f"nonlinear = {params.nonlinear}: the oracle needs the linear plant "
+                         "(every nonlinear term off: vehicle.nonlinear.OFF)")
 
 
 def internal_steps(dt: float, substeps: int) -> int:
@@ -77,6 +86,7 @@ def step(state: torch.Tensor, k_a: torch.Tensor, c_a: torch.Tensor, x_r: torch.T
         ẍ_b [m/s²] at the start of the step with this step's setting.
     """
     p = params
+    require_linear(p)
     m = x_r.shape[1]
     n_int = internal_steps(dt, m)
     h = dt / m / n_int
@@ -297,6 +307,7 @@ class QuarterCarRollout(torch.autograd.Function):
                 s0: torch.Tensor, params: QuarterCarParams, dt: float
                 ) -> tuple[torch.Tensor, torch.Tensor]:
         p = params
+        require_linear(p)
         n_int = internal_steps(dt, f_r.shape[-1])
         ka, ca, xr = _np(k_a), _np(c_a), _np(f_r)
         n, T = xr.shape[0], xr.shape[1]
@@ -362,6 +373,7 @@ def forward_np(k_a: np.ndarray, c_a: np.ndarray, f_r: np.ndarray, s0: np.ndarray
     (`road_force`); s0 (n, 4). The same kernel as `QuarterCarRollout`.
     """
     p = params
+    require_linear(p)
     k_a, c_a, f_r, s0 = (np.ascontiguousarray(a, dtype=np.float64) for a in (k_a, c_a, f_r, s0))
     n, T, m = f_r.shape
     n_int = internal_steps(dt, m)
@@ -378,6 +390,7 @@ def backward_np(k_a: np.ndarray, c_a: np.ndarray, f_r: np.ndarray, states: np.nd
     """The exact discrete adjoint of `forward_np`: (∂L/∂k_a, ∂L/∂c_a), each (n, T), from
     ∂L/∂states, ∂L/∂(sampled ẍ_b) and ∂L/∂(true-time ẍ_b) (or 0 columns)."""
     p = params
+    require_linear(p)
     n, T, m = f_r.shape
     n_int = internal_steps(dt, m)
     gk, gc, g0 = np.empty((n, T)), np.empty((n, T)), np.empty((n, 4))
