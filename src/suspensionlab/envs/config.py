@@ -18,6 +18,7 @@ from ..vehicle.half_car import COMMONROAD as HALF_CAR
 from ..vehicle.model import VehicleModel
 from ..vehicle.params import PAPER, QuarterCarParams
 from ..vehicle.registry import MODELS, is_vehicle_params, model_for
+from ..vehicle.spread import ParameterSpread, spread_from_spec
 
 
 @dataclass(frozen=True)
@@ -70,7 +71,13 @@ class EnvConfig:
     preview_beyond: str = "zero"
     """A preview sample beyond the range: "zero" (reads 0) or "hold" (the farthest seen)."""
 
+    spread: ParameterSpread | None = None
+    """Parameter spread drawn per episode (domain randomisation, `vehicle.spread`): a
+    `ParameterSpread`, names joined by "+" ("payload", "tyre", "damper-wear") or a mapping
+    of its fields; None = the nominal car every episode. Quarter car only."""
+
     def __post_init__(self) -> None:
+        object.__setattr__(self, "spread", spread_from_spec(self.spread))
         roads = (self.roads,) if isinstance(self.roads, str) else tuple(self.roads)
         object.__setattr__(self, "roads", roads)
         if isinstance(self.reward, str):
@@ -105,6 +112,10 @@ class EnvConfig:
             object.__setattr__(self, "actuator_semi_active", tuple(self.actuator_semi_active))
         validate_actuator(self.actuator_lag, self.actuator_delay, self.actuator_rate,
                           self.actuator_semi_active, prefix="actuator_")
+        if self.spread is not None:
+            require(isinstance(self.params, QuarterCarParams), "spread", self.spread,
+                    "None for a half or full car (the spread is the quarter car's)")
+            self.spread.check(self.params)
         validate_preview(self.preview_basis, self.preview_spacing, self.preview_noise,
                          self.preview_bias, self.preview_range, self.preview_beyond,
                          prefix="preview_")

@@ -24,7 +24,10 @@ def info_keys(model) -> tuple[str, ...]:
     at the start of the step with the step's action applied."""
     return tuple(model.output_units)
 
-__all__ = ["NON_FINITE", "STROKE", "EnvBatch", "info_keys"]
+SPREAD_INFO = ("m_b", "k_w", "c_b")
+"""Reset info of an env with a parameter spread: the episode's drawn parameters."""
+
+__all__ = ["NON_FINITE", "SPREAD_INFO", "STROKE", "EnvBatch", "info_keys"]
 
 
 class EnvBatch:
@@ -48,8 +51,10 @@ class EnvBatch:
               speeds: list[float | None] | None = None
               ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Start new episodes for envs `idx` on roads and speeds drawn from `rngs` (one
-        Generator per env) unless given. Returns the first observations (len(idx), d)
-        float32 and {"speed": [m/s]}."""
+        Generator per env) unless given, and with a parameter spread the car's parameters
+        (after the road and the preview noise, from the same Generators). Returns the first
+        observations (len(idx), d) float32 and {"speed": [m/s]}, with a spread also the
+        drawn "m_b" [kg], "k_w" [N/m] and "c_b" [N·s/m], each (len(idx),)."""
         idx = np.asarray(idx, dtype=np.intp)
         c = self.config
         road_list, speed = draw_episodes(c, rngs, self.ahead_steps, roads, speeds)
@@ -59,8 +64,14 @@ class EnvBatch:
         if self.loop.preview is not None and c.preview.noise > 0:
             # Each episode's preview noise from the env's own Generator (drawn only if noisy).
             noise_rngs = [np.random.default_rng(r.integers(2**63)) for r in rngs]
+        info: dict[str, np.ndarray] = {"speed": speed}
+        if c.spread is not None:
+            cars = [c.spread.draw(c.params, rng) for rng in rngs]
+            self.loop.set_params(idx, cars)
+            info.update({name: np.array([getattr(p, name) for p in cars])
+                         for name in SPREAD_INFO})
         obs = self.loop.reset(idx, heights, road_list, speed, noise_rngs)
-        return obs.astype(np.float32), {"speed": speed}
+        return obs.astype(np.float32), info
 
     def observe(self, idx: np.ndarray | None = None) -> np.ndarray:
         """The observation of envs `idx` (all if None), float32 (k, d)."""

@@ -114,7 +114,8 @@ class QuarterCarEnv(gym.Env):
     [m/s²]), ``v_b`` [m/s], ``deflection`` (x_b − x_w [m]),
     ``suspension_force`` [N], ``actuator_force`` [N], ``actuator_power``
     (F_a·(ẋ_b − ẋ_w) [W]), ``tyre_force`` (dynamic, [N]), ``c_a`` [N·s/m],
-    ``k_a`` [N/m]. Info of `reset`: ``speed`` [m/s].
+    ``k_a`` [N/m]. Info of `reset`: ``speed`` [m/s]; with a parameter spread (``spread``)
+    also the episode's drawn ``m_b`` [kg], ``k_w`` [N/m] and ``c_b`` [N·s/m].
 
     **Randomness.** All draws come from ``self.np_random`` (seeded by
     ``reset(seed=...)``): per episode the road spec (if several), the speed (if
@@ -142,7 +143,7 @@ class QuarterCarEnv(gym.Env):
         obs, info = self._batch.reset(np.zeros(1, dtype=np.intp), [self.np_random],
                                       roads=[road], speeds=speeds)
         self._started = True
-        return obs[0], {"speed": float(info["speed"][0])}
+        return obs[0], {key: float(value[0]) for key, value in info.items()}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if not self._started:

@@ -164,10 +164,11 @@ class QuarterCarVectorEnv(VectorEnv):
         self._ended[idx] = False
         mask = np.zeros(self.num_envs, dtype=bool)
         mask[idx] = True
-        speed = np.zeros(self.num_envs)
-        speed[idx] = reset_info["speed"]
         info: dict[str, Any] = {}
-        _put(info, "speed", speed, mask)
+        for key, values in reset_info.items():      # "speed", and a spread's parameters
+            full = np.zeros(self.num_envs)
+            full[idx] = values
+            _put(info, key, full, mask)
         return obs, info
 
     def _add_step_info(self, info: dict[str, Any], step_info: dict[str, np.ndarray],

@@ -174,12 +174,34 @@ class Rollout:
                              f"settings: the rollout needs ({self.n}, {model.n_actuators})")
         self.actuator = actuator
         """The actuator dynamics (`actuation.Actuator`), None for the ideal actuator."""
+        self.rows = None
+        """Per-car parameters in the model's kernel form (`set_params`), None while every
+        car has the model's own parameters (the default; nothing extra is passed)."""
+        self._kw: dict = {}
         if isinstance(preview, PreviewModel):
             preview = preview.build(self.n, model, self.dt, self.steps, self.n_ahead)
         self.preview = preview
         """The preview sensor (`actuation.PreviewSensor`), None for the ideal preview."""
         self.ahead = np.zeros((self.n, C, self.n_ahead))
         """The preview the observation holds, x̂_r(ahead_j) − x_r(t), (n, C, N) [m]."""
+
+    def set_params(self, idx: np.ndarray, params: Sequence) -> None:
+        """Give cars `idx` their own parameters (one parameter set each, the model's type):
+        the envs' parameter spread. The model must implement ``param_rows``."""
+        rows_of = getattr(self.model, "param_rows", None)
+        if rows_of is None:
+            raise ValueError(f"vehicle model {getattr(self.model, 'name', self.model)!r} "
+                             "has no per-car parameters (param_rows)")
+        idx = np.asarray(idx, dtype=np.intp)
+        table = rows_of(list(params))
+        if self.rows is None:
+            base = rows_of([self.model.params] * self.n)
+            self.rows = base._replace(p=base.p.copy(), nl=base.nl.copy())
+            self._kw = {"rows": self.rows}
+        if table.nl.shape[1] != self.rows.nl.shape[1]:
+            raise ValueError("per-car parameters must keep the model's nonlinear terms on or off")
+        self.rows.p[idx] = table.p
+        self.rows.nl[idx] = table.nl
 
     def reset(self, idx: np.ndarray, heights: np.ndarray, roads: Sequence | None = None,
               speeds: Sequence[float] | None = None,
@@ -212,7 +234,7 @@ class Rollout:
         self.x_r[idx] = x_r0
         self.v_r[idx] = 0.0
         self.prev_v_r[idx] = 0.0
-        self.sensed = self.model.sensors(self.state, self.setting)
+        self.sensed = self.model.sensors(self.state, self.setting, **self._kw)
         self.prev_v_b[idx] = self.sensed["v_b"][idx]
         self.prev_v_w[idx] = self.sensed["v_w"][idx]
         self.t[idx] = 0
@@ -283,19 +305,21 @@ class Rollout:
             v_sub = np.diff(window, axis=2) / (dt / m)
         x_r_next = window[:, :, m].copy()
         state = self.state
-        out = model.outputs(state, setting, self.x_r, None if v_sub is None else v_sub[:, :, 0])
+        kw = self._kw
+        out = model.outputs(state, setting, self.x_r, None if v_sub is None else v_sub[:, :, 0],
+                            **kw)
         v_step = None if v_sub is None else v_sub[:, :, :m]
         dense = None
         if self.dense:
-            next_state, dense = model.step_dense(state, setting, x_sub, v_step, dt)
+            next_state, dense = model.step_dense(state, setting, x_sub, v_step, dt, **kw)
         else:
-            next_state = model.step(state, setting, x_sub, v_step, dt)
+            next_state = model.step(state, setting, x_sub, v_step, dt, **kw)
 
         self.state, self.setting = next_state, setting
         self.prev_v_r, self.v_r = self.v_r, (x_r_next - self.x_r) / dt
         self.x_r = x_r_next
         self.prev_v_b, self.prev_v_w = self.sensed["v_b"], self.sensed["v_w"]
-        self.sensed = model.sensors(next_state, setting)
+        self.sensed = model.sensors(next_state, setting, **kw)
         self.t = self.t + 1
 
         reward = self._reward(out, v_sub)
@@ -331,7 +355,7 @@ class Rollout:
                                   self.model.static_tyre_load)
         # Tyre force at t_{k+1}: the next road row and the next sub-step's velocity.
         v_next = None if v_sub is None else v_sub[:, :, self.m]
-        end = self.model.outputs(self.state, self.setting, self.x_r, v_next)
+        end = self.model.outputs(self.state, self.setting, self.x_r, v_next, **self._kw)
         step = StepOutputs(v_b=v_b, a_b=out["a_b"], deflection=_worst(end["deflection"]),
                            tyre_force=_worst(end["tyre_force"]), a_w=self.wk.step(out["a_b"]))
         return compute_reward(c, step, self.model.static_tyre_load)

@@ -197,6 +197,11 @@ class QuarterCar:
         out.update(v_b=state[:, 2], c_a=setting[:, 0], k_a=setting[:, 1])
         return out
 
+    def param_rows(self, params: list[QuarterCarParams]) -> quarter_car.Rows:
+        """Per-car parameters (one `QuarterCarParams` per car) in the kernels' form, for
+        ``rows=`` of `step`, `outputs` and `sensors` (the envs' parameter spread)."""
+        return quarter_car.rows(params)
+
     def _table(self, rows: quarter_car.Rows | None) -> quarter_car.Rows | QuarterCarParams:
         """Per-car parameter rows (the envs' parameter spread), or this model's params."""
         return self.params if rows is None else rows
