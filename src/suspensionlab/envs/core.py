@@ -4,6 +4,11 @@
 n = num_envs, so a single env, each sub-env of a vector env and `simulate`
 run the same arithmetic. Here only what is the env's own: drawing each
 episode's road and speed from the env's Generators, and float32 observations.
+
+The drawn roads go to the rollout on their own grids (`Rollout.reset_held`), and the
+rollout holds `ROAD_CHUNK` road rows per env, refilled as the episode goes on: a reset of
+4096 ISO envs makes no `RoadProfile` and samples only the first 1024 rows of each road.
+Roads given in the reset options are sampled whole (`sample_roads`), as before.
 """
 
 from __future__ import annotations
@@ -16,7 +21,10 @@ from ..roads.profile import RoadProfile
 from ..rollout import observations
 from ..rollout.engine import NON_FINITE, STROKE, Rollout, sample_roads
 from .config import EnvConfig
-from .episode_roads import draw_episodes
+from .episode_roads import draw_episode_grids, draw_episodes
+
+ROAD_CHUNK = 1024
+"""Road rows the rollout holds per env (about 100 control steps of the ISO env)."""
 
 
 def info_keys(model) -> tuple[str, ...]:
@@ -44,7 +52,8 @@ class EnvBatch:
         """Control steps of road the preview sees beyond the episode (the roads cover them)."""
         self.loop = Rollout(self.model, n, config.dt, config.max_steps, config.substeps,
                             config.observation, config.reward, config.stroke,
-                            actuator=config.actuator, preview=config.preview)
+                            actuator=config.actuator, preview=config.preview,
+                            road_chunk=ROAD_CHUNK)
 
     def reset(self, idx: np.ndarray, rngs: list[np.random.Generator],
               roads: list[RoadProfile | None] | None = None,
@@ -56,22 +65,43 @@ class EnvBatch:
         observations (len(idx), d) float32 and {"speed": [m/s]}, with a spread also the
         drawn "m_b" [kg], "k_w" [N/m] and "c_b" [N·s/m], each (len(idx),)."""
         idx = np.asarray(idx, dtype=np.intp)
-        c = self.config
-        road_list, speed = draw_episodes(c, rngs, self.ahead_steps, roads, speeds)
-        heights = sample_roads(road_list, speed, self.model,
-                               c.dt / c.substeps, self.loop.n_road)
+        c, loop = self.config, self.loop
+        sensor = loop.preview is not None        # the preview sensor reads the road profiles
+        if sensor:
+            road_list, speed = draw_episodes(c, rngs, self.ahead_steps, roads, speeds)
+            grids = []
+        else:
+            road_list, speed, grids = draw_episode_grids(c, rngs, self.ahead_steps, roads,
+                                                         speeds)
         noise_rngs = None
-        if self.loop.preview is not None and c.preview.noise > 0:
+        if sensor and c.preview.noise > 0:
             # Each episode's preview noise from the env's own Generator (drawn only if noisy).
             noise_rngs = [np.random.default_rng(r.integers(2**63)) for r in rngs]
         info: dict[str, np.ndarray] = {"speed": speed}
         if c.spread is not None:
             cars = [c.spread.draw(c.params, rng) for rng in rngs]
-            self.loop.set_params(idx, cars)
+            loop.set_params(idx, cars)
             info.update({name: np.array([getattr(p, name) for p in cars])
                          for name in SPREAD_INFO})
-        obs = self.loop.reset(idx, heights, road_list, speed, noise_rngs)
-        return obs.astype(np.float32), info
+        if sensor:
+            heights = sample_roads(road_list, speed, self.model, c.dt / c.substeps,
+                                   loop.n_road)
+            obs = loop.reset(idx, heights, road_list, speed, noise_rngs)
+            return obs.astype(np.float32), info
+        for g in grids:
+            if not loop.roads.fits(g.dx):          # a second grid step: sample it whole
+                x = g.dx * np.arange(g.z.shape[1])
+                for k, i in enumerate(g.envs):
+                    road_list[i] = RoadProfile(x, g.z[k], g.name)
+                continue
+            pos = np.asarray(g.envs, dtype=np.intp)
+            loop.roads.set_grid(idx[pos], g.z, g.dx, speed[pos])
+        rest = [i for i, r in enumerate(road_list) if r is not None]
+        if rest:
+            heights = sample_roads([road_list[i] for i in rest], speed[rest], self.model,
+                                   c.dt / c.substeps, loop.n_road)
+            loop.roads.set_sampled(idx[rest], heights)
+        return loop.reset_held(idx).astype(np.float32), info
 
     def observe(self, idx: np.ndarray | None = None) -> np.ndarray:
         """The observation of envs `idx` (all if None), float32 (k, d)."""

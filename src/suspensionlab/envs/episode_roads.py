@@ -15,6 +15,7 @@ The seed's roads (``paper:*``) of a batch are generated together
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -32,6 +33,26 @@ from .config import EnvConfig
 MIN_ROAD_LENGTH = 100.0
 """Shortest generated ``iso:*`` road [m]: 1/n_min of the default band (0.01 cycles/m), so
 that short episodes keep the long wavelengths."""
+
+
+@dataclass
+class GridRoads:
+    """Roads of some envs on one grid x_i = i·dx: what `draw_episode_grids` gives instead of a
+    `RoadProfile` per env."""
+
+    envs: list[int]
+    """Positions (in the rngs given) of the envs these roads are for."""
+    z: np.ndarray
+    """Heights (len(envs), grid rows) [m]."""
+    dx: float
+    """Grid step [m]."""
+    name: str
+    """The roads' name (as their `RoadProfile` would have)."""
+
+    @property
+    def length(self) -> float:
+        """Road length [m]."""
+        return self.dx * (self.z.shape[1] - 1)
 
 
 def draw_episodes(config: EnvConfig, rngs: Sequence[np.random.Generator], n_ahead: int = 0,
@@ -60,6 +81,22 @@ def draw_episodes(config: EnvConfig, rngs: Sequence[np.random.Generator], n_ahea
     ------
     InputError
         If a road is shorter than the episode drives at its speed.
+    """
+    roads, out_speed, grids = draw_episode_grids(config, rngs, n_ahead, roads, speeds)
+    for g in grids:
+        x = g.dx * np.arange(g.z.shape[1])
+        for k, i in enumerate(g.envs):
+            roads[i] = RoadProfile(x, g.z[k], name=g.name)
+    return roads, out_speed
+
+
+def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
+                       n_ahead: int = 0, roads: Sequence[RoadProfile | None] | None = None,
+                       speeds: Sequence[float | None] | None = None
+                       ) -> tuple[list[RoadProfile | None], np.ndarray, list[GridRoads]]:
+    """`draw_episodes` with the drawn ``iso:*`` and ``paper:*`` roads left on their grids:
+    (roads with None where a grid road is, speeds, grid roads), without a `RoadProfile`
+    each: the same draws and the same heights, to the bit.
     """
     k_envs = len(rngs)
     roads = [None] * k_envs if roads is None else list(roads)
@@ -92,20 +129,23 @@ def draw_episodes(config: EnvConfig, rngs: Sequence[np.random.Generator], n_ahea
             items.append((i, lines.draw_phases(rng)))
         else:
             roads[i] = road_from_spec(spec, rng, length=length)
+    grids = []
     if paper:
         x = paper_distances()
         for key, items in paper.items():
             heights = paper_iso_heights(key, np.stack([ph for _, ph in items]))
-            for (i, _), z in zip(items, heights, strict=True):
-                roads[i] = RoadProfile(x, z, name=f"paper:{key}")
+            grids.append(GridRoads([i for i, _ in items], heights, float(x[1] - x[0]),
+                                   f"paper:{key}"))
     for lines, items in iso.values():
-        made = lines.roads(np.stack([ph for _, ph in items]))
-        for (i, _), road in zip(items, made, strict=True):
-            roads[i] = road
-    for road, speed in zip(roads, out_speed, strict=True):
-        need = speed * config.episode_time
-        if road.length < need * (1 - 1e-9):
-            raise InputError(f"road {road.name!r} is {road.length:g} m long: must cover the "
+        phases = np.stack([ph for _, ph in items])
+        grids.append(GridRoads([i for i, _ in items], lines.heights(phases),
+                               lines.dx, lines.name))
+    lengths = [(r.name, r.length, i) for i, r in enumerate(roads) if r is not None]
+    lengths += [(g.name, g.length, i) for g in grids for i in g.envs]
+    for name, length, i in lengths:
+        need = out_speed[i] * config.episode_time
+        if length < need * (1 - 1e-9):
+            raise InputError(f"road {name!r} is {length:g} m long: must cover the "
                              f"episode, {config.max_steps} steps of {config.dt:g} s at "
-                             f"{speed:g} m/s = {need:g} m")
-    return roads, out_speed
+                             f"{out_speed[i]:g} m/s = {need:g} m")
+    return roads, out_speed, grids

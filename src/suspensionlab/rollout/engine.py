@@ -27,7 +27,11 @@ Per control step k (t_k = k·dt), with m road sub-steps of dt/m:
 
 Roads live at the sub-step grid, time-major: row j is time j·dt/m, one column
 per car and corner, ``(steps + preview)·m + 2`` rows (the preview's look-ahead
-and one row past the end, for the road velocity at the last instant).
+and one row past the end, for the road velocity at the last instant). With
+``road_chunk`` (the envs; no preview) only that many rows per car are held, rows
+``road_base[i]`` … of car i, refilled from the cars' roads (`road_store.RoadStore`) when
+a step needs rows past them: the ISO env at N = 4096 holds 1024 × 4096 rows instead of
+10 002 × 4096 (330 MB).
 """
 
 from __future__ import annotations
@@ -44,6 +48,7 @@ from ..roads.profile import RoadProfile
 from ..roads.two_track import TwoTrackRoad, track_of
 from . import observations
 from .rewards import RewardConfig, StepOutputs, WkFilter, compute_reward
+from .road_store import RoadStore
 
 NON_FINITE = "non_finite_state"
 """Termination reason when the state became NaN or infinite."""
@@ -128,13 +133,17 @@ class Rollout:
         Where the preview samples are and the sensor's errors (`actuation.preview`), for an
         observation with a preview; a spec is built here. None or an ideal spec: the
         error-free samples one control step apart, from the road grid.
+    road_chunk : int, optional
+        Road rows held per car (at least m + 2); None or a grid no longer than it: the
+        whole episode's rows. Ignored with a preview observation (it reads rows ahead).
     """
 
     def __init__(self, model, n: int, dt: float, steps: int, substeps: int = 1,
                  observation: str = "paper", reward: RewardConfig | None = None,
                  stroke: float | None = None, dense: bool = False,
                  actuator: ActuatorModel | Actuator | None = None,
-                 preview: PreviewModel | PreviewSensor | None = None) -> None:
+                 preview: PreviewModel | PreviewSensor | None = None,
+                 road_chunk: int | None = None) -> None:
         if dense and not callable(getattr(model, "step_dense", None)):
             raise ValueError(f"vehicle model {getattr(model, 'name', model)!r} has no "
                              "step_dense: true-time outputs need it (VehicleModel)")
@@ -147,11 +156,21 @@ class Rollout:
         self.stroke = stroke
         C = model.n_corners
         self.n_road = road_rows(self.steps, self.m, self.n_ahead)
+        held = self.n_road
+        if road_chunk is not None and not self.n_ahead:
+            held = min(self.n_road, max(int(road_chunk), self.m + 2))
+        self.road_held = held
+        """Road rows held per car (`n_road` unless chunked)."""
         # The road grid dominates; the per-car arrays around it are a few dozen floats.
-        need = 8.0 * self.n * (self.n_road * C + 16 * (model.n_states + C) + 64)
-        require_memory(need, f"n = {self.n} cars × {self.n_road} road rows × {C} corners")
-        self.road = np.zeros((self.n_road, self.n, C))
-        """Road heights [m] at the sub-step grid, time-major (row, car, corner)."""
+        need = 8.0 * self.n * (held * C + 16 * (model.n_states + C) + 64)
+        require_memory(need, f"n = {self.n} cars × {held} road rows × {C} corners")
+        self.road = np.zeros((held, self.n, C))
+        """Road heights [m] at the sub-step grid, time-major (row, car, corner): rows
+        ``road_base[i]`` … ``road_base[i] + road_held − 1`` of car i."""
+        self.road_base = np.zeros(self.n, dtype=np.int64)
+        """First road row held of each car (0 unless chunked)."""
+        self.roads = RoadStore(self.n, model.corner_offsets, self.dt / self.m)
+        """Each car's road, for refilling the held rows (chunked)."""
         self.state = np.zeros((self.n, model.n_states))
         self.setting = np.zeros((self.n, model.n_actuators))
         """The setting in force just before now (the previous step's), for the sensors."""
@@ -224,7 +243,39 @@ class Rollout:
         ndarray, (len(idx), d): the first observations.
         """
         idx = np.asarray(idx, dtype=np.intp)
-        self.road[:, idx] = np.moveaxis(heights, 2, 0)
+        if self.road_held == self.n_road:
+            self.road[:, idx] = np.moveaxis(heights, 2, 0)
+            self.road_base[idx] = 0
+        else:
+            self.roads.set_sampled(idx, heights)
+            self._fill(idx, np.zeros(idx.size, dtype=np.int64))
+        return self._start(idx, roads, speeds, rngs)
+
+    def reset_held(self, idx: np.ndarray) -> np.ndarray:
+        """`reset` for cars whose new roads are in `roads` already (`RoadStore.set_grid` or
+        `set_sampled`): the same rows as `reset` with ``sample_roads`` of those roads, only
+        the held ones made now. Not with a preview sensor (it needs the profiles)."""
+        if self.preview is not None:
+            raise ValueError("reset_held: a preview sensor needs the roads (use reset)")
+        idx = np.asarray(idx, dtype=np.intp)
+        self._fill(idx, np.zeros(idx.size, dtype=np.int64))
+        return self._start(idx)
+
+    def _fill(self, idx: np.ndarray, r0: np.ndarray) -> None:
+        """Hold road rows r0[i] … of cars idx (from `roads`)."""
+        rows = self.roads.rows(idx, r0, self.road_held)
+        if idx.size == self.n and np.array_equal(idx, self._cars):
+            self.road = rows
+            if self.road_held == self.n_road:      # every row held: the roads are not needed
+                self.roads.forget()
+        else:
+            self.road[:, idx] = rows
+        self.road_base[idx] = r0
+
+    def _start(self, idx: np.ndarray, roads: Sequence | None = None,
+               speeds: Sequence[float] | None = None,
+               rngs: Sequence[np.random.Generator] | None = None) -> np.ndarray:
+        """Cars idx at rest on the first row of their new roads; their observations."""
         x_r0 = self.road[0, idx]
         self.state[idx] = self.model.initial_state(x_r0)
         self.setting = self.setting.copy()      # the old arrays may be held by a caller
@@ -278,13 +329,23 @@ class Rollout:
 
     def _road_window(self) -> np.ndarray:
         """Heights of this step's m sub-steps and the next two rows, (n, C, m + 2)."""
-        m, last = self.m, self.steps - 1
+        m, last, held = self.m, self.steps - 1, self.road_held
         t0 = int(self.t[0])
         if np.all(self.t == t0):                       # all cars at the same step: rows
-            j = min(t0, last)
-            return np.moveaxis(self.road[j * m:(j + 1) * m + 2], 0, 2)
-        j = np.minimum(self.t, last)
-        rows = j[:, None] * m + np.arange(m + 2)
+            r = min(t0, last) * m
+            base = int(self.road_base[0])
+            if held < self.n_road and (r + m + 2 > base + held or r < base
+                                       or not np.all(self.road_base == base)):
+                self._fill(self._cars, np.full(self.n, r, dtype=np.int64))
+                base = r
+            return np.moveaxis(self.road[r - base:r - base + m + 2], 0, 2)
+        r = np.minimum(self.t, last) * m
+        if held < self.n_road:
+            stale = (r + m + 2 > self.road_base + held) | (r < self.road_base)
+            if stale.any():
+                cars = np.flatnonzero(stale)
+                self._fill(cars, r[cars])
+        rows = (r - self.road_base)[:, None] + np.arange(m + 2)
         return np.moveaxis(self.road[rows, self._cars[:, None]], 1, 2)
 
     def step(self, action: np.ndarray) -> StepResult:

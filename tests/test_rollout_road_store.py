@@ -1,0 +1,72 @@
+"""The rollout's held road rows (`road_chunk`) and `RoadStore`: the same heights as sampling
+each road whole (`sample_roads`, i.e. np.interp of the profile), to the bit."""
+
+import numpy as np
+import pytest
+
+import suspensionlab.envs.core as core
+from suspensionlab.envs import QuarterCarVectorEnv
+from suspensionlab.roads.profile import RoadProfile
+from suspensionlab.rollout.road_store import RoadStore
+
+
+class _Corners:
+    def __init__(self, offsets):
+        self.corner_offsets, self.corner_tracks = offsets, (0,) * len(offsets)
+
+
+def test_store_rows_are_np_interp_of_the_profiles_to_the_bit():
+    rng = np.random.default_rng(4)
+    dx, dt_sub, offsets = 0.05, 0.001, (0.0, 1.3)
+    lengths = [81, 120, 101]                           # grid rows: shorter roads are padded
+    speeds = np.array([20.0, 13.7, 25.1])
+    store = RoadStore(4, offsets, dt_sub)
+    z = [rng.normal(size=k) for k in lengths]
+    store.set_grid(np.array([0, 2]), np.stack([z[0], z[2][:81]]), dx, speeds[[0, 2]])
+    store.set_grid(np.array([1]), z[1][None], dx, speeds[[1]])    # grows the grid
+    store.set_grid(np.array([2]), z[2][None], dx, speeds[[2]])
+    sampled = rng.normal(size=(1, 2, 50))
+    store.set_sampled(np.array([3]), sampled)
+    r0 = np.array([0, 37, 170, 45])
+    got = store.rows(np.arange(4), r0, 60)
+    for car in range(3):
+        road = RoadProfile(dx * np.arange(lengths[car]), z[car])
+        for c, off in enumerate(offsets):
+            full = road.sample(speeds[car], dt_sub, 300, None if off == 0 else -off)
+            np.testing.assert_array_equal(got[:, car, c], full[r0[car]:r0[car] + 60])
+    np.testing.assert_array_equal(got[:5, 3], sampled[0][:, 45:50].T)
+    np.testing.assert_array_equal(got[5:, 3], np.repeat(sampled[0][:, -1:].T, 55, axis=0))
+    with pytest.raises(ValueError, match="step"):
+        store.set_grid(np.array([0]), z[0][None], 0.02, speeds[:1])
+
+
+def _run(env, steps, actions):
+    out = []
+    for k in range(steps):
+        obs, reward, *_ = env.step(actions[k])
+        out.append(np.concatenate([obs.ravel(), reward]))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("config", ["iso", "half"])
+def test_held_rows_step_like_the_whole_grid(monkeypatch, config):
+    """An ISO episode of 300 steps (3002 road rows) on 1024 held rows: the cars refill at
+    steps ~100 and ~200, some after a partial reset at different times; every observation
+    and reward equals the whole-grid rollout's."""
+    n, rng = 5, np.random.default_rng(0)
+    kw = {"max_steps": 300, "autoreset_mode": "Disabled", "stroke": None}
+    chunked = QuarterCarVectorEnv(n, config, **kw)
+    monkeypatch.setattr(core, "ROAD_CHUNK", None)
+    whole = QuarterCarVectorEnv(n, config, **kw)
+    assert chunked._batch.loop.road_held == 1024 and whole._batch.loop.road_held == 3002
+    a = rng.uniform(-1, 1, (300, n, chunked.single_action_space.shape[0]))
+    o1, _ = chunked.reset(seed=3)
+    o2, _ = whole.reset(seed=3)
+    np.testing.assert_array_equal(o1, o2)
+    np.testing.assert_array_equal(_run(chunked, 150, a), _run(whole, 150, a))
+    mask = np.array([False, True, False, True, False])
+    o1, _ = chunked.reset(seed=9, options={"reset_mask": mask})
+    o2, _ = whole.reset(seed=9, options={"reset_mask": mask})
+    np.testing.assert_array_equal(o1, o2)
+    np.testing.assert_array_equal(_run(chunked, 140, a[150:]), _run(whole, 140, a[150:]))
+    assert chunked._batch.loop.road.nbytes < whole._batch.loop.road.nbytes / 2
