@@ -23,6 +23,12 @@ chunks, not bests, since contention is what is measured. ``--hog`` runs a CPU ho
 (``python -c "while True: pass"``, one core) during it, after waiting ``--settle``
 seconds for the load average to see it.
 
+``--reset N`` (issue 13) times one reset of N envs (median of 3, wall and CPU of this
+process) and the memory it needs: the peak allocated while building the env and making its
+first reset, and what the env holds after it (``tracemalloc``: numpy's arrays), e.g. for
+the ISO env's road rows; ``--reset-compare DIR`` runs the same on the source tree DIR in a
+subprocess first (before/after in one run).
+
 The first call of every kernel (numba compile or cache load) is excluded by
 a warm-up. Times are the best of several runs (see `bench_vector`): the
 machine is shared. Last, one env stepped the way the seed's authors do it:
@@ -246,6 +252,45 @@ def run_load_study(n: int, configs: list[str], hog: bool, settle: float) -> None
             proc.wait()
 
 
+def reset_cost(config: str, n: int, repeat: int = 3) -> dict[str, float]:
+    """One reset of n envs: median wall and CPU [s]; peak and held memory [MB] of building
+    the env and its first reset."""
+    import tracemalloc
+
+    env = QuarterCarVectorEnv(n, config)
+    env.reset(seed=0)                                  # compile / cache load
+    wall, cpu = [], []
+    for r in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        env.reset(seed=100 + r)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    del env
+    tracemalloc.start()
+    env = QuarterCarVectorEnv(n, config)
+    env.reset(seed=7)
+    held, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {"wall_s": float(np.median(wall)), "cpu_s": float(np.median(cpu)),
+            "peak_mb": peak / 1e6, "held_mb": held / 1e6}
+
+
+def run_reset(n: int, configs: list[str], compare: str | None) -> None:
+    """Print reset time and memory (and those of another source tree, run first)."""
+    if compare is not None:
+        env = {**os.environ, "PYTHONPATH": str(Path(compare).resolve())}
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--reset", str(n), "--configs",
+               *configs]
+        print(f"# {compare}:", flush=True)
+        subprocess.run(cmd, env=env, check=True)
+        print("# this tree:", flush=True)
+    for config in configs:
+        r = reset_cost(config, n)
+        print(f"{config:<6} N = {n}: reset {r['wall_s']:.3f} s wall, {r['cpu_s']:.3f} s CPU; "
+              f"build + first reset peak {r['peak_mb']:.0f} MB, held {r['held_mb']:.0f} MB; "
+              f"load {os.getloadavg()[0]:.1f}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, nargs="+", default=[1, 64, 1024, 4096],
@@ -262,7 +307,14 @@ def main() -> None:
                         help="with --load-study: run a one-core CPU hog meanwhile")
     parser.add_argument("--settle", type=float, default=60.0,
                         help="seconds to wait after starting the hog")
+    parser.add_argument("--reset", type=int, default=None, metavar="N",
+                        help="only the reset time and memory at N envs (per --configs)")
+    parser.add_argument("--reset-compare", default=None, metavar="SRC",
+                        help="with --reset: first the same on the source tree SRC")
     args = parser.parse_args()
+    if args.reset is not None:
+        run_reset(args.reset, args.configs, args.reset_compare)
+        return
     if args.load_study is not None:
         run_load_study(args.load_study, args.configs, args.hog, args.settle)
         return
