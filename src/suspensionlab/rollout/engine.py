@@ -161,9 +161,11 @@ class Rollout:
             held = min(self.n_road, max(int(road_chunk), self.m + 2))
         self.road_held = held
         """Road rows held per car (`n_road` unless chunked)."""
-        # The road grid dominates; the per-car arrays around it are a few dozen floats.
-        need = 8.0 * self.n * (held * C + 16 * (model.n_states + C) + 64)
-        require_memory(need, f"n = {self.n} cars × {held} road rows × {C} corners")
+        # The roads dominate; the per-car arrays around them are a few dozen floats. Held
+        # rows or not, the whole episode's rows bound a car's road (its rows, or its profile
+        # in `roads`, which for the envs' roads is no longer).
+        need = 8.0 * self.n * (self.n_road * C + 16 * (model.n_states + C) + 64)
+        require_memory(need, f"n = {self.n} cars × {self.n_road} road rows × {C} corners")
         self.road = np.zeros((held, self.n, C))
         """Road heights [m] at the sub-step grid, time-major (row, car, corner): rows
         ``road_base[i]`` … ``road_base[i] + road_held − 1`` of car i."""
