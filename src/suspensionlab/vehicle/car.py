@@ -22,25 +22,36 @@ State ``[q (D), z_w (C), q̇ (D), ż_w (C)]``, all from the static equilibrium.
 The quarter car is the case D = C = 1, T = [[1]] (tests check both reductions
 the half-car issue names).
 
-`derivative` is the one statement of these equations: the numba RK4 kernel and
-the numpy reference (`derivatives`, for solve_ivp) are built from it, and the
-linear model is read off it (it is affine in the state).
+`make_equations` is the one statement of these equations: the numba RK4 kernel,
+the outputs kernel and the numpy reference (`derivatives`, for solve_ivp) are
+built from it, and the linear model is read off it (it is affine in the state).
+
+Speed: the equations are built per shape (C, D), so the loops over corners and
+DOFs have constant trip counts and unroll, and they run on blocks of `LANES`
+cars stored structure-of-arrays (a state block is (S, LANES), cars last): the
+loop over the block's cars is the innermost after unrolling, with unit stride,
+and compiles to SIMD (AVX2/AVX-512). A full car step costs about 1.4× the
+quarter car's (benchmarks/bench_vehicles.py, BENCHMARKS.md).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from functools import cache
 
 import numba
 import numpy as np
 
 from .quarter_car import (
-    MAX_INTERNAL_DT,
     PARALLEL_MIN_ENVS,
+    internal_steps,
     suspension_force_nb,
     suspension_force_term,
 )
+from .threads import pick_kernel
+
+LANES = 64
+"""Cars per block in the kernels (each block's arrays are (rows, LANES), cars last)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,6 +76,16 @@ class Geometry:
     """Anti-roll coupling (C, C) [N/m]: F_arb = −k_arb·d."""
 
     @property
+    def inv_m_body(self) -> np.ndarray:
+        """1/m_body (D,) [1/kg, 1/(kg·m²)]."""
+        return 1.0 / self.m_body
+
+    @property
+    def inv_m_w(self) -> np.ndarray:
+        """1/m_w (C,) [1/kg]."""
+        return 1.0 / self.m_w
+
+    @property
     def n_dof(self) -> int:
         return self.T.shape[1]
 
@@ -73,156 +94,228 @@ class Geometry:
         return self.T.shape[0]
 
 
-def make_equations(force, jit=None):
-    """(corner_forces, derivative) for a suspension law ``force(d, ḋ, K, C)``.
+def make_equations(force, nc: int, nd: int, jit=None):
+    """(corner_forces, derivative) of a car with `nc` corners and `nd` body DOFs.
 
-    Built once in plain Python (for numpy: the reference) and once compiled by `jit`
-    (numba, for the kernels); numba needs compiled callees, hence the factory.
+    ``force(d, ḋ, K, C)`` is the suspension law. Built once in plain Python (for numpy:
+    the reference) and once compiled by `jit` (numba, for the kernels; numba needs
+    compiled callees, hence the factory). `nc` and `nd` are constants of the closures so
+    the compiled loops over corners and DOFs unroll. Both functions work on a block of B
+    cars, structure of arrays: a state block is (S, B), a per-corner block (C, B).
     """
     jit = jit or (lambda f: f)
+    NC, ND = int(nc), int(nd)
+    W0, V0, U0 = ND, ND + NC, 2 * ND + NC       # offsets of z_w, q̇, ż_w in a state
 
-    def corner_forces(s, K, C, T, k_arb, F, dfl, dfl_dot):
-        """Suspension force on the body F, deflection d and ḋ per corner, into F, dfl, dfl_dot."""
-        nc, nd = T.shape
-        w0, v0, u0 = nd, nd + nc, 2 * nd + nc   # offsets of z_w, q̇, ż_w in s
-        for c in range(nc):
-            z_c = 0.0
-            v_c = 0.0
-            for d in range(nd):
-                z_c += T[c, d] * s[d]
-                v_c += T[c, d] * s[v0 + d]
-            dfl[c] = z_c - s[w0 + c]
-            dfl_dot[c] = v_c - s[u0 + c]
-        for c in range(nc):
-            F[c] = force(dfl[c], dfl_dot[c], K[c], C[c])
-            for j in range(nc):
-                if k_arb[c, j] != 0.0:
-                    F[c] -= k_arb[c, j] * dfl[j]
+    def corner_forces(s, b, K, C, T, k_arb, F, dfl, dfl_dot):
+        """Car b of the block: suspension force on the body F, deflection d and ḋ per
+        corner, into F[:, b], dfl[:, b], dfl_dot[:, b]."""
+        for c in range(NC):
+            z = -s[W0 + c, b]
+            v = -s[U0 + c, b]
+            for d in range(ND):
+                z += T[c, d] * s[d, b]
+                v += T[c, d] * s[V0 + d, b]
+            dfl[c, b] = z
+            dfl_dot[c, b] = v
+            F[c, b] = force(z, v, K[c, b], C[c, b])
+        for c in range(NC):
+            for j in range(NC):
+                F[c, b] -= k_arb[c, j] * dfl[j, b]
 
     corner_forces = jit(corner_forces)
 
-    def derivative(s, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, scratch, out):
-        """ṡ of one car into `out`: the module's equations, written once.
+    def derivative(s, K, C, f_r, T, inv_m_body, inv_m_w, k_t, c_t, k_arb, scratch, out):
+        """ṡ of a block of cars into `out`: the module's equations, written once.
 
-        s : (S,) state ``[q, z_w, q̇, ż_w]``; K, C : (C,) total stiffness k_s + k_a [N/m]
-        and damping c_s + c_a [N·s/m] per corner; f_r : (C,) road force k_t·x_r + c_t·ẋ_r
-        [N]; the rest from `Geometry`; scratch : (3, C) work space. Plain loops, so that
-        numba compiles it into the kernel and numpy runs the same lines for the reference.
+        s : (S, B) states ``[q, z_w, q̇, ż_w]``; K, C : (C, B) total stiffness k_s + k_a
+        [N/m] and damping c_s + c_a [N·s/m] per corner; f_r : (C, B) road force
+        k_t·x_r + c_t·ẋ_r [N]; inv_m_body (D,), inv_m_w (C,): 1/m_body, 1/m_w; the rest
+        from `Geometry`; scratch : (3, C, B) work space, left holding F, d and ḋ. Plain
+        loops, so that numba compiles them into the kernels and numpy runs the same lines
+        for the reference.
         """
-        nc, nd = T.shape
-        w0, v0, u0 = nd, nd + nc, 2 * nd + nc
         F, dfl, dfl_dot = scratch[0], scratch[1], scratch[2]
-        corner_forces(s, K, C, T, k_arb, F, dfl, dfl_dot)
-        for d in range(nd):
-            out[d] = s[v0 + d]
-            acc = 0.0
-            for c in range(nc):
-                acc += T[c, d] * F[c]
-            out[v0 + d] = acc / m_body[d]
-        for c in range(nc):
-            out[w0 + c] = s[u0 + c]
-            out[u0 + c] = (-F[c] + f_r[c] - k_t[c] * s[w0 + c] - c_t[c] * s[u0 + c]) / m_w[c]
+        for b in range(s.shape[1]):
+            corner_forces(s, b, K, C, T, k_arb, F, dfl, dfl_dot)
+            for d in range(ND):
+                acc = 0.0
+                for c in range(NC):
+                    acc += T[c, d] * F[c, b]
+                out[d, b] = s[V0 + d, b]
+                out[V0 + d, b] = acc * inv_m_body[d]
+            for c in range(NC):
+                out[W0 + c, b] = s[U0 + c, b]
+                out[U0 + c, b] = (-F[c, b] + f_r[c, b] - k_t[c] * s[W0 + c, b]
+                                  - c_t[c] * s[U0 + c, b]) * inv_m_w[c]
 
     return corner_forces, jit(derivative)
 
 
-corner_forces, derivative = make_equations(suspension_force_term)
-"""The car's equations in plain Python (numpy arrays)."""
-corner_forces_nb, derivative_nb = make_equations(suspension_force_nb,
-                                                 numba.njit(cache=True, inline="always"))
-"""The same, compiled by numba."""
+@cache
+def _reference(nc: int, nd: int):
+    """`make_equations` in plain Python (numpy arrays)."""
+    return make_equations(suspension_force_term, nc, nd)
 
 
-@numba.njit(cache=True, inline="always")
-def _rk4(s, h, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, k1, k2, k3, k4, tmp, scratch):
-    """One classical RK4 step of `derivative`, in place on s."""
-    n = s.shape[0]
-    derivative_nb(s, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, scratch, k1)
-    for r in range(n):
-        tmp[r] = s[r] + 0.5 * h * k1[r]
-    derivative_nb(tmp, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, scratch, k2)
-    for r in range(n):
-        tmp[r] = s[r] + 0.5 * h * k2[r]
-    derivative_nb(tmp, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, scratch, k3)
-    for r in range(n):
-        tmp[r] = s[r] + h * k3[r]
-    derivative_nb(tmp, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, scratch, k4)
-    for r in range(n):
-        s[r] = s[r] + h / 6.0 * (k1[r] + 2.0 * k2[r] + 2.0 * k3[r] + k4[r])
+@cache
+def _kernels(nc: int, nd: int):
+    """The compiled step kernels (serial, threaded) and outputs kernel of one shape, built
+    on first use (compiled, or loaded from numba's cache)."""
+    _, derivative_nb = make_equations(suspension_force_nb, nc, nd,
+                                      numba.njit(cache=True, inline="always"))
+    S = 2 * (nc + nd)
+    V0 = nd + nc
 
+    @numba.njit(cache=True, inline="always")
+    def axpy(out, s, a, k):
+        """out = s + a·k over a block."""
+        for r in range(S):
+            for b in range(LANES):
+                out[r, b] = s[r, b] + a * k[r, b]
 
-@numba.njit(cache=True, inline="always")
-def _midpoint(s0, s1, h, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, f0, f_mid, tmp, scratch):
-    """ṡ at the middle of one RK4 step from s0 to s1, into f_mid (f0 is work space).
+    @numba.njit(cache=True, inline="always")
+    def rk4(s, h, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, k1, k2, k3, k4, tmp, scratch):
+        """One classical RK4 step of `derivative` on a block, in place on s."""
+        derivative_nb(s, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, scratch, k1)
+        axpy(tmp, s, 0.5 * h, k1)
+        derivative_nb(tmp, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, scratch, k2)
+        axpy(tmp, s, 0.5 * h, k2)
+        derivative_nb(tmp, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, scratch, k3)
+        axpy(tmp, s, h, k3)
+        derivative_nb(tmp, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, scratch, k4)
+        h6 = h / 6.0
+        for r in range(S):
+            for b in range(LANES):
+                s[r, b] = s[r, b] + h6 * (k1[r, b] + 2.0 * k2[r, b] + 2.0 * k3[r, b] + k4[r, b])
 
-    The state there is the step's cubic Hermite interpolant, ½(s0 + s1) + h/8·(f(s0) −
-    f(s1)) (the road force and setting held): the same rule as the quarter car's.
-    """
-    n = s0.shape[0]
-    derivative_nb(s0, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, scratch, f0)
-    derivative_nb(s1, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, scratch, f_mid)
-    for r in range(n):
-        tmp[r] = 0.5 * (s0[r] + s1[r]) + 0.125 * h * (f0[r] - f_mid[r])
-    derivative_nb(tmp, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, scratch, f_mid)
+    @numba.njit(cache=True, inline="always")
+    def midpoint(s0, s1, h, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, f0, f_mid, tmp,
+                 scratch):
+        """ṡ at the middle of one RK4 step from s0 to s1, into f_mid (f0 is work space).
 
+        The state there is the step's cubic Hermite interpolant, ½(s0 + s1) + h/8·(f(s0) −
+        f(s1)) (the road force and setting held): the same rule as the quarter car's.
+        """
+        derivative_nb(s0, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, scratch, f0)
+        derivative_nb(s1, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, scratch, f_mid)
+        for r in range(S):
+            for b in range(LANES):
+                tmp[r, b] = 0.5 * (s0[r, b] + s1[r, b]) + 0.125 * h * (f0[r, b] - f_mid[r, b])
+        derivative_nb(tmp, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, scratch, f_mid)
 
-def _make_kernel(parallel: bool):
-    rng = numba.prange if parallel else range
+    @numba.njit(cache=True, inline="always")
+    def load_block(state, c_a, k_a, k_s, c_s, i0, nb, s, K, C):
+        """Cars i0 … i0 + nb − 1 into a block (state s, total K and C); idle lanes at rest
+        with the passive suspension."""
+        for c in range(nc):
+            for b in range(LANES):
+                K[c, b] = k_s[c]
+                C[c, b] = c_s[c]
+            for b in range(nb):
+                K[c, b] += k_a[i0 + b, c]
+                C[c, b] += c_a[i0 + b, c]
+        for r in range(S):
+            for b in range(LANES):
+                s[r, b] = 0.0
+        for b in range(nb):
+            for r in range(S):
+                s[r, b] = state[i0 + b, r]
 
-    @numba.njit(parallel=parallel, cache=True)
-    def kernel(state, c_a, k_a, x_r, v_r, T, m_body, k_s, c_s, m_w, k_t, c_t, k_arb, dt,
-               out, dense):
-        n, S = state.shape
-        nc, nd = T.shape
-        m = x_r.shape[2]
-        h_road = dt / m
-        n_int = max(1, math.ceil(h_road / MAX_INTERNAL_DT - 1e-9))
-        h = h_road / n_int
-        want = dense.shape[2] > 0              # true-time body accelerations: (n, D, m·n_int)
-        n_chunks = min(n, 256)
-        for ch in rng(n_chunks):
-            # Work arrays, allocated once per chunk of cars (not per car or stage).
-            K = np.empty(nc)
-            C = np.empty(nc)
-            f_r = np.empty(nc)
-            s = np.empty(S)
-            s0 = np.empty(S)
-            k1 = np.empty(S)
-            k2 = np.empty(S)
-            k3 = np.empty(S)
-            k4 = np.empty(S)
-            tmp = np.empty(S)
-            scratch = np.empty((3, nc))
-            for i in range(ch * n // n_chunks, (ch + 1) * n // n_chunks):
-                for c in range(nc):
-                    K[c] = k_s[c] + k_a[i, c]
-                    C[c] = c_s[c] + c_a[i, c]
-                for r in range(S):
-                    s[r] = state[i, r]
+    def make_step(parallel: bool):
+        rng = numba.prange if parallel else range
+
+        @numba.njit(parallel=parallel, cache=True)
+        def kernel(state, c_a, k_a, x_r, v_r, use_v_r, T, inv_m, k_s, c_s, inv_m_w, k_t, c_t,
+                   k_arb, dt, n_int, out, dense):
+            n = state.shape[0]
+            m = x_r.shape[2]
+            h = dt / m / n_int
+            want = dense.shape[2] > 0          # true-time body accelerations: (n, D, m·n_int)
+            for blk in rng((n + LANES - 1) // LANES):
+                i0 = blk * LANES
+                nb = min(LANES, n - i0)        # cars in this block
+                K = np.empty((nc, LANES))
+                C = np.empty((nc, LANES))
+                f_r = np.zeros((nc, LANES))
+                s = np.empty((S, LANES))
+                s0 = np.empty((S, LANES))
+                k1 = np.empty((S, LANES))
+                k2 = np.empty((S, LANES))
+                k3 = np.empty((S, LANES))
+                k4 = np.empty((S, LANES))
+                tmp = np.empty((S, LANES))
+                scratch = np.empty((3, nc, LANES))
+                load_block(state, c_a, k_a, k_s, c_s, i0, nb, s, K, C)
                 q = 0
                 for j in range(m):
-                    for c in range(nc):                  # road force held over the sub-step
-                        f_r[c] = k_t[c] * x_r[i, c, j] + c_t[c] * v_r[i, c, j]
+                    for c in range(nc):              # road force held over the sub-step
+                        for b in range(nb):
+                            f_r[c, b] = k_t[c] * x_r[i0 + b, c, j]
+                        if use_v_r:
+                            for b in range(nb):
+                                f_r[c, b] += c_t[c] * v_r[i0 + b, c, j]
                     for _ in range(n_int):
                         if want:
-                            for r in range(S):
-                                s0[r] = s[r]             # the step's start
-                        _rk4(s, h, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, k1, k2, k3, k4,
-                             tmp, scratch)
+                            s0[:, :] = s             # the step's start
+                        rk4(s, h, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, k1, k2, k3,
+                            k4, tmp, scratch)
                         if want:
-                            _midpoint(s0, s, h, K, C, f_r, T, m_body, m_w, k_t, c_t, k_arb, k1,
-                                      k2, tmp, scratch)
+                            midpoint(s0, s, h, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb,
+                                     k1, k2, tmp, scratch)
                             for d in range(nd):
-                                dense[i, d, q] = k2[nc + nd + d]
+                                for b in range(nb):
+                                    dense[i0 + b, d, q] = k2[V0 + d, b]
                             q += 1
-                for r in range(S):
-                    out[i, r] = s[r]
+                for b in range(nb):
+                    for r in range(S):
+                        out[i0 + b, r] = s[r, b]
 
-    return kernel
+        return kernel
 
+    @numba.njit(cache=True)
+    def outputs(state, c_a, k_a, x_r, v_r, use_v_r, T, inv_m, k_s, c_s, inv_m_w, k_t, c_t,
+                k_arb, seat, corner, body):
+        """Every signal of one instant in one pass of `derivative`: corner (7, n, C) rows
+        d, F, F_a, F_a·ḋ, tyre force, body-point velocity T q̇, acceleration T q̈;
+        body (D + 1, n) rows q̈ and the seat's acceleration."""
+        n = state.shape[0]
+        K = np.empty((nc, LANES))
+        C = np.empty((nc, LANES))
+        f_r = np.zeros((nc, LANES))
+        s = np.empty((S, LANES))
+        ds = np.empty((S, LANES))
+        scratch = np.empty((3, nc, LANES))
+        for blk in range((n + LANES - 1) // LANES):
+            i0 = blk * LANES
+            nb = min(LANES, n - i0)
+            load_block(state, c_a, k_a, k_s, c_s, i0, nb, s, K, C)
+            derivative_nb(s, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, scratch, ds)
+            for b in range(nb):
+                i = i0 + b
+                a_seat = 0.0
+                for d in range(nd):
+                    body[d, i] = ds[V0 + d, b]
+                    a_seat += seat[d] * ds[V0 + d, b]
+                body[nd, i] = a_seat
+                for c in range(nc):
+                    dfl, dfl_dot = scratch[1, c, b], scratch[2, c, b]
+                    f_a = suspension_force_nb(dfl, dfl_dot, k_a[i, c], c_a[i, c])
+                    v_c = 0.0
+                    a_c = 0.0
+                    for d in range(nd):
+                        v_c += T[c, d] * s[V0 + d, b]
+                        a_c += T[c, d] * ds[V0 + d, b]
+                    v_rel = (v_r[i, c] if use_v_r else 0.0) - state[i, V0 + nd + c]
+                    corner[0, i, c] = dfl
+                    corner[1, i, c] = scratch[0, c, b]
+                    corner[2, i, c] = f_a
+                    corner[3, i, c] = f_a * dfl_dot
+                    corner[4, i, c] = k_t[c] * (x_r[i, c] - state[i, nd + c]) + c_t[c] * v_rel
+                    corner[5, i, c] = v_c
+                    corner[6, i, c] = a_c
 
-_serial_kernel = _make_kernel(False)
-_parallel_kernel = _make_kernel(True)
+    return make_step(False), make_step(True), outputs
 
 
 def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray,
@@ -233,25 +326,27 @@ def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray,
     Parameters
     ----------
     state : (n, S); c_a, k_a : (n, C) [N·s/m, N/m]; x_r, v_r : (n, C, m) road height [m]
-    and velocity [m/s] per corner and sub-step (v_r None: zero); g : Geometry; dt [s];
-    dense : also return the body's accelerations q̈ (n, D, q) at the middle of each of the
-    q internal RK4 steps (true time, as the quarter car's `step`).
+    and velocity [m/s] per corner and sub-step (v_r None: zero), any strides; g : Geometry;
+    dt [s]; dense : also return the body's accelerations q̈ (n, D, q) at the middle of each
+    of the q internal RK4 steps (true time, as the quarter car's `step`).
     """
     state = np.ascontiguousarray(state, dtype=np.float64)
     n, S = state.shape
     nc = g.n_corners
-    x_r = np.ascontiguousarray(x_r, dtype=np.float64)
-    v_r = np.zeros_like(x_r) if v_r is None else np.ascontiguousarray(v_r, dtype=np.float64)
-    if x_r.shape[:2] != (n, nc) or v_r.shape != x_r.shape:
+    x_r = np.asarray(x_r, dtype=np.float64)
+    use_v_r = v_r is not None
+    v_r = np.asarray(v_r, dtype=np.float64) if use_v_r else x_r
+    if x_r.ndim != 3 or x_r.shape[:2] != (n, nc) or v_r.shape != x_r.shape:
         raise ValueError(f"x_r has shape {x_r.shape}: must be ({n}, {nc}, m)")
     out = np.empty_like(state)
     m = x_r.shape[2]
-    q = m * max(1, math.ceil((dt / m) / MAX_INTERNAL_DT - 1e-9)) if dense else 0
-    acc = np.empty((n, g.n_dof, q))
-    kernel = _parallel_kernel if n >= PARALLEL_MIN_ENVS else _serial_kernel
+    n_int = internal_steps(dt, m)
+    acc = np.empty((n, g.n_dof, m * n_int if dense else 0))
+    serial, parallel, _ = _kernels(nc, g.n_dof)
+    kernel = pick_kernel(n, serial, parallel, PARALLEL_MIN_ENVS)
     kernel(state, np.ascontiguousarray(c_a, dtype=np.float64),
-           np.ascontiguousarray(k_a, dtype=np.float64), x_r, v_r, g.T, g.m_body, g.k_s, g.c_s,
-           g.m_w, g.k_t, g.c_t, g.k_arb, float(dt), out, acc)
+           np.ascontiguousarray(k_a, dtype=np.float64), x_r, v_r, use_v_r, g.T, g.inv_m_body,
+           g.k_s, g.c_s, g.inv_m_w, g.k_t, g.c_t, g.k_arb, float(dt), n_int, out, acc)
     return (out, acc) if dense else out
 
 
@@ -259,13 +354,17 @@ def derivatives(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.nda
                 g: Geometry, v_r: np.ndarray | float = 0.0) -> np.ndarray:
     """ṡ of one car (S,) by `derivative` run as plain Python: the reference for solve_ivp."""
     s = np.asarray(state, dtype=np.float64)
-    f_r = g.k_t * np.asarray(x_r, dtype=np.float64) + g.c_t * np.asarray(v_r, dtype=np.float64)
-    out = np.empty_like(s)
-    K = np.broadcast_to(g.k_s + np.asarray(k_a, dtype=np.float64), (g.n_corners,))
-    C = np.broadcast_to(g.c_s + np.asarray(c_a, dtype=np.float64), (g.n_corners,))
-    derivative(s, K, C, np.broadcast_to(f_r, (g.n_corners,)), g.T, g.m_body, g.m_w, g.k_t,
-               g.c_t, g.k_arb, np.empty((3, g.n_corners)), out)
-    return out
+    nc = g.n_corners
+
+    def col(x):                                  # a per-corner value as a (C, 1) block
+        return np.broadcast_to(np.asarray(x, dtype=np.float64), (nc,)).reshape(nc, 1)
+
+    out = np.empty((s.shape[0], 1))
+    _, derivative = _reference(nc, g.n_dof)
+    derivative(s.reshape(-1, 1), col(g.k_s) + col(k_a), col(g.c_s) + col(c_a),
+               col(g.k_t) * col(x_r) + col(g.c_t) * col(v_r), g.T, g.inv_m_body, g.inv_m_w,
+               g.k_t, g.c_t, g.k_arb, np.empty((3, nc, 1)), out)
+    return out[:, 0]
 
 
 def linear_model(g: Geometry) -> tuple[np.ndarray, np.ndarray]:
@@ -294,33 +393,42 @@ def linear_model(g: Geometry) -> tuple[np.ndarray, np.ndarray]:
     return A, B
 
 
-@numba.njit(cache=True)
-def _forces_kernel(state, c_a, k_a, T, k_s, c_s, k_arb, out):
-    """out[:, 0..3] = (F, F_a, d, ḋ) per car and corner, by `corner_forces` (one pass)."""
-    n = state.shape[0]
-    nc = T.shape[0]
-    no_arb = np.zeros((nc, nc))
-    K = np.empty(nc)
-    C = np.empty(nc)
-    d_tmp = np.empty(nc)
-    d_dot_tmp = np.empty(nc)
-    for i in range(n):
-        for c in range(nc):
-            K[c] = k_s[c] + k_a[i, c]
-            C[c] = c_s[c] + c_a[i, c]
-        corner_forces_nb(state[i], K, C, T, k_arb, out[i, 0], out[i, 2], out[i, 3])
-        # The controlled part alone: the same law with only (k_a, c_a) and no bars.
-        corner_forces_nb(state[i], k_a[i], c_a[i], T, no_arb, out[i, 1], d_tmp, d_dot_tmp)
+OUTPUT_ROWS = ("deflection", "suspension_force", "actuator_force", "actuator_power",
+               "tyre_force", "v_corner", "a_corner")
+"""Rows of `signals`' per-corner result."""
 
 
-def suspension_forces(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, g: Geometry
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(F total on the body, F_a controlled part, d, ḋ) per corner, each (n, C) [N, N, m, m/s]."""
+def signals(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray,
+            v_r: np.ndarray | None, g: Geometry, seat: np.ndarray
+            ) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Every signal of one instant, by one pass of the compiled `derivative`.
+
+    Parameters
+    ----------
+    state (n, S); c_a, k_a (n, C) [N·s/m, N/m]; x_r, v_r (n, C) road height [m] and velocity
+    [m/s] under each corner (v_r None: zero); g; seat (D,) the seat's displacement per body
+    DOF.
+
+    Returns
+    -------
+    ({name: (n, C)} per corner, `OUTPUT_ROWS`: deflection d [m], suspension force on the body
+    F [N], its controlled part F_a [N], F_a·ḋ [W], dynamic tyre force [N], body-point velocity
+    [m/s] and acceleration [m/s²]), body (D + 1, n): q̈ [m/s², rad/s²] and the seat's
+    acceleration [m/s²].
+    """
     state = np.ascontiguousarray(state, dtype=np.float64)
-    out = np.empty((state.shape[0], 4, g.n_corners))
-    _forces_kernel(state, np.ascontiguousarray(c_a, dtype=np.float64),
-                   np.ascontiguousarray(k_a, dtype=np.float64), g.T, g.k_s, g.c_s, g.k_arb, out)
-    return out[:, 0], out[:, 1], out[:, 2], out[:, 3]
+    n, nc, nd = state.shape[0], g.n_corners, g.n_dof
+    x_r = np.ascontiguousarray(np.broadcast_to(x_r, (n, nc)), dtype=np.float64)
+    use_v_r = v_r is not None
+    v_r = np.ascontiguousarray(np.broadcast_to(v_r, (n, nc)), dtype=np.float64) if use_v_r \
+        else x_r
+    corner = np.empty((len(OUTPUT_ROWS), n, nc))
+    body = np.empty((nd + 1, n))
+    _kernels(nc, nd)[2](state, np.ascontiguousarray(c_a, dtype=np.float64),
+                        np.ascontiguousarray(k_a, dtype=np.float64), x_r, v_r, use_v_r, g.T,
+                        g.inv_m_body, g.k_s, g.c_s, g.inv_m_w, g.k_t, g.c_t, g.k_arb,
+                        np.ascontiguousarray(seat, dtype=np.float64), corner, body)
+    return dict(zip(OUTPUT_ROWS, corner, strict=True)), body
 
 
 def corner_signals(state: np.ndarray, g: Geometry) -> tuple[np.ndarray, ...]:

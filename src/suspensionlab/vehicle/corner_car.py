@@ -110,28 +110,24 @@ class CornerCar:
     def sensors(self, state: np.ndarray, setting: np.ndarray) -> dict[str, np.ndarray]:
         c_a, k_a = self._split(setting)
         g = self.geometry
-        f, _, d, _ = car.suspension_forces(state, c_a, k_a, g)
-        _, v_c, _, z_w_dot = car.corner_signals(state, g)
-        q_ddot = (f @ g.T) / g.m_body
-        return {"v_b": v_c, "v_w": z_w_dot, "deflection": d, "a_b": q_ddot @ g.T.T}
+        corner, _ = car.signals(state, c_a, k_a, 0.0, None, g, self.params.seat_lever)
+        return {"v_b": corner["v_corner"], "v_w": state[:, 2 * g.n_dof + g.n_corners:],
+                "deflection": corner["deflection"], "a_b": corner["a_corner"]}
 
     def outputs(self, state: np.ndarray, setting: np.ndarray, x_r: np.ndarray,
                 v_r: np.ndarray | None) -> dict[str, np.ndarray]:
         c_a, k_a = self._split(setting)
         g = self.geometry
         D = g.n_dof
-        f, f_a, d, d_dot = car.suspension_forces(state, c_a, k_a, g)
-        z_w, z_w_dot = state[:, D:D + g.n_corners], state[:, 2 * D + g.n_corners:]
-        v = 0.0 if v_r is None else v_r
-        q_ddot = (f @ g.T) / g.m_body
-        out = {"a_b": q_ddot[:, 0], "v_b": state[:, D + g.n_corners], "x_b": state[:, 0],
-               "a_pitch": q_ddot[:, 1], "a_seat": q_ddot @ self.params.seat_lever,
-               "deflection": d, "suspension_force": f, "actuator_force": f_a,
-               "actuator_power": f_a * d_dot,
-               "tyre_force": g.k_t * (x_r - z_w) + g.c_t * (v - z_w_dot),
+        corner, body = car.signals(state, c_a, k_a, x_r, v_r, g, self.params.seat_lever)
+        out = {"a_b": body[0], "v_b": state[:, D + g.n_corners], "x_b": state[:, 0],
+               "a_pitch": body[1], "a_seat": body[D], "deflection": corner["deflection"],
+               "suspension_force": corner["suspension_force"],
+               "actuator_force": corner["actuator_force"],
+               "actuator_power": corner["actuator_power"], "tyre_force": corner["tyre_force"],
                "c_a": c_a, "k_a": k_a}
         if D == 3:
-            out["a_roll"] = q_ddot[:, 2]
+            out["a_roll"] = body[2]
         return out
 
     def linear_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
