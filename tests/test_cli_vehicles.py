@@ -46,11 +46,23 @@ def test_compare_on_a_half_car_runs_the_laws_per_axle(tmp_path, capsys):
     rows = doc["scenarios"]["iso_E"]["rows"]
     for name in ("skyhook", "lqr", "modal-skyhook"):
         assert rows[name]["change_pct"]["mean_abs_v_b"] < 0, name
+    # The table: the seat, pitch and vibration total value columns (no roll on a half car)
+    # and, per scenario, a per-corner table with a row per controller.
+    out = capsys.readouterr().out
+    assert "seat a_w" in out and "We pitch" in out and "VTV" in out and "We roll" not in out
+    table = out[out.index("per corner, iso_E:"):]
+    lines = table.splitlines()
+    assert lines[2].split()[1:] == ["f", "r"] * 4
+    row = next(ln.split() for ln in lines if ln.startswith("lqr "))
+    seat = next(ln.split() for ln in out[out.index("(iso_E)"):].splitlines()   # …, seat, pitch, VTV
+                if ln.startswith("lqr "))
+    assert float(seat[-3]) == float(f"{rows['lqr']['metrics']['wk_rms_a_seat']:.4g}")
+    assert len(row) == 1 + 8
     assert main(["compare", "--vehicle", "full", "--controllers", "oracle:v_b",
                  "--k", "1"]) == 2
 
 
-def test_car_json_has_per_corner_safety_metrics(tmp_path):
+def test_car_json_has_per_corner_safety_metrics(tmp_path, capsys):
     path = tmp_path / "full.json"
     assert main(["evaluate", "--vehicle", "full", "--policy", "skyhook", "--k", "1",
                  "--json", str(path)]) == 0
@@ -58,3 +70,17 @@ def test_car_json_has_per_corner_safety_metrics(tmp_path):
     assert sorted(corners) == ["fl", "fr", "rl", "rr"]
     for c in corners.values():
         assert c["rms_deflection"]["controller"] > 0 and c["rms_tyre_load_ratio"]["passive"] > 0
+    # The printed per-corner table of iso_E: RMS and max deflection [mm], tyre load ratio and
+    # lift-off count per corner, controller then passive, the JSON's values.
+    out = capsys.readouterr().out
+    block = out[out.index("(iso_E)"):]
+    lines = block[block.index("per corner"):].splitlines()
+    assert lines[2].split() == ["fl", "fr", "rl", "rr"] * 4
+    for who, line in (("controller", lines[3]), ("passive", lines[4])):
+        cells = line.split()[-16:]
+        for j, (metric, scale, fmt) in enumerate((("rms_deflection", 1000, ".1f"),
+                                                  ("max_abs_deflection", 1000, ".1f"),
+                                                  ("rms_tyre_load_ratio", 1, ".3f"),
+                                                  ("tyre_liftoff_samples", 1, ".0f"))):
+            want = [f"{corners[c][metric][who] * scale:{fmt}}" for c in ("fl", "fr", "rl", "rr")]
+            assert cells[4 * j:4 * j + 4] == want, (who, metric)

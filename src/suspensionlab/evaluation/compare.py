@@ -45,6 +45,7 @@ from ..controllers.registry import (
 from ..vehicle.model import QuarterCar, VehicleModel
 from .metrics import METRICS
 from .protocols import Scenario
+from .report import format_corner_table
 
 FORMAT = "suspensionlab-comparison"
 FORMAT_VERSION = 2
@@ -75,6 +76,12 @@ STANDARD_COLUMNS = (("wk_rms_a_b", "Wk a_w", 1.0, "m/s²"), ("vdv", "VDV", 1.0, 
                     ("rms_tyre_load_ratio", "RMS tyre", 1.0, "-"),
                     ("mean_actuator_power", "power", 1.0, "W"))
 """Standard metrics (absolute): (metric, heading, display scale, display unit)."""
+CAR_COLUMNS = (("wk_rms_a_seat", "seat a_w", 1.0, "m/s²"),
+               ("we_rms_a_pitch", "We pitch", 1.0, "rad/s²"),
+               ("we_rms_a_roll", "We roll", 1.0, "rad/s²"),
+               ("vibration_total_value", "VTV", 1.0, "m/s²"))
+"""Added for a half or full car (the seat, ISO 2631-1 rotational weighting, the point
+vibration total value); We roll only for a full car."""
 DEFAULT_FIGURE_SCENARIOS = {"paper": ("hump", "multihump", "iso_E"),
                             "standard": ("iso_B@20", "iso_D@20", "hump@5")}
 """Scenarios drawn in the trade-off figure unless chosen."""
@@ -94,6 +101,9 @@ class Row:
     """scenario name → metric → % change vs passive."""
     info: dict = field(default_factory=dict)
     """Extra facts (the oracle's settings, time and cache use per scenario)."""
+    corners: dict[str, dict[str, dict[str, float]]] = field(default_factory=dict)
+    """A car's per-corner metrics: scenario name → corner → metric → value
+    (`evaluation.metrics.CORNER_METRICS`); empty for a quarter car."""
 
 
 @dataclass(frozen=True)
@@ -268,7 +278,10 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
         rows.append(Row(name=result.controller, kind=kind,
                         metrics={r.scenario.name: dict(r.metrics) for r in result.results},
                         change={r.scenario.name: dict(r.change) for r in result.results},
-                        info=info))
+                        info=info,
+                        corners={r.scenario.name: {c: {m: v["controller"] for m, v in ms.items()}
+                                                   for c, ms in r.corners.items()}
+                                 for r in result.results}))
         del result                                          # records are large; keep metrics
     return Comparison(protocol, passive.k, passive.scenarios, tuple(rows), vehicle)
 
@@ -279,17 +292,35 @@ def _fmt(v: float, width: int, pct: bool = False) -> str:
     return f"{v:>+{width}.2f}" if pct else f"{v:>{width}.4g}"
 
 
+def standard_columns(vehicle: VehicleModel) -> tuple[tuple[str, str, float, str], ...]:
+    """The absolute columns of a vehicle's table: `STANDARD_COLUMNS`, and for a car the seat,
+    pitch (and roll), vibration total value of `CAR_COLUMNS`."""
+    C = getattr(vehicle, "n_corners", 1)
+    if C < 2:
+        return STANDARD_COLUMNS
+    roll = "a_roll" in getattr(vehicle, "output_units", {})
+    return STANDARD_COLUMNS + tuple(c for c in CAR_COLUMNS
+                                    if roll or c[0] != "we_rms_a_roll")
+
+
 def format_comparison(comp: Comparison) -> str:
     """One table per scenario: rows controllers, columns the seed's four metrics and the
-    standard metrics; oracle rows (road-aware optimum, best found) below a rule."""
+    standard metrics (for a car also the seat's, the rotational and the vibration total
+    value, and a second table of per-corner metrics); oracle rows (road-aware optimum, best
+    found) below a rule."""
     w_name = max(12, *(len(r.name) for r in comp.rows)) + 2
-    heads = [h for _, h in PAPER_COLUMNS] + [h for _, h, _, _ in STANDARD_COLUMNS]
-    units = ["%"] * len(PAPER_COLUMNS) + [u for _, _, _, u in STANDARD_COLUMNS]
+    columns = standard_columns(comp.vehicle)
+    heads = [h for _, h in PAPER_COLUMNS] + [h for _, h, _, _ in columns]
+    units = ["%"] * len(PAPER_COLUMNS) + [u for _, _, _, u in columns]
     w = 10
+    car = getattr(comp.vehicle, "n_corners", 1) > 1
     lines = [f"Comparison on protocol {comp.protocol}, K = {comp.k} runs per scenario. "
              "Seed's metrics: % change vs passive on the same roads (negative = reduction), "
              "ẍ_b in true time, s: = seed-sampled (as the seed's Table II); standard metrics: "
-             "absolute values, in true time."]
+             "absolute values, in true time."
+             + (" Car: ẋ_b, ẍ_b, Wk a_w and VDV are the body's heave at the centre of "
+                "gravity; deflection and tyre load pooled over the corners (each per corner "
+                "below)." if car else "")]
     for sc in comp.scenarios:
         lines += ["", f"{sc.label} ({sc.name}): {sc.speed:g} m/s, {sc.steps} steps of "
                   f"{sc.dt:g} s, {sc.substeps} road sample(s) per step",
@@ -301,8 +332,13 @@ def format_comparison(comp: Comparison) -> str:
                 lines.append("-" * (w_name + w * len(heads)) + f"  {ORACLE_LABEL}:")
                 limit_rule = True
             cells = [_fmt(row.change[sc.name][m], w, pct=True) for m, _ in PAPER_COLUMNS]
-            cells += [_fmt(row.metrics[sc.name][m] * s, w) for m, _, s, _ in STANDARD_COLUMNS]
+            cells += [_fmt(row.metrics[sc.name][m] * s, w) for m, _, s, _ in columns]
             lines.append(f"{row.name:<{w_name}}" + "".join(cells))
+        with_corners = [r for r in comp.rows if r.corners.get(sc.name)]
+        if with_corners:
+            lines += ["", f"  per corner, {sc.name}:"]
+            lines += format_corner_table([r.name for r in with_corners],
+                                         [r.corners[sc.name] for r in with_corners], w_name)
     oracle_rows = [r for r in comp.rows if r.kind == "oracle"]
     if oracle_rows:
         cfg = oracle_rows[0].info.get("config", {})

@@ -68,6 +68,12 @@ _LABELS = {
     "we_rms_a_roll": "We RMS roll accel.", "vibration_total_value": "vibration total value",
 }
 
+CORNER_COLUMNS = (("rms_deflection", "RMS deflection", 1000.0, "mm", ".1f"),
+                  ("max_abs_deflection", "max |deflection|", 1000.0, "mm", ".1f"),
+                  ("rms_tyre_load_ratio", "RMS tyre load / static", 1.0, "-", ".3f"),
+                  ("tyre_liftoff_samples", "tyre lift-off samples", 1.0, "-", ".0f"))
+"""A car's per-corner table: (metric, heading, display scale, display unit, format)."""
+
 
 def _pct(v: float | None) -> str:
     return "n/a" if v is None or not math.isfinite(v) else f"{v:+.2f}"
@@ -126,6 +132,31 @@ def _mean_settled(s: np.ndarray) -> list[float | None]:
     return [None if np.isnan(col).any() else float(col.mean()) for col in s.T]
 
 
+def format_corner_table(names: Sequence[str], corners: Sequence[dict], w_name: int,
+                        label: str = "controller") -> list[str]:
+    """A car's per-corner metrics, one row per name and a column per corner under each
+    metric of `CORNER_COLUMNS` (corners: {corner: {metric: value}} per row)."""
+    corner_names = list(corners[0]) if corners and corners[0] else []
+    if not corner_names:
+        return []
+    w = 7
+    group = w * len(corner_names)
+    heads = [f"{h} [{u}]" for _, h, _, u, _ in CORNER_COLUMNS]
+    gw = max(group, *(len(h) + 2 for h in heads))
+    lines = [f"{'':<{w_name}}" + "".join(f"{h:>{gw}}" for h in heads),
+             f"{label:<{w_name}}" + "".join(
+                 f"{''.join(f'{c:>{w}}' for c in corner_names):>{gw}}" for _ in heads)]
+    for name, cs in zip(names, corners, strict=True):
+        cells = []
+        for m, _, scale, _, fmt in CORNER_COLUMNS:
+            vals = [cs.get(c, {}).get(m) for c in corner_names]
+            txt = "".join(f"{'n/a':>{w}}" if v is None or not math.isfinite(v)
+                          else f"{v * scale:>{w}{fmt}}" for v in vals)
+            cells.append(f"{txt:>{gw}}")
+        lines.append(f"{name:<{w_name}}" + "".join(cells))
+    return lines
+
+
 def format_metrics(result: EvaluationResult) -> str:
     """The standard metrics per scenario: controller, passive and % change."""
     lines = ["", f"Metrics per scenario, controller = {result.controller}"]
@@ -144,6 +175,14 @@ def format_metrics(result: EvaluationResult) -> str:
             lines.append(f"  {f'settling after hump {j + 1}':<30}{'s':<10}"
                          f"{'unsettled' if c is None else f'{c:.2f}':>14}"
                          f"{'unsettled' if p is None else f'{p:.2f}':>14}{_pct(ch):>11}")
+        if r.corners:
+            lines += ["", "  per corner (controller, then passive):"]
+            names = [result.controller, "passive"]
+            corners = [{c: {m: v["controller"] for m, v in ms.items()}
+                        for c, ms in r.corners.items()},
+                       {c: {m: v["passive"] for m, v in ms.items()}
+                        for c, ms in r.corners.items()}]
+            lines += ["  " + x for x in format_corner_table(names, corners, 28, "")]
         lines.append(f"  comfort (ISO 2631-1 Annex C): {result.controller}: "
                      f"{comfort_category(r.metrics['wk_rms_a_b'])}; passive: "
                      f"{comfort_category(r.passive_metrics['wk_rms_a_b'])}")
