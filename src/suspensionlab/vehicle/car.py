@@ -291,14 +291,17 @@ def _kernels(nc: int, nd: int):
             nb = min(LANES, n - i0)
             load_block(state, c_a, k_a, k_s, c_s, i0, nb, s, K, C)
             derivative_nb(s, K, C, f_r, T, inv_m, inv_m_w, k_t, c_t, k_arb, scratch, ds)
+            for d in range(nd):
+                for b in range(nb):
+                    body[d, i0 + b] = ds[V0 + d, b]
             for b in range(nb):
-                i = i0 + b
                 a_seat = 0.0
                 for d in range(nd):
-                    body[d, i] = ds[V0 + d, b]
                     a_seat += seat[d] * ds[V0 + d, b]
-                body[nd, i] = a_seat
-                for c in range(nc):
+                body[nd, i0 + b] = a_seat
+            for c in range(nc):
+                for b in range(nb):
+                    i = i0 + b
                     dfl, dfl_dot = scratch[1, c, b], scratch[2, c, b]
                     f_a = suspension_force_nb(dfl, dfl_dot, k_a[i, c], c_a[i, c])
                     v_c = 0.0
@@ -306,12 +309,12 @@ def _kernels(nc: int, nd: int):
                     for d in range(nd):
                         v_c += T[c, d] * s[V0 + d, b]
                         a_c += T[c, d] * ds[V0 + d, b]
-                    v_rel = (v_r[i, c] if use_v_r else 0.0) - state[i, V0 + nd + c]
+                    v_rel = (v_r[i, c] if use_v_r else 0.0) - s[V0 + nd + c, b]
                     corner[0, i, c] = dfl
                     corner[1, i, c] = scratch[0, c, b]
                     corner[2, i, c] = f_a
                     corner[3, i, c] = f_a * dfl_dot
-                    corner[4, i, c] = k_t[c] * (x_r[i, c] - state[i, nd + c]) + c_t[c] * v_rel
+                    corner[4, i, c] = k_t[c] * (x_r[i, c] - s[nd + c, b]) + c_t[c] * v_rel
                     corner[5, i, c] = v_c
                     corner[6, i, c] = a_c
 
