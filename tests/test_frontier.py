@@ -47,6 +47,24 @@ def test_run_is_resumable_and_its_table_picks_the_best(tmp_path):
     sampled = doc["points"][0]["scenarios"]["hump"]["sampled_mean_abs_a_b"]["change_pct"]
     assert a["causal_seed_sampled"] == sampled != a["causal_true_time"]
     assert "iso_E mean_abs_v_b" in fr.format_table_ii(doc)
+    assert "| iso_E mean \\|ẋ_b\\| | -43.58 |" in fr.table_ii_markdown(doc)
+
+
+def test_cli_writes_json_table_and_figure(tmp_path, monkeypatch, capsys):
+    from suspensionlab.cli import main
+
+    cheap = [fr.Point("lqr_qv300", "LQR", 0.0, "q_v=300"),
+             fr.Point("preview-lqr_h0.1", "preview LQR", 0.1, "")]
+    monkeypatch.setattr(fr, "plan", lambda *a, **kw: cheap)
+    out = tmp_path / "f"
+    assert main(["frontier", "--quick", "--k", "1", "--no-oracle", "--out", str(out),
+                 "--no-progress"]) == 0
+    doc = json.loads((out / "frontier.json").read_text())
+    assert [p["point"]["id"] for p in doc["points"]] == ["lqr_qv300", "preview-lqr_h0.1"]
+    assert (out / "frontier.png").stat().st_size > 10_000
+    assert "best causal" in (out / "table_ii.md").read_text()
+    assert "Table II cells" in capsys.readouterr().out
+    assert main(["frontier", "--k", "0", "--out", str(out)]) == 2
 
 
 def test_summaries_are_median_min_max_over_seeds():

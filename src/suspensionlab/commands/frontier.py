@@ -17,8 +17,8 @@ from ..common.validation import require
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="results/frontier",
-                   help="output folder: frontier.json, frontier.txt, frontier.png and the "
-                        "per-point cache points/ (default results/frontier)")
+                   help="output folder: frontier.json, frontier.txt, table_ii.md, frontier.png "
+                        "and the per-point cache points/ (default results/frontier)")
     p.add_argument("--k", type=int, default=None,
                    help="roads per scenario (default 50, the seed's; --quick: 2)")
     p.add_argument("--quick", action="store_true",
@@ -57,10 +57,11 @@ def run(args: argparse.Namespace) -> int:
     from ..common.files import atomic_write_bytes
 
     atomic_write_bytes(out / "frontier.txt", (text + "\n").encode())
+    atomic_write_bytes(out / "table_ii.md", (fr.table_ii_markdown(doc) + "\n").encode())
     from ..evaluation.plots import frontier_figure
 
     frontier_figure(doc, out / "frontier.png")
-    print(f"\nwritten to {out}/ (frontier.json, frontier.txt, frontier.png) in "
+    print(f"\nwritten to {out}/ (frontier.json, frontier.txt, table_ii.md, frontier.png) in "
           f"{time.perf_counter() - start:.1f} s")
     return 0
 

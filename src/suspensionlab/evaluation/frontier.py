@@ -23,7 +23,7 @@ DDPG points come from trained runs, one folder per point named
 fast-preview presets with that seed and w_a). Each point's metrics are written to
 ``<out>/points/<id>.json`` as soon as they are known, and a point whose file exists (for
 the same K) is read back, not recomputed: a frontier run is resumable, and adding a point
-costs only that point.
+costs only that point (a point whose policy file changed is recomputed).
 
 Medians and spreads are over the seeds of a (family, horizon, weight) group. Metrics per
 scenario: mean |ẋ_b|, Q3 |ẋ_b| [m/s]; mean and Q3 |ẍ_b| in true time and seed-sampled
@@ -33,6 +33,7 @@ scenario: mean |ẋ_b|, Q3 |ẋ_b| [m/s]; mean and Q3 |ẍ_b| in true time and s
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import sys
@@ -179,9 +180,11 @@ def run_point(point: Point, k: int, out_dir: str | Path, passive=None,
     from .runner import evaluate
 
     path = Path(out_dir) / "points" / f"{point.id}.json"
+    digest = _digest(point)
     if path.is_file():
         cached = json.loads(path.read_text())
-        if cached.get("k") == k and cached.get("point") == _point_json(point):
+        if (cached.get("k") == k and cached.get("point") == _point_json(point)
+                and cached.get("source_sha256") == digest):
             return cached
     t0 = time.perf_counter()
     ctrl = build(point)
@@ -193,10 +196,17 @@ def run_point(point: Point, k: int, out_dir: str | Path, passive=None,
         res = evaluate(ctrl, "paper", k, passive=passive)
         scenarios = _entry({r.scenario.name: r.metrics for r in res.results},
                            {r.scenario.name: r.change for r in res.results})
-    doc = {"point": _point_json(point), "k": k, "seconds": time.perf_counter() - t0,
-           "scenarios": scenarios}
+    doc = {"point": _point_json(point), "k": k, "source_sha256": digest,
+           "seconds": time.perf_counter() - t0, "scenarios": scenarios}
     atomic_write_bytes(path, json.dumps(doc, indent=1, allow_nan=True).encode())
     return doc
+
+
+def _digest(point: Point) -> str | None:
+    """SHA-256 of a point's policy file (a retrained policy is a new point), else None."""
+    if not point.source or not Path(point.source).is_file():
+        return None
+    return hashlib.sha256(Path(point.source).read_bytes()).hexdigest()
 
 
 def _point_json(point: Point) -> dict:
@@ -355,3 +365,24 @@ def train_grid(train_dir: str | Path, horizons, seeds, w_as, progress: bool = Fa
                 trainer.train()
                 done.append(run_dir.name)
     return done
+
+
+def table_ii_markdown(doc: dict) -> str:
+    """`table_ii` as a Markdown table (README, BENCHMARKS): true time / seed-sampled."""
+    def f(v):
+        return "—" if v is None else f"{v:+.2f}"
+
+    names = {"mean_abs_v_b": "mean \\|ẋ_b\\|", "q3_abs_v_b": "Q3 \\|ẋ_b\\|",
+             "mean_abs_a_b": "mean \\|ẍ_b\\|", "q3_abs_a_b": "Q3 \\|ẍ_b\\|"}
+    lines = ["| cell | seed | best causal | best preview | road-aware optimum |",
+             "|---|---:|---:|---:|---:|"]
+    for sc, cols in doc["table_ii"].items():
+        for col, c in cols.items():
+            row = [f"{sc} {names[col]}", f"{c['seed']:+.2f}"]
+            for kind in ("causal", "preview", "optimum"):
+                t, s = c[kind + "_true_time"], c[kind + "_seed_sampled"]
+                by = c[kind + "_true_time_by"]
+                text = f(t) if "v_b" in col else f"{f(t)} / {f(s)}"
+                row.append(text + ("" if by is None else f" ({by})"))
+            lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
