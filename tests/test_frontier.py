@@ -93,3 +93,14 @@ def test_build_makes_each_family():
     with pytest.raises(ValueError):
         fr.build(fr.Point("x", "unknown", 0.0, ""))
     assert np.isclose(fr.n_preview(1.0), 100)
+
+
+def test_select_only_and_exclude():
+    points = fr.plan(True, None)
+    assert [p.id for p in fr.select(points, "lqr_qv300,pretrained")] == ["lqr_qv300",
+                                                                         "pretrained"]
+    assert "mpc_h0.25" not in [p.id for p in fr.select(points, None, "mpc_h0.25")]
+    with pytest.raises(ValueError, match="--only"):
+        fr.select(points, "nope")
+    with pytest.raises(ValueError, match="points"):
+        fr.select(points, "pretrained", "pretrained")

@@ -30,6 +30,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="first train the missing DDPG runs of the grid (horizons × seeds "
                         "0, 1, 2 × w_a 0.01; ~75 CPU-s each on a quiet machine)")
     p.add_argument("--no-oracle", action="store_true", help="leave out the road-aware optimum")
+    p.add_argument("--only", default=None, metavar="IDS",
+                   help="comma-separated point ids to run (e.g. mpc_h0.5,oracle_W1); the "
+                        "tables then cover those and the cached ones asked for")
+    p.add_argument("--exclude", default=None, metavar="IDS",
+                   help="comma-separated point ids to leave out (e.g. mpc_h1,oracle_W0.5)")
     p.add_argument("--oracle-cache", default="results/oracle",
                    help="oracle cache folder (default results/oracle)")
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
@@ -49,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     if args.train:
         horizons = fr.QUICK_HORIZONS if args.quick else fr.HORIZONS
         fr.train_grid(train_dir, horizons, fr.DDPG_SEEDS, fr.DDPG_W_A, progress)
-    points = fr.plan(args.quick, train_dir, oracle=not args.no_oracle)
+    points = fr.select(fr.plan(args.quick, train_dir, oracle=not args.no_oracle),
+                       args.only, args.exclude)
     doc = fr.run(points, k, out, None if args.no_oracle else args.oracle_cache, progress)
     text = fr.format_frontier(doc) + "\n\n" + fr.format_table_ii(doc)
     print(text)

@@ -142,6 +142,23 @@ def plan(quick: bool = False, train_dir: str | Path | None = None, oracle: bool 
     return points
 
 
+def select(points: list[Point], only: str | None = None, exclude: str | None = None
+           ) -> list[Point]:
+    """The points whose ids are in `only` (comma-separated; all if None) and not in
+    `exclude`; an unknown id is an `InputError`."""
+    ids = [p.id for p in points]
+    out = points
+    for field, text, keep in (("--only", only, True), ("--exclude", exclude, False)):
+        if text is None:
+            continue
+        names = [n.strip() for n in text.split(",") if n.strip()]
+        bad = [n for n in names if n not in ids]
+        require(not bad, field, ",".join(bad), f"point ids of this plan: {', '.join(ids)}")
+        out = [p for p in out if (p.id in names) == keep]
+    require(bool(out), "points", "none left", "at least one point (check --only/--exclude)")
+    return out
+
+
 def build(point: Point, dt: float = PAPER_DT):
     """The controller of a point (the oracle's: its objective name, for `compare`)."""
     from ..controllers.lqr import ClippedLQR
