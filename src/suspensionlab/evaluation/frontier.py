@@ -134,7 +134,8 @@ def plan(quick: bool = False, train_dir: str | Path | None = None, oracle: bool 
         if h > 0:
             points.append(Point(f"mpc_h{h:g}", "MPC", h, ""))
     if pretrained:
-        points.append(Point("pretrained", "causal DDPG", 0.0, "w_a=0.01", None, "pretrained"))
+        # the shipped policy is the fast preset, seed 2 (data/pretrained provenance)
+        points.append(Point("pretrained", "causal DDPG", 0.0, "w_a=0.01", 2, "pretrained"))
     points += ddpg_points(train_dir)
     if oracle:
         for w in ((0.5, 1.0) if quick else ORACLE_WEIGHTS):
