@@ -9,6 +9,8 @@ from ..actuation import ActuatorModel
 from ..actuation.model import validate as validate_actuator
 from ..actuation.preview import PreviewModel
 from ..actuation.preview import validate as validate_preview
+from ..actuation.sensors import SensorModel, check_width
+from ..actuation.sensors import validate as validate_sensors
 from ..common.validation import InputError, require, require_positive
 from ..roads.paper import PAPER_DT, PAPER_SPEED, PAPER_STEPS
 from ..rollout import observations
@@ -70,6 +72,18 @@ class EnvConfig:
     """Farthest distance the preview sees [m]; None = unlimited."""
     preview_beyond: str = "zero"
     """A preview sample beyond the range: "zero" (reads 0) or "hold" (the farthest seen)."""
+    sensor_noise: float | tuple[float, ...] = 0.0
+    """Gaussian noise σ on each measured observation column (one value, or one per column
+    of the observation set without its preview block), in the column's unit (the ``paper``
+    set: m/s); drawn per episode from the env's generator; 0 = none
+    (`actuation.sensors`)."""
+    sensor_bias: float | tuple[float, ...] = 0.0
+    """Constant bias on each measured observation column, in its unit; 0 = none."""
+    sensor_quantum: float | tuple[float, ...] = 0.0
+    """Quantisation step of each measured observation column, in its unit; 0 = none."""
+    sensor_delay: int = 0
+    """Measurement delay [control steps]: the policy reads the observation of that many
+    steps before; 0 = none."""
 
     spread: ParameterSpread | None = None
     """Parameter spread drawn per episode (domain randomisation, `vehicle.spread`): a
@@ -119,6 +133,17 @@ class EnvConfig:
         validate_preview(self.preview_basis, self.preview_spacing, self.preview_noise,
                          self.preview_bias, self.preview_range, self.preview_beyond,
                          prefix="preview_")
+        values = validate_sensors(self.sensor_noise, self.sensor_bias, self.sensor_quantum,
+                                  self.sensor_delay, prefix="sensor_")
+        for name, value in zip(("sensor_noise", "sensor_bias", "sensor_quantum",
+                                "sensor_delay"), values, strict=True):
+            object.__setattr__(self, name, value)
+        if any(isinstance(v, tuple) for v in values[:3]):    # per column: check the width
+            model = self.vehicle
+            blocks = observations.layout(self.observation, model.n_states, model.n_corners)
+            measured = (blocks["preview"].start if "preview" in blocks
+                        else max(b.stop for b in blocks.values()))
+            check_width(self.sensors, measured, prefix="sensor_")
 
     @property
     def actuator(self) -> ActuatorModel:
@@ -132,6 +157,10 @@ class EnvConfig:
         the env's Generator, not from a seed."""
         return PreviewModel(self.preview_basis, self.preview_spacing, self.preview_noise,
                             self.preview_bias, self.preview_range, self.preview_beyond)
+    def sensors(self) -> SensorModel:
+        """The sensor model of these fields (`actuation.sensors.SensorModel`)."""
+        return SensorModel(self.sensor_noise, self.sensor_bias, self.sensor_quantum,
+                           self.sensor_delay)
 
     @property
     def vehicle(self) -> VehicleModel:

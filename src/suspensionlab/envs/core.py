@@ -53,7 +53,7 @@ class EnvBatch:
         self.loop = Rollout(self.model, n, config.dt, config.max_steps, config.substeps,
                             config.observation, config.reward, config.stroke,
                             actuator=config.actuator, preview=config.preview,
-                            road_chunk=ROAD_CHUNK)
+                            road_chunk=ROAD_CHUNK, sensors=config.sensors)
 
     def reset(self, idx: np.ndarray, rngs: list[np.random.Generator],
               roads: list[RoadProfile | None] | None = None,
@@ -86,7 +86,7 @@ class EnvBatch:
         if sensor:
             heights = sample_roads(road_list, speed, self.model, c.dt / c.substeps,
                                    loop.n_road)
-            obs = loop.reset(idx, heights, road_list, speed, noise_rngs)
+            obs = loop.reset(idx, heights, road_list, speed, noise_rngs, sensor_rngs=rngs)
             return obs.astype(np.float32), info
         for g in grids:
             if not loop.roads.fits(g.dx):          # a second grid step: sample it whole
@@ -101,7 +101,8 @@ class EnvBatch:
             heights = sample_roads([road_list[i] for i in rest], speed[rest], self.model,
                                    c.dt / c.substeps, loop.n_road)
             loop.roads.set_sampled(idx[rest], heights)
-        return loop.reset_held(idx).astype(np.float32), info
+        # Sensor noise: each env's episode draws from its own generator (only if noisy).
+        return loop.reset_held(idx, sensor_rngs=rngs).astype(np.float32), info
 
     def observe(self, idx: np.ndarray | None = None) -> np.ndarray:
         """The observation of envs `idx` (all if None), float32 (k, d)."""

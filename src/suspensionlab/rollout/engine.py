@@ -23,7 +23,10 @@ Per control step k (t_k = k·dt), with m road sub-steps of dt/m:
    use the state at t_{k+1};
 5. the sensors read the state at t_{k+1} with the setting of step k, the preview sensor
    (if the observation has a preview) reads the road ahead (`actuation.preview`), and
-   the next observation is built from them (`observations.build`).
+   the next observation is built from them (`observations.build`); a sensor model
+   (`actuation.sensors`), if any, turns its measured columns (all but the preview) into
+   what the controller reads (noise, bias, quantisation, delay). Only the observation
+   changes: the outputs, rewards and terminations above use the true state.
 
 Roads live at the sub-step grid, time-major: row j is time j·dt/m, one column
 per car and corner, ``(steps + preview)·m + 2`` rows (the preview's look-ahead
@@ -43,6 +46,7 @@ import numpy as np
 
 from ..actuation import Actuator, ActuatorModel
 from ..actuation.preview import PreviewModel, PreviewSensor
+from ..actuation.sensors import Sensor, SensorModel
 from ..common.limits import require_memory
 from ..roads.profile import RoadProfile
 from ..roads.two_track import TwoTrackRoad, track_of
@@ -136,6 +140,10 @@ class Rollout:
     road_chunk : int, optional
         Road rows held per car (at least m + 2); None or a grid no longer than it: the
         whole episode's rows. Ignored with a preview observation (it reads rows ahead).
+    sensors : SensorModel or Sensor, optional
+        Sensor errors on the observation's measured columns (all but a preview block): a
+        spec (built here for the n cars, its noise drawn from its own seed) or a `Sensor`.
+        None or an ideal spec: the true observation.
     """
 
     def __init__(self, model, n: int, dt: float, steps: int, substeps: int = 1,
@@ -143,7 +151,8 @@ class Rollout:
                  stroke: float | None = None, dense: bool = False,
                  actuator: ActuatorModel | Actuator | None = None,
                  preview: PreviewModel | PreviewSensor | None = None,
-                 road_chunk: int | None = None) -> None:
+                 road_chunk: int | None = None,
+                 sensors: SensorModel | Sensor | None = None) -> None:
         if dense and not callable(getattr(model, "step_dense", None)):
             raise ValueError(f"vehicle model {getattr(model, 'name', model)!r} has no "
                              "step_dense: true-time outputs need it (VehicleModel)")
@@ -205,6 +214,18 @@ class Rollout:
         """The preview sensor (`actuation.PreviewSensor`), None for the ideal preview."""
         self.ahead = np.zeros((self.n, C, self.n_ahead))
         """The preview the observation holds, x̂_r(ahead_j) − x_r(t), (n, C, N) [m]."""
+        blocks = observations.layout(observation, model.n_states, C)
+        d = max(b.stop for b in blocks.values())
+        n_measured = blocks["preview"].start if "preview" in blocks else d
+        if isinstance(sensors, SensorModel):
+            sensors = sensors.build(self.n, d, self.steps, n_measured)
+        if sensors is not None and (sensors.n, sensors.n_obs, sensors.n_measured) != (
+                self.n, d, n_measured):
+            raise ValueError(f"sensors are for {sensors.n} cars × {sensors.n_obs} columns "
+                             f"({sensors.n_measured} measured): the rollout needs {self.n} "
+                             f"× {d} ({n_measured} measured)")
+        self.sensors = sensors
+        """The sensor model (`actuation.sensors.Sensor`), None for ideal sensors."""
 
     def set_params(self, idx: np.ndarray, params: Sequence) -> None:
         """Give cars `idx` their own parameters (one parameter set each, the model's type):
@@ -226,7 +247,8 @@ class Rollout:
 
     def reset(self, idx: np.ndarray, heights: np.ndarray, roads: Sequence | None = None,
               speeds: Sequence[float] | None = None,
-              rngs: Sequence[np.random.Generator] | None = None) -> np.ndarray:
+              rngs: Sequence[np.random.Generator] | None = None,
+              sensor_rngs: Sequence[np.random.Generator] | None = None) -> np.ndarray:
         """Start new episodes for cars `idx`, at rest on new roads.
 
         Parameters
@@ -239,6 +261,10 @@ class Rollout:
             and, off the grid, the road ahead).
         rngs : sequence of numpy.random.Generator, optional
             The preview noise's generator of each car in idx (`PreviewSensor.reset`).
+        sensor_rngs : sequence of numpy.random.Generator, optional
+            One per car of idx: its sensor noise for the episode is drawn from it (the
+            envs' per-env generators); else from the sensor's own generator. Unused
+            without sensor noise.
 
         Returns
         -------
@@ -251,9 +277,10 @@ class Rollout:
         else:
             self.roads.set_sampled(idx, heights)
             self._fill(idx, np.zeros(idx.size, dtype=np.int64))
-        return self._start(idx, roads, speeds, rngs)
+        return self._start(idx, roads, speeds, rngs, sensor_rngs)
 
-    def reset_held(self, idx: np.ndarray) -> np.ndarray:
+    def reset_held(self, idx: np.ndarray,
+                   sensor_rngs: Sequence[np.random.Generator] | None = None) -> np.ndarray:
         """`reset` for cars whose new roads are in `roads` already (`RoadStore.set_grid` or
         `set_sampled`): the same rows as `reset` with ``sample_roads`` of those roads, only
         the held ones made now. Not with a preview sensor (it needs the profiles)."""
@@ -261,7 +288,7 @@ class Rollout:
             raise ValueError("reset_held: a preview sensor needs the roads (use reset)")
         idx = np.asarray(idx, dtype=np.intp)
         self._fill(idx, np.zeros(idx.size, dtype=np.int64))
-        return self._start(idx)
+        return self._start(idx, sensor_rngs=sensor_rngs)
 
     def _fill(self, idx: np.ndarray, r0: np.ndarray) -> None:
         """Hold road rows r0[i] … of cars idx (from `roads`)."""
@@ -276,7 +303,8 @@ class Rollout:
 
     def _start(self, idx: np.ndarray, roads: Sequence | None = None,
                speeds: Sequence[float] | None = None,
-               rngs: Sequence[np.random.Generator] | None = None) -> np.ndarray:
+               rngs: Sequence[np.random.Generator] | None = None,
+               sensor_rngs: Sequence[np.random.Generator] | None = None) -> np.ndarray:
         """Cars idx at rest on the first row of their new roads; their observations."""
         x_r0 = self.road[0, idx]
         self.state[idx] = self.model.initial_state(x_r0)
@@ -293,6 +321,8 @@ class Rollout:
         self.t[idx] = 0
         if self.actuator is not None:
             self.actuator.reset(idx)
+        if self.sensors is not None:
+            self.sensors.reset(idx, sensor_rngs)
         if self.wk is not None:
             self.wk.reset(idx)
         if self.preview is not None:
@@ -318,7 +348,8 @@ class Rollout:
         return ahead if sensor is None else sensor.measure(ahead, cars)
 
     def observe(self, idx: np.ndarray | None = None) -> np.ndarray:
-        """The observation of cars `idx` (all if None), float64 (k, d)."""
+        """The observation of cars `idx` (all if None), float64 (k, d): what their sensors
+        read (the true one without a sensor model)."""
         sel = slice(None) if idx is None else idx
         s = self.sensed
         preview = self.ahead[sel] if self.n_ahead else None
@@ -327,7 +358,10 @@ class Rollout:
             deflection=s["deflection"][sel], a_b=s["a_b"][sel], x_r=self.x_r[sel],
             v_r=self.v_r[sel], prev_v_b=self.prev_v_b[sel], prev_v_w=self.prev_v_w[sel],
             prev_v_r=self.prev_v_r[sel], preview=preview)
-        return observations.build(self.observation, sig)
+        obs = observations.build(self.observation, sig)
+        if self.sensors is None:
+            return obs
+        return self.sensors.read(obs, self.t[sel], sel)
 
     def _road_window(self) -> np.ndarray:
         """Heights of this step's m sub-steps and the next two rows, (n, C, m + 2)."""

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..actuation import Actuator, ActuatorModel
 from ..actuation.preview import PreviewModel
+from ..actuation.sensors import Sensor, SensorModel
 from ..common.files import atomic_write_bytes
 from ..common.validation import InputError
 from ..roads.profile import RoadProfile
@@ -86,7 +87,8 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
              rng: np.random.Generator | None = None,
              reward: RewardConfig | None = None, dense: bool = True,
              actuator: ActuatorModel | Actuator | None = None,
-             preview: PreviewModel | None = None) -> SimulationRecord:
+             preview: PreviewModel | None = None,
+             sensors: SensorModel | Sensor | None = None) -> SimulationRecord:
     """Drive `controller` over each road (one car per road, all in one `Rollout` batch).
 
     Parameters
@@ -121,6 +123,9 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
         SeedSequence([preview.seed, i])). None: the controller's own ``preview``
         attribute if it has one (`controllers.with_preview`), else the error-free samples
         one control step apart. The record and the metrics use the true road.
+    sensors : SensorModel or Sensor, optional
+        Sensor errors on what the controller reads (`Rollout`; a spec's noise comes from
+        its own seed); the record is the true state. None: ideal sensors.
     """
     model = QuarterCar() if model is None else model
     roads = [roads] if isinstance(roads, (RoadProfile, TwoTrackRoad)) else list(roads)
@@ -132,7 +137,7 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
     if preview is None:
         preview = getattr(controller, "preview", None)
     loop = Rollout(model, K, dt, steps, substeps, controller.observation, reward, dense=dense,
-                   actuator=actuator, preview=preview)
+                   actuator=actuator, preview=preview, sensors=sensors)
     heights = sample_roads(roads, speeds, model, dt / substeps, loop.n_road)
     obs = loop.reset(np.arange(K), heights, roads, speeds)
     controller.reset(K, rng)
@@ -153,3 +158,25 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
         obs = res.obs
     return SimulationRecord(t=dt * np.arange(steps), signals=rec, dt=dt,
                             names=tuple(r.name for r in roads), rewards=rewards)
+
+
+def observation_rms(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
+                    observation: str = "paper", dt: float = 0.01, steps: int = 1000,
+                    speed: float | list[float] = 1.0, substeps: int = 1) -> np.ndarray:
+    """RMS of each column of the true observation set `observation` under the passive
+    suspension (every setting 0), pooled over the roads and the steps: shape (d,), in each
+    column's unit. The scale of "noise σ = 1 % of each channel's passive RMS"
+    (`SensorModel.relative`)."""
+    model = QuarterCar() if model is None else model
+    roads = [roads] if isinstance(roads, (RoadProfile, TwoTrackRoad)) else list(roads)
+    K = len(roads)
+    speeds = np.broadcast_to(np.asarray(speed, dtype=np.float64), (K,))
+    loop = Rollout(model, K, dt, steps, substeps, observation)
+    obs = loop.reset(np.arange(K), sample_roads(roads, speeds, model, dt / substeps,
+                                                loop.n_road))
+    total = np.zeros(obs.shape[1])
+    zero = np.zeros((K, model.n_actuators))
+    for _ in range(steps):
+        total += (obs * obs).sum(axis=0)
+        obs = loop.step(zero).obs
+    return np.sqrt(total / (K * steps))
