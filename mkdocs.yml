@@ -22,6 +22,7 @@ nav:
       - Comparison and the oracle: guide/comparison.md
       - Road preview: guide/preview.md
       - The comfort frontier: guide/frontier.md
+      - Robustness: guide/robustness.md
       - Reliability: guide/reliability.md
       - Export: guide/export.md
   - Reproducing the paper: paper.md

@@ -13,19 +13,23 @@ from . import add_preview_arguments, add_vehicle_argument, preview_from_args
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from ..controllers.registry import CONTROLLER_NAMES
     from ..evaluation.compare import DEFAULT_FIGURE_SCENARIOS, DEFAULT_ORACLE_OBJECTIVES
-    from ..evaluation.protocols import DEFAULT_K, PROTOCOLS
+    from ..evaluation.protocols import ALL_PROTOCOLS, DEFAULT_K
 
     add_vehicle_argument(p, "; 'all' then means every law a car has")
-    p.add_argument("--protocol", default="paper", choices=PROTOCOLS,
-                   help="paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + humps")
+    p.add_argument("--protocol", default="paper", choices=ALL_PROTOCOLS,
+                   help="paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + "
+                        "humps; robustness: the robustness grid (no oracle rows)")
     p.add_argument("--controllers", default="all",
                    help="comma-separated: " + ", ".join(CONTROLLER_NAMES) + ", PATH, oracle "
                         "(= oracle:v_b,oracle:a_b), oracle:mix:W, all (default)")
     p.add_argument("--k", type=int, default=None,
                    help=f"runs per scenario (default {DEFAULT_K['paper']} paper, "
-                        f"{DEFAULT_K['standard']} standard)")
+                        f"{DEFAULT_K['standard']} standard, {DEFAULT_K['robustness']} "
+                        "robustness)")
     p.add_argument("--json", default=None, help="write the comparison to this JSON file")
-    p.add_argument("--figure", default=None, help="write the trade-off figure to this PNG")
+    p.add_argument("--figure", default=None,
+                   help="write the trade-off figure to this PNG (robustness: the heat map "
+                        "of controllers × conditions)")
     p.add_argument("--figure-scenarios", default=None,
                    help="comma-separated scenario names for the figure (default: "
                         + "; ".join(f"{k}: {','.join(v)}"
@@ -76,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
     if args.oracle_restarts is not None:
         require(args.oracle_restarts >= 1, "--oracle-restarts", args.oracle_restarts, ">= 1")
         oracle_kw["restarts"] = args.oracle_restarts
+    if args.protocol == "robustness":
+        return _run_robustness(args, names, vehicle)
     fig_names = None
     if args.figure_scenarios:
         from ..evaluation.protocols import scenarios
@@ -98,6 +104,38 @@ def run(args: argparse.Namespace) -> int:
     if args.figure:
         tradeoff_figure(comp, args.figure, fig_names)
         print(f"figure written to {args.figure}")
+    print(f"compare finished in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
+    """`compare --protocol robustness`: every controller over the robustness grid."""
+    from ..controllers.registry import make_controller
+    from ..evaluation.report import write_json
+    from ..evaluation.robustness import Cache, evaluate_robustness
+    from ..evaluation.robustness_report import (
+        format_robustness_comparison,
+        robustness_comparison_json,
+        write_robustness_heatmap,
+    )
+
+    oracle = [n for n in names if str(n).startswith("oracle")]
+    require(not oracle, "--controllers", ",".join(oracle),
+            "causal controllers for --protocol robustness (the road-aware optimum is "
+            "computed for the nominal car only)")
+    start = time.perf_counter()
+    cache = Cache()
+    results = [evaluate_robustness(make_controller(n, vehicle=vehicle), args.k, vehicle,
+                                   progress=True, cache=cache) for n in names]
+    print(format_robustness_comparison(results))
+    figure = None
+    if args.figure:
+        figure = str(write_robustness_heatmap(results, args.figure))
+    if args.json:
+        write_json(robustness_comparison_json(results, figure), args.json)
+        print(f"\nJSON written to {args.json}")
+    if figure:
+        print(f"figure written to {figure}")
     print(f"compare finished in {time.perf_counter() - start:.1f} s")
     return 0
 

@@ -40,20 +40,45 @@ def _evaluate_and_write(controller, policy: str, protocol: str, k: int | None,
         print(f"JSON written to {json_path}")
 
 
+def _robustness_and_write(controller, policy: str, k: int | None, json_path: str | None,
+                          figures: str | None, vehicle=None) -> None:
+    from ..evaluation.report import write_json
+    from ..evaluation.robustness import evaluate_robustness
+    from ..evaluation.robustness_report import (
+        format_robustness,
+        robustness_json,
+        write_robustness_figure,
+    )
+
+    result = evaluate_robustness(controller, k, vehicle, progress=True)
+    print(format_robustness(result))
+    figure = None
+    if figures:
+        figure = str(write_robustness_figure(result, Path(figures) / "robustness.png"))
+        print(f"\nfigure written to {figure}")
+    if json_path:
+        write_json(robustness_json(result, policy=policy, figure=figure), json_path)
+        print(f"JSON written to {json_path}")
+
+
 def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
-    from ..evaluation.protocols import DEFAULT_K, PROTOCOLS
+    from ..evaluation.protocols import ALL_PROTOCOLS, DEFAULT_K
 
     p.add_argument("--policy", default="pretrained",
                    help="pretrained | passive | a classic law (skyhook, lqr, ...) | PATH "
                         "(.safetensors policy file or the authors' actor state_dict .pt)")
-    p.add_argument("--protocol", default="paper", choices=PROTOCOLS,
-                   help="paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + humps")
+    p.add_argument("--protocol", default="paper", choices=ALL_PROTOCOLS,
+                   help="paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + "
+                        "humps; robustness: actuator delay and lag, sensor noise, sprung "
+                        "mass one at a time on ISO E and ISO C at 20 m/s")
     p.add_argument("--k", type=int, default=None,
                    help=f"runs per scenario (default {DEFAULT_K['paper']} paper, "
-                        f"{DEFAULT_K['standard']} standard)")
+                        f"{DEFAULT_K['standard']} standard, {DEFAULT_K['robustness']} "
+                        "robustness)")
     p.add_argument("--json", default=None, help="write every metric to this JSON file")
     p.add_argument("--figures", default=None,
-                   help="write the six-panel figure of each scenario (PNG) to this folder")
+                   help="write the six-panel figure of each scenario (PNG) to this folder "
+                        "(robustness: its degradation curves, robustness.png)")
     add_vehicle_argument(p)
     add_preview_arguments(p)
 
@@ -76,6 +101,10 @@ def run_evaluate(args: argparse.Namespace) -> int:
     vehicle = make_vehicle(args.vehicle)
     preview = preview_from_args(args)
     controller = with_preview(make_controller(args.policy, vehicle=vehicle), preview)
+    if args.protocol == "robustness":
+        _robustness_and_write(controller, args.policy, args.k, args.json, args.figures,
+                              vehicle)
+        return 0
     _evaluate_and_write(controller, args.policy, args.protocol, args.k, args.json, args.figures,
                         vehicle)
     return 0

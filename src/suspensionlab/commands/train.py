@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ..common.validation import InputError, require
 
-PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full", "fast-preview")
+PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full", "fast-preview", "fast-robust")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

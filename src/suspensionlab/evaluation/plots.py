@@ -250,3 +250,71 @@ def car_panels(records: Sequence[SimulationRecord], labels: Sequence[str], path:
         fig.suptitle(title)
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def robustness_curves(result, path: str | Path, metric_keys: Sequence[str],
+                      headings: dict[str, str]) -> Path:
+    """Degradation curves of one controller (`evaluation.robustness.RobustnessResult`): a
+    panel per factor (x: its level, nominal at 0), the % change vs passive of each metric
+    in `metric_keys` (one colour each; one line style per scenario), and the single-level
+    factors (nonlinear, combined) as points in the last panel."""
+    factors = [f for f in ("delay", "lag", "noise", "mass")
+               if any(c.factor == f for c in result.conditions)]
+    extra = [c for c in result.conditions if c.factor in ("nonlinear", "combined")]
+    n = len(factors) + (1 if extra else 0)
+    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.8), sharey=True, squeeze=False)
+    styles = ("-", "--", ":", "-.")
+    nominal = next(c for c in result.conditions if c.factor == "nominal")
+    for j, f in enumerate(factors):
+        ax = axes[0, j]
+        conds = sorted([nominal] + [c for c in result.conditions if c.factor == f],
+                       key=lambda c: c.value)
+        unit = next(c.unit for c in conds if c.factor == f)
+        for s, sc in enumerate(result.scenarios):
+            for i, m in enumerate(metric_keys):
+                y = [result.change(sc.name, c.name, m) for c in conds]
+                ax.plot([c.value for c in conds], y, styles[s % 4], marker="o", ms=3,
+                        color=f"C{i}", label=f"{headings.get(m, m)}, {sc.name}")
+        ax.set_xlabel(f"{f} [{unit}]")
+        ax.axhline(0, color="0.5", lw=0.8)
+        ax.grid(alpha=0.3)
+    if extra:
+        ax = axes[0, -1]
+        for s, sc in enumerate(result.scenarios):
+            for i, m in enumerate(metric_keys):
+                ys = [result.change(sc.name, c.name, m)
+                      for c in [nominal, *extra]]
+                ax.plot(range(len(ys)), ys, styles[s % 4], marker="o", ms=3, color=f"C{i}")
+        ax.set_xticks(range(len(extra) + 1), ["nominal", *[c.name for c in extra]])
+        ax.axhline(0, color="0.5", lw=0.8)
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("% change vs passive, same condition")
+    axes[0, 0].legend(fontsize=6, loc="best")
+    fig.suptitle(f"Robustness of {result.controller}: one factor at a time "
+                 f"(K = {result.k}; lower is better)")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def robustness_heatmap(results: Sequence, path: str | Path, metric_keys: Sequence[str],
+                       headings: dict[str, str]) -> Path:
+    """Controllers (rows) × conditions (columns) of the % change vs passive, one panel per
+    scenario and metric of `metric_keys`, numbers printed in the cells."""
+    first = results[0]
+    panels = [(sc, m) for sc in first.scenarios for m in metric_keys]
+    names = [c.name for c in first.conditions]
+    fig, axes = plt.subplots(len(panels), 1, squeeze=False,
+                             figsize=(1.0 + 0.75 * len(names), 1.2 + 0.45 * len(results)
+                                      * len(panels) + 0.6 * len(panels)))
+    for ax, (sc, m) in zip(axes[:, 0], panels, strict=True):
+        z = np.array([[r.change(sc.name, c, m) for c in names] for r in results])
+        lim = float(np.nanmax(np.abs(z))) if np.isfinite(z).any() else 1.0
+        ax.imshow(z, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
+        for (a, b), v in np.ndenumerate(z):
+            ax.text(b, a, "n/a" if not np.isfinite(v) else f"{v:+.0f}", ha="center",
+                    va="center", fontsize=7)
+        ax.set_yticks(range(len(results)), [r.controller for r in results], fontsize=8)
+        ax.set_xticks(range(len(names)), names, rotation=35, ha="right", fontsize=7)
+        ax.set_title(f"{sc.label}: {headings.get(m, m)}, % change vs passive", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, path)

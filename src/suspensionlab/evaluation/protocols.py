@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..actuation import ActuatorModel, SensorModel
 from ..common.validation import require
 from ..controllers.base import Controller
 from ..roads.paper import (
@@ -52,7 +53,10 @@ from ..vehicle.model import VehicleModel
 
 PROTOCOLS = ("paper", "standard")
 """Names accepted by `scenarios`."""
-DEFAULT_K = {"paper": 50, "standard": 20}
+ALL_PROTOCOLS = (*PROTOCOLS, "robustness")
+"""What `evaluate` and `compare` accept: the scenario protocols and the robustness grid over
+its own road set (`robustness_scenarios`, `evaluation.robustness`)."""
+DEFAULT_K = {"paper": 50, "standard": 20, "robustness": 10}
 """Runs per scenario of each protocol (the seed's K = 50)."""
 MAX_K = 1000
 """Largest K: seed offsets of scenarios are 1000 apart, so their roads never share a seed."""
@@ -134,20 +138,10 @@ def standard_scenarios(k: int = DEFAULT_K["standard"]) -> list[Scenario]:
     apart) for the full car; their left track, which a quarter or half car reads, is the
     one-track road `iso8608_road` draws from the same seed.
     """
-    from ..roads.presets import TWO_TRACK_WIDTH
-    from ..roads.two_track import iso8608_two_track
-
     out = []
-    for i, cls in enumerate(STANDARD_CLASSES):
-        seeds = tuple(evaluation_seeds(k, STANDARD_SEED_OFFSET + 1000 * i))
-        roads = tuple(iso8608_two_track(cls, STANDARD_LENGTH, np.random.default_rng(s),
-                                        track=TWO_TRACK_WIDTH, dx=STANDARD_DX)
-                      for s in seeds)
-        for speed in STANDARD_SPEEDS:
-            steps = int(math.floor(STANDARD_LENGTH / (speed * PAPER_DT) + 1e-9))
-            out.append(Scenario(f"iso_{cls}@{speed:g}", f"ISO {cls} {speed:g} m/s", roads,
-                                speed=speed, steps=steps, substeps=STANDARD_SUBSTEPS,
-                                seeds=seeds, road_class=cls))
+    for cls in STANDARD_CLASSES:
+        seeds, roads = _standard_roads(cls, k)
+        out += [_standard_cell(cls, speed, seeds, roads) for speed in STANDARD_SPEEDS]
     v = STANDARD_HUMP_SPEED
     for name, label, starts in (("hump", "single hump", (1.0,)),
                                 ("multihump", "multi-hump", MULTIHUMP_STARTS)):
@@ -156,6 +150,41 @@ def standard_scenarios(k: int = DEFAULT_K["standard"]) -> list[Scenario]:
                             steps=PAPER_STEPS, substeps=STANDARD_SUBSTEPS,
                             humps=_humps(starts)))
     return out
+
+
+def _standard_roads(cls: str, k: int) -> tuple[tuple[int, ...], tuple]:
+    """Seeds and two-track roads of the standard protocol's ISO class `cls`, K of them."""
+    from ..roads.presets import TWO_TRACK_WIDTH
+    from ..roads.two_track import iso8608_two_track
+
+    i = STANDARD_CLASSES.index(cls)
+    seeds = tuple(evaluation_seeds(k, STANDARD_SEED_OFFSET + 1000 * i))
+    return seeds, tuple(iso8608_two_track(cls, STANDARD_LENGTH, np.random.default_rng(s),
+                                          track=TWO_TRACK_WIDTH, dx=STANDARD_DX)
+                        for s in seeds)
+
+
+def _standard_cell(cls: str, speed: float, seeds: tuple[int, ...], roads: tuple) -> Scenario:
+    """The standard protocol's scenario of class `cls` at `speed` [m/s] on `roads`."""
+    steps = int(math.floor(STANDARD_LENGTH / (speed * PAPER_DT) + 1e-9))
+    return Scenario(f"iso_{cls}@{speed:g}", f"ISO {cls} {speed:g} m/s", roads, speed=speed,
+                    steps=steps, substeps=STANDARD_SUBSTEPS, seeds=seeds, road_class=cls)
+
+
+def robustness_scenarios(k: int = DEFAULT_K["robustness"]) -> list[Scenario]:
+    """The robustness protocol's fixed road set (`evaluation.robustness`): the paper
+    protocol's ``iso_E`` (the seed's class-E roads at 1 m/s, where the shipped policy was
+    trained) and the standard protocol's ``iso_C@20`` (ISO C at 20 m/s, 10 road samples per
+    step), K roads each, the same seeds as in those protocols."""
+    require(isinstance(k, (int, np.integer)) and 1 <= k <= MAX_K, "k", k,
+            f"an integer in 1..{MAX_K}")
+    seeds = tuple(evaluation_seeds(int(k)))
+    iso_e = Scenario("iso_E", "ISO E", tuple(paper_iso_road("E", np.random.default_rng(s))
+                                              for s in seeds),
+                     speed=PAPER_SPEED, steps=PAPER_STEPS, dt=PAPER_DT, substeps=1,
+                     seeds=seeds, road_class="E")
+    c_seeds, c_roads = _standard_roads("C", int(k))
+    return [iso_e, _standard_cell("C", 20.0, c_seeds, c_roads)]
 
 
 def scenarios(protocol: str = "paper", k: int | None = None) -> list[Scenario]:
@@ -174,9 +203,10 @@ def scenarios(protocol: str = "paper", k: int | None = None) -> list[Scenario]:
 
 
 def run_scenario(controller: Controller, scenario: Scenario, vehicle: VehicleModel | None = None,
-                 rng: np.random.Generator | None = None) -> SimulationRecord:
+                 rng: np.random.Generator | None = None, actuator: ActuatorModel | None = None,
+                 sensors: SensorModel | None = None) -> SimulationRecord:
     """Drive `controller` over all K roads of `scenario` in one batch (`simulate`); the
-    seed's quarter car if `vehicle` is None."""
+    seed's quarter car if `vehicle` is None; ideal actuator and sensors unless given."""
     return simulate(vehicle, list(scenario.roads), controller, dt=scenario.dt,
                     steps=scenario.steps, speed=scenario.speed, substeps=scenario.substeps,
-                    rng=rng)
+                    rng=rng, actuator=actuator, sensors=sensors)

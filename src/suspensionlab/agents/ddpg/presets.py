@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 from ...common.limits import format_bytes, require_memory, require_seed
 from ...common.validation import InputError, require
@@ -62,6 +62,26 @@ def _real(name: str, value: object) -> float:
         abs(value) <= 1e308 if isinstance(value, int) else math.isfinite(value))
     _check(ok, name, value, "a finite number")
     return float(value)
+
+
+TRAINER_ENV_FIELDS = ("max_steps", "reward", "observation")
+"""Env fields the trainer sets itself (from `steps`, `reward` and `observation`), not
+through `env`."""
+
+
+def check_env(env: object) -> None:
+    """`InputError` unless `env` is a dict of `EnvConfig` fields with allowed values."""
+    from ...envs.config import EnvConfig
+
+    _check(isinstance(env, dict), "env", env, "a dict of EnvConfig fields, e.g. "
+           "{'actuator_delay': 2}")
+    names = {f.name for f in fields(EnvConfig)} - set(TRAINER_ENV_FIELDS)
+    bad = sorted(str(k) for k in env if k not in names)
+    require(not bad, "env field", ", ".join(bad), f"one of {', '.join(sorted(names))}")
+    try:
+        EnvConfig(**env)
+    except InputError as exc:
+        raise InputError(f"env: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -136,6 +156,12 @@ class DDPGConfig:
     """torch intra-op threads (1 is fastest for these small networks on 2 cores) [-]."""
     minutes: float | None = None
     """Wall-clock budget [min]: stop after the first episode that ends past it; None = off."""
+    env: dict = field(default_factory=dict)
+    """`envs.EnvConfig` fields the training env gets on top of `env_id`'s (realism and
+    robust training: ``actuator_delay``, ``actuator_lag``, ``sensor_noise``, ...; not
+    ``max_steps``, ``reward`` or ``observation``, set by `steps`, `reward` and
+    `observation`); validated with the env's
+    own checks. The validation roads are driven nominally (without them)."""
 
     def __post_init__(self) -> None:
         # Types first (values from --set and config.json may be anything), then ranges.
@@ -198,6 +224,9 @@ class DDPGConfig:
         check_schedule(self.noise_schedule)
         require(self.minutes is None or self.minutes > 0, "minutes", self.minutes,
                 "a number > 0 or None")
+        check_env(self.env)
+        object.__setattr__(self, "env", {k: tuple(v) if isinstance(v, list) else v
+                                         for k, v in self.env.items()})
 
     def to_json(self) -> str:
         """The config as JSON (tuples become lists), for the run folder."""
@@ -268,8 +297,27 @@ x_r(t + j·dt) − x_r(t) for j = 1..50 (0.5 s, 0.5 m at the paper's 1 m/s; the 
 0.5 s to cross), scaled by `PREVIEW_SCALE`. Other horizons: ``--set
 observation=preview:N`` (the seven block scales apply to any N)."""
 
+ROBUST_NOISE_FRACTION = 0.02
+"""Sensor noise of `FAST_ROBUST` as a fraction of each observation column's passive RMS."""
+PAPER_E_PASSIVE_RMS = (0.1043, 0.2651, 0.3293, 0.1043, 0.2649, 0.3292)
+"""Passive RMS of the ``paper`` observation's six columns [m/s] on the seed's class-E roads
+at 1 m/s (`rollout.simulate.observation_rms` on ``paper_iso_road("E", default_rng(s))``,
+s = 0..3, 1000 steps of 0.01 s): the scale of `FAST_ROBUST`'s sensor noise."""
+
+FAST_ROBUST = dataclasses.replace(
+    FAST, preset="fast-robust",
+    env={"actuator_delay": 2, "actuator_lag": 0.005,
+         "sensor_noise": tuple(round(ROBUST_NOISE_FRACTION * v, 5)
+                               for v in PAPER_E_PASSIVE_RMS)})
+"""`FAST` trained on an imperfect car: the setting realised 2 control steps (20 ms) late
+through a 5 ms first-order lag, and Gaussian sensor noise of 2 % of each observation
+column's passive RMS (`PAPER_E_PASSIVE_RMS`) on what the actor reads; validation (the
+best actor kept) on the nominal car. The middle of the robustness protocol's grid
+(`evaluation.robustness`)."""
+
 PRESETS: dict[str, DDPGConfig] = {"paper": PAPER, "fast": FAST, "fast-half": FAST_HALF,
-                                  "fast-full": FAST_FULL, "fast-preview": FAST_PREVIEW}
+                                  "fast-full": FAST_FULL, "fast-preview": FAST_PREVIEW,
+                                  "fast-robust": FAST_ROBUST}
 """Named presets for ``suspensionlab train --preset``."""
 
 

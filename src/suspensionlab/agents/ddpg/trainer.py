@@ -123,7 +123,8 @@ def make_env(config: DDPGConfig):
     reward = RewardConfig(name=config.reward, w_v=config.w_v, w_a=config.w_a)
     try:
         return gym.make_vec(config.env_id, num_envs=config.envs, max_steps=config.steps,
-                            reward=reward, observation=config.observation)
+                            reward=reward, observation=config.observation,
+                            **config.env)
     except gym.error.Error as exc:
         raise InputError(f"env_id = {config.env_id!r}: {exc}") from exc
 
