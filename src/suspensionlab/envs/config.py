@@ -157,6 +157,8 @@ class EnvConfig:
         the env's Generator, not from a seed."""
         return PreviewModel(self.preview_basis, self.preview_spacing, self.preview_noise,
                             self.preview_bias, self.preview_range, self.preview_beyond)
+
+    @property
     def sensors(self) -> SensorModel:
         """The sensor model of these fields (`actuation.sensors.SensorModel`)."""
         return SensorModel(self.sensor_noise, self.sensor_bias, self.sensor_quantum,
