@@ -15,6 +15,10 @@ For each env (paper, iso) and N:
   env-steps counted are transitions (N·1000 per episode);
 - ``reset``: one reset of all N envs [ms].
 
+``--features N`` times, at N envs and in one run, steady env steps and a reset of all N
+with each sensor error (`actuation.sensors`) on against off, alternated round by round
+(medians of CPU-time rates, so other jobs on the machine count little), as ratios to off.
+
 ``--load-study N`` (issue 13) times, at N envs and in one run, the physics kernel with
 one thread, with all threads and with the thread policy of `vehicle.threads`
 (``SUSPENSIONLAB_NUM_THREADS`` = 1, the core count, auto), and the env (steady, with
@@ -224,6 +228,49 @@ def load_study(config: str, n: int, chunk: int = 50, repeat: int = 15) -> dict[s
     return out
 
 
+FEATURES = {
+    "off": {},
+    "sensor noise": {"sensor_noise": 0.003},
+    "sensor delay 2": {"sensor_delay": 2},
+    "sensor quantum": {"sensor_quantum": 0.001},
+    "sensor bias": {"sensor_bias": 0.001},
+    "all sensor errors": {"sensor_noise": 0.003, "sensor_delay": 2, "sensor_quantum": 0.001,
+                          "sensor_bias": 0.001},
+}
+"""The env fields of each feature timed by ``--features``."""
+
+
+def feature_study(config: str, n: int, rounds: int = 7, chunk: int = 50) -> None:
+    """Steady env-steps per CPU-s and the reset time with each of `FEATURES`, alternated."""
+    envs = {name: QuarterCarVectorEnv(n, config, **kw) for name, kw in FEATURES.items()}
+    pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
+    rates: dict[str, list[float]] = {name: [] for name in envs}
+    resets: dict[str, list[float]] = {name: [] for name in envs}
+    for env in envs.values():
+        env.reset(seed=0)
+        for k in range(3):
+            env.step(pool[k])
+    for r in range(rounds):
+        for name, env in envs.items():
+            env.reset(seed=r + 1)
+            c0 = time.process_time()
+            env.reset(seed=r + 1)
+            resets[name].append(time.process_time() - c0)
+            c0 = time.process_time()
+            for k in range(chunk):
+                env.step(pool[k & 15])
+            rates[name].append(n * chunk / (time.process_time() - c0))
+    base = float(np.median(rates["off"]))
+    base_reset = float(np.median(resets["off"]))
+    print(f"{config}, N = {n}: steady env-steps per CPU-s and reset CPU time, median of "
+          f"{rounds} alternated rounds of {chunk} steps")
+    print(f"{'feature':<20}{'steps/CPU-s':>12}{'vs off':>8}{'reset [ms]':>12}{'vs off':>8}")
+    for name in envs:
+        rate, reset = float(np.median(rates[name])), float(np.median(resets[name]))
+        print(f"{name:<20}{rate:>12.3g}{rate / base:>8.2f}{1e3 * reset:>12.2f}"
+              f"{reset / base_reset:>8.2f}", flush=True)
+
+
 def run_load_study(n: int, configs: list[str], hog: bool, settle: float) -> None:
     """Print the load study's table (rates and ratios to the one-thread kernel)."""
     proc = None
@@ -303,6 +350,8 @@ def main() -> None:
                         help="only time the parts of one step at N envs (per --configs)")
     parser.add_argument("--load-study", type=int, default=None, metavar="N",
                         help="kernel threads 1 / all / auto and the env under the policy, at N")
+    parser.add_argument("--features", type=int, default=None, metavar="N",
+                        help="sensor errors on against off at N envs (per --configs)")
     parser.add_argument("--hog", action="store_true",
                         help="with --load-study: run a one-core CPU hog meanwhile")
     parser.add_argument("--settle", type=float, default=60.0,
@@ -314,6 +363,13 @@ def main() -> None:
     args = parser.parse_args()
     if args.reset is not None:
         run_reset(args.reset, args.configs, args.reset_compare)
+        return
+    if args.features is not None:
+        for config in args.configs:
+            feature_study(config, args.features)
+        loadavg = Path("/proc/loadavg")
+        if loadavg.exists():
+            print(f"load average at the end: {' '.join(loadavg.read_text().split()[:3])}")
         return
     if args.load_study is not None:
         run_load_study(args.load_study, args.configs, args.hog, args.settle)
