@@ -16,12 +16,13 @@ factor          levels                      what changes
                                             under passive on the scenario's roads, seeded
 ``mass``        −20, +30 %                  sprung mass (m_b; a car's m_s), the plant
                                             only: the controller keeps its nominal design
-``nonlinear``   on                          unilateral tyre and bump stops (when the
-                                            vehicle has them, ``params.nonlinear``)
+``nonlinear``   on                          unilateral tyre and bump stops 8 cm either
+                                            side (``params.nonlinear`` =
+                                            ``STOPS_AND_LIFT_OFF``; the quarter car)
 ==============  ==========================  =============================================
 
 plus ``nominal`` and one ``combined`` condition with every factor at its largest level
-(40 ms, 20 ms, 3 %, +30 %), reported but left out of the worst case, which is over the
+(40 ms, 20 ms, 3 %, +30 %, nonlinear on), reported but left out of the worst case, which is over the
 one-factor grid. In each condition passive is driven on the same car (its settings are 0,
 so actuator and sensor errors do not change it; it is simulated once per distinct car).
 Per scenario, condition and metric we report the controller's value, passive's, the
@@ -64,8 +65,6 @@ METRIC_KEYS = ("mean_abs_v_b", "mean_abs_a_b", "wk_rms_a_b", "rms_deflection",
 """Metrics of the robustness tables (all "lower is better"); the JSON has every metric."""
 SENSOR_SEED = 8_608_000
 """Sensor noise of scenario i is drawn from ``default_rng(SENSOR_SEED + i)``."""
-BUMP_STOP_GAP = 0.1
-"""Free travel each way before the ``nonlinear`` condition's bump stops engage [m]."""
 MASS_FIELDS = ("m_b", "m_s")
 """The sprung-mass field of a vehicle's parameters (quarter car; half and full car)."""
 
@@ -123,11 +122,11 @@ class Condition:
 
 
 def nonlinear_spec(params):
-    """The ``nonlinear`` condition's terms for `params`: the unilateral tyre and bump
-    stops `BUMP_STOP_GAP` from the static position (`vehicle.nonlinear`)."""
-    from ..vehicle.nonlinear import Nonlinearities
+    """The ``nonlinear`` condition's terms for `params`: the unilateral tyre and bump stops
+    8 cm either side of the static position (`vehicle.nonlinear.STOPS_AND_LIFT_OFF`)."""
+    from ..vehicle.nonlinear import STOPS_AND_LIFT_OFF
 
-    return Nonlinearities(tyre_lift_off=True, bump_stop_gap=BUMP_STOP_GAP)
+    return STOPS_AND_LIFT_OFF
 
 
 def has_nonlinear(vehicle: VehicleModel) -> bool:
