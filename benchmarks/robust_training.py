@@ -35,6 +35,10 @@ from suspensionlab.evaluation.robustness_report import (  # noqa: E402
 METRICS = ("mean_abs_v_b", "mean_abs_a_b")
 
 
+def _sd(x: list[float]) -> float:
+    return statistics.stdev(x) if len(x) > 1 else 0.0
+
+
 def summary(doc: dict) -> dict:
     """{scenario: {metric: (nominal %, worst %, worst condition)}} of a robustness doc."""
     return {sc: {m: (v["worst"][m]["nominal_change_pct"], v["worst"][m]["change_pct"],
@@ -86,9 +90,8 @@ def main() -> None:
             for m in METRICS:
                 nom = [s[sc][m][0] for s in members]
                 wor = [s[sc][m][1] for s in members]
-                sd = (lambda x: statistics.stdev(x) if len(x) > 1 else 0.0)
-                cells.append(f"{sc} {m}: {statistics.mean(nom):+.1f} ± {sd(nom):.1f} / "
-                             f"{statistics.mean(wor):+.1f} ± {sd(wor):.1f}")
+                cells.append(f"{sc} {m}: {statistics.mean(nom):+.1f} ± {_sd(nom):.1f} / "
+                             f"{statistics.mean(wor):+.1f} ± {_sd(wor):.1f}")
         print(f"{group}* ({len(members)} seeds): " + "; ".join(cells))
 
 
