@@ -2,6 +2,7 @@
 
     suspensionlab sweep examples/algorithms/ddpg_fast.toml --out sweeps/alg/ddpg_fast   # etc.
     python benchmarks/algorithm_table.py sweeps/alg/ddpg_fast sweeps/alg/sb3_td3 ...
+    python benchmarks/algorithm_table.py ... sweeps/alg/sb3_ddpg+sweeps/alg/sb3_ddpg_b
 
 Reads each sweep's ``results.json`` (`sweep.results`: median and 95 % bootstrap interval
 over seeds) and prints two Markdown tables: at the common time budget (the env steps each
@@ -28,9 +29,30 @@ def _cell(stat: dict | None, fmt: str = "{:+.2f}") -> str:
             f"{fmt.format(stat['high'])}]")
 
 
+def _merged(folders: list[str]) -> dict:
+    """The summary of the trials of several folders of one sweep file that split its seeds
+    (``A+B``: e.g. seeds 0-2 in A, 3-4 in B, run side by side), as `sweep.results` makes it."""
+    from suspensionlab.sweep.results import summarize
+    from suspensionlab.sweep.spec import SweepSpec
+
+    spec = SweepSpec.from_json((Path(folders[0]) / "sweep.json").read_text())
+    results = []
+    for f, folder in enumerate(folders):
+        for path in sorted(Path(folder).glob("trials/*/result.json")):
+            r = json.loads(path.read_text())
+            results.append({**r, "key": f"{f}:{r['key']}"})
+    seeds = [r["params"].get("seed") for r in results]
+    if len(set(seeds)) != len(seeds):
+        raise SystemExit(f"{'+'.join(folders)}: a seed appears twice ({sorted(seeds)})")
+    return summarize(spec, results)
+
+
 def load(folder: str | Path) -> dict:
-    """The one configuration row of a seeds-only sweep, with its sweep's name and trainer."""
-    data = json.loads((Path(folder) / "results.json").read_text())
+    """The one configuration row of a seeds-only sweep, with its sweep's name and trainer
+    (``A+B``: the trials of folders A and B together, `_merged`)."""
+    parts = str(folder).split("+")
+    data = (_merged(parts) if len(parts) > 1
+            else json.loads((Path(folder) / "results.json").read_text()))
     if len(data["rows"]) != 1:
         raise SystemExit(f"{folder}: {len(data['rows'])} configurations; one expected")
     return {"name": data["name"], "trainer": data["trainer"], "k": data["k"],
@@ -73,7 +95,8 @@ def tables(rows: list[dict], mark: str | None = None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("sweeps", nargs="+", help="sweep folders (each with results.json)")
+    ap.add_argument("sweeps", nargs="+", help="sweep folders (each with results.json); "
+                                              "A+B: two folders that split one sweep's seeds")
     ap.add_argument("--mark", default=None, help="env-step mark of the second table "
                                                  "(default: the largest all reached)")
     args = ap.parse_args(argv)
