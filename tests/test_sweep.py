@@ -229,6 +229,8 @@ def test_time_to_statistics_count_never_as_latest():
     assert row["time_to"]["b"]["median"] is None and row["time_to"]["b"]["reached"] == 0
     text = table(summarize(spec, res))
     assert "30 [12, never] (2/3)" in text and "never [never, never] (0/3)" in text
+    two = summarize(parse_spec({"space": {"seed": [0, 1]}}), res[:2])["rows"][0]["time_to"]
+    assert two["a"]["median"] is None and two["a"]["low"] == 12.0    # (12 + never) / 2: never
 
 
 @pytest.mark.parametrize("data, match", [

@@ -56,8 +56,8 @@ def _stat(values: list[float], rng: np.random.Generator) -> dict[str, float]:
 def _time_stat(values: list[float | None], rng: np.random.Generator) -> dict[str, Any]:
     """Median and interval of times where None means never (None in the result too)."""
     med, lo, hi = median_interval([NEVER if v is None else v for v in values], rng)
-    def back(v):
-        return None if v >= NEVER else v
+    def back(v):            # an even count's median may average a time with NEVER: never
+        return None if v >= NEVER / 4 else v
     return {"median": back(med), "low": back(lo), "high": back(hi),
             "reached": sum(v is not None for v in values), "of": len(values)}
 
