@@ -52,16 +52,23 @@ FORMAT_VERSION = 2
 ORACLE = "oracle"
 DEFAULT_ORACLE_OBJECTIVES = ("v_b", "a_b")
 """Objectives of the rows that ``oracle`` expands to."""
+ORACLE_ITERATIONS = {"paper": 150, "standard": 100}
+"""L-BFGS-B iterations per continuation stage and start unless asked: the standard
+protocol's 10 road sub-steps per step make each evaluation ten times dearer, and 100
+iterations reach its optimum to about 2e-4 relative (BENCHMARKS.md)."""
 ORACLE_LABEL = "road-aware optimum (best found)"
 """What an oracle row is called in tables and documents (never a limit)."""
 
 
-def warm_start_names() -> tuple[str, ...]:
+def warm_start_names(car: bool = False) -> tuple[str, ...]:
     """Every causal controller whose sequences on the same roads start the optimiser: the
     classic laws and the shipped policy (the optimum keeps the best, starts included, so it
-    is never worse than any of them on its objective)."""
+    is never worse than any of them on its objective); on a car (``car``) the classic laws
+    per corner, CarLQR and modal skyhook (the shipped policy is the quarter car's)."""
     from ..controllers.policy import PRETRAINED_DIR, PRETRAINED_NAME
 
+    if car:
+        return tuple(n for n in CLASSIC_NAMES if n != "passive") + tuple(CAR_NAMES)
     shipped = (PRETRAINED_DIR / f"{PRETRAINED_NAME}.safetensors").is_file()
     return tuple(n for n in CLASSIC_NAMES if n != "passive") + (
         (PRETRAINED_NAME,) if shipped else ())
@@ -173,31 +180,49 @@ def check_objective(objective: str) -> None:
 
 
 def _oracle_factory(objective: str, protocol: str, vehicle: VehicleModel, config_kw: dict,
-                    cache_dir: Path | None, info: dict, progress: bool):
-    """Scenario → ReplayController of the oracle's sequences (torch imported here)."""
+                    cache_dir: Path | None, info: dict, progress: bool,
+                    warm_starts: dict | None = None):
+    """Scenario → ReplayController of the oracle's sequences (torch imported here).
+
+    `warm_starts` (scenario name → the causal controllers' action sequences) is shared by
+    the oracle rows of one comparison, so each causal controller is simulated once per
+    scenario, not once per objective."""
     from ..agents.oracle import OracleConfig, oracle_sequences
     from ..controllers.oracle import ReplayController
+    from ..rollout.engine import sample_roads
     from ..rollout.simulate import road_inputs
     from .protocols import run_scenario
 
     params = vehicle.params
+    car = vehicle.n_corners > 1
     config = OracleConfig(objective=objective, **config_kw)
-    names = warm_start_names()
+    names = warm_start_names(car)
     info["config"] = asdict(config)
     info["warm_starts"] = list(names)
     info["optimised_column"] = {"v_b": "mean_abs_v_b", "a_b": "mean_abs_a_b"}.get(
         objective, f"{objective} (weighted mean_abs_v_b and mean_abs_a_b)")
+    if car:
+        info["objective_on_car"] = ("mean |ż| and true-time mean |z̈|: the body's heave at "
+                                    "the centre of gravity (agents.oracle.cars)")
     info["scenarios"] = {}
 
     def build(sc: Scenario) -> Controller:
-        road = road_inputs(list(sc.roads), sc.speed, sc.dt, sc.steps, sc.substeps)
+        if car:
+            road = sample_roads(list(sc.roads), [sc.speed] * sc.k, vehicle,
+                                sc.dt / sc.substeps, sc.steps * sc.substeps + 1)
+        else:
+            road = road_inputs(list(sc.roads), sc.speed, sc.dt, sc.steps, sc.substeps)
         t0 = time.perf_counter()
-        warm = [run_scenario(make_controller(n, params), sc, vehicle)
-                for n in names]
-        initial = [vehicle.action(np.stack([rec.c_a, rec.k_a], axis=-1)) for rec in warm]
+        initial = None if warm_starts is None else warm_starts.get(sc.name)
+        if initial is None:
+            initial = [_actions(run_scenario(make_controller(n, params, vehicle), sc, vehicle),
+                                vehicle) for n in names]
+            if warm_starts is not None:
+                warm_starts[sc.name] = initial
         res, cached = oracle_sequences(road, params, sc.dt, sc.steps, sc.substeps, config,
-                                       cache_dir, label=f"{protocol}_{sc.name}",
-                                       initial=initial)
+                                       cache_dir, label=f"{protocol}_{vehicle.name}_{sc.name}"
+                                       if car else f"{protocol}_{sc.name}", initial=initial,
+                                       vehicle=vehicle if car else None)
         wall = time.perf_counter() - t0
         info["scenarios"][sc.name] = {"seconds": res.seconds, "cached": cached,
                                       "wall_seconds": wall, **_evidence(res)}
@@ -207,6 +232,15 @@ def _oracle_factory(objective: str, protocol: str, vehicle: VehicleModel, config
         return ReplayController(res.actions, name=f"{ORACLE}:{objective}")
 
     return build
+
+
+def _actions(rec, vehicle: VehicleModel) -> np.ndarray:
+    """The normalised actions (K, T, A) a record's settings came from."""
+    if vehicle.n_corners == 1:
+        return vehicle.action(np.stack([rec.c_a, rec.k_a], axis=-1))
+    setting = np.stack([rec.c_a, rec.k_a], axis=-1)          # (K, T, C, 2)
+    K, T = setting.shape[:2]
+    return vehicle.action(setting.reshape(K * T, -1)).reshape(K, T, -1)
 
 
 def _evidence(res) -> dict:
@@ -254,16 +288,20 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     passive = baseline(protocol, k, vehicle, progress)
     cache = None if cache_dir is None else Path(cache_dir)
     rows = []
+    warm_starts: dict = {}
     for spec in controllers:
         info: dict = {}
         if isinstance(spec, str) and spec.startswith(f"{ORACLE}:"):
-            require(vehicle.n_corners == 1, "controller", spec,
-                    "a causal controller on a half or full car (the road-aware optimum is "
-                    "the quarter car's)")
+            require(vehicle.n_corners <= 2, "controller", spec,
+                    "a causal controller on the full car (the road-aware optimum is the "
+                    "quarter and half car's)")
             objective = spec.split(":", 1)[1]
             check_objective(objective)
-            ctrl = _oracle_factory(objective, protocol, vehicle, dict(oracle_config or {}),
-                                   cache, info, progress)
+            kw = dict(oracle_config or {})
+            if kw.get("method", "lbfgsb") == "lbfgsb" and kw.get("iterations") is None:
+                kw["iterations"] = ORACLE_ITERATIONS.get(protocol)
+            ctrl = _oracle_factory(objective, protocol, vehicle, kw, cache, info, progress,
+                                   warm_starts)
             kind = "oracle"
         else:
             ctrl = make_controller(spec, vehicle=vehicle) if isinstance(spec, str) else spec

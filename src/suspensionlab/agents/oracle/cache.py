@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ...common.files import atomic_write_bytes
+from ...common.validation import require
 from ...vehicle.params import PAPER, QuarterCarParams
 from .optimize import OracleConfig, OracleResult, optimize_sequences
 
@@ -34,8 +35,10 @@ DEFAULT_CACHE_DIR = Path("results") / "oracle"
 
 
 def cache_key(road: np.ndarray, params: QuarterCarParams, dt: float, steps: int,
-              substeps: int, config: OracleConfig, initial: Sequence[np.ndarray] = ()) -> str:
-    """Hex digest (16 characters) of everything an oracle result depends on."""
+              substeps: int, config: OracleConfig, initial: Sequence[np.ndarray] = (),
+              vehicle=None) -> str:
+    """Hex digest (16 characters) of everything an oracle result depends on (a half or
+    full car: its name and parameters instead of `params`)."""
     h = hashlib.sha256()
     for a in (road, *initial):
         a = np.ascontiguousarray(a, dtype=np.float64)
@@ -43,16 +46,22 @@ def cache_key(road: np.ndarray, params: QuarterCarParams, dt: float, steps: int,
         h.update(a.tobytes())
     meta = {"params": asdict(params), "dt": float(dt), "steps": int(steps),
             "substeps": int(substeps), "config": asdict(config), "version": CACHE_VERSION}
+    if _is_car(vehicle):
+        meta["params"], meta["vehicle"] = asdict(vehicle.params), vehicle.name
     h.update(json.dumps(meta, sort_keys=True).encode())
     return h.hexdigest()[:16]
 
 
+def _is_car(vehicle) -> bool:
+    return vehicle is not None and getattr(vehicle, "n_corners", 1) > 1
+
+
 def cache_path(cache_dir: str | Path, label: str, road: np.ndarray, params: QuarterCarParams,
                dt: float, steps: int, substeps: int, config: OracleConfig,
-               initial: Sequence[np.ndarray] = ()) -> Path:
+               initial: Sequence[np.ndarray] = (), vehicle=None) -> Path:
     """File name for one batch of roads (label, e.g. "paper_hump", is sanitised)."""
     safe = re.sub(r"[^A-Za-z0-9_.-]+", "-", f"{label}_{config.objective}").strip("-")
-    key = cache_key(road, params, dt, steps, substeps, config, initial)
+    key = cache_key(road, params, dt, steps, substeps, config, initial, vehicle)
     return Path(cache_dir) / f"{safe}_K{road.shape[0]}_{key}.npz"
 
 
@@ -88,11 +97,25 @@ def _save(path: Path, res: OracleResult) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
+def _car_result(vehicle, heights: np.ndarray, dt: float, steps: int, substeps: int,
+                config: OracleConfig, initial: Sequence[np.ndarray]) -> OracleResult:
+    from .lbfgs import BoundConfig, car_bound_sequences
+
+    res = car_bound_sequences(vehicle, heights, dt, steps, substeps, BoundConfig(
+        objective=config.objective, iterations=config.iterations or 150,
+        smoothing=tuple(config.smoothing), optimized_starts=config.optimized_starts),
+        initial=initial)
+    return OracleResult(actions=res.actions, objective=res.objective,
+                        passive_objective=res.passive_objective, history=res.history,
+                        seconds=res.seconds, start_gap=res.start_gap,
+                        projected_gradient=res.projected_gradient)
+
+
 def oracle_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = 0.01,
                      steps: int = 1000, substeps: int = 1,
                      config: OracleConfig | None = None, cache_dir: str | Path | None = None,
-                     label: str = "oracle", initial: Sequence[np.ndarray] = ()
-                     ) -> tuple[OracleResult, bool]:
+                     label: str = "oracle", initial: Sequence[np.ndarray] = (),
+                     vehicle=None) -> tuple[OracleResult, bool]:
     """`optimize_sequences` on the distinct roads of a batch, through an optional cache.
 
     Parameters
@@ -108,6 +131,10 @@ def oracle_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: flo
     initial : sequence of ndarray, each (K, steps, 2)
         Warm-start action sequences (e.g. a classic law's on the same roads), one
         more restart each.
+    vehicle : HalfCar or FullCar, optional
+        A car instead of the quarter car `params`: road is then the heights under each
+        corner (K, C, steps·substeps + 1) (`rollout.engine.sample_roads`), the actions
+        (K, steps, 2·C), and only the L-BFGS-B method runs (`lbfgs.car_bound_sequences`).
 
     Returns
     -------
@@ -118,16 +145,24 @@ def oracle_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: flo
     """
     config = OracleConfig() if config is None else config
     road = np.asarray(road, dtype=np.float64)
+    car = _is_car(vehicle)
+    require(not car or config.method == "lbfgsb", "oracle method", config.method,
+            "lbfgsb on a half or full car")
     path = None
     if cache_dir is not None:
-        path = cache_path(cache_dir, label, road, params, dt, steps, substeps, config, initial)
-        res = _load(path, (road.shape[0], steps, 2)) if path.is_file() else None
+        path = cache_path(cache_dir, label, road, params, dt, steps, substeps, config, initial,
+                          vehicle)
+        res = (_load(path, (road.shape[0], steps, 2 * (vehicle.n_corners if car else 1)))
+               if path.is_file() else None)
         if res is not None:
             return res, True
     unique, first, inverse = np.unique(road, axis=0, return_index=True, return_inverse=True)
     inverse = np.asarray(inverse).reshape(-1)
-    res = optimize_sequences(unique, params, dt, steps, substeps, config,
-                             initial=[np.asarray(a)[first] for a in initial])
+    init = [np.asarray(a)[first] for a in initial]
+    if car:
+        res = _car_result(vehicle, unique, dt, steps, substeps, config, init)
+    else:
+        res = optimize_sequences(unique, params, dt, steps, substeps, config, initial=init)
     per_road = {f: None if getattr(res, f) is None else getattr(res, f)[inverse]
                 for f in ("start_gap", "projected_gradient")}
     res = OracleResult(actions=res.actions[inverse], objective=res.objective[inverse],

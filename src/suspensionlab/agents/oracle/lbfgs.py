@@ -38,10 +38,18 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
+from threadpoolctl import threadpool_limits
 
 from ...common.validation import require
-from ...vehicle.params import PAPER, QuarterCarParams, action_to_actuator, actuator_to_action
-from .dynamics import backward_np, forward_np
+from ...vehicle.params import (
+    PAPER,
+    ActuatorBounds,
+    QuarterCarParams,
+    action_to_actuator,
+    actuator_to_action,
+)
+from .dynamics import quarter_plant
+from .linear import LinearPlant, backward, expand, forward, internal_steps
 from .optimize import parse_objective
 
 
@@ -60,6 +68,8 @@ class BoundConfig:
     """Starts L-BFGS-B runs from: passive and the best given sequences."""
     memory: int = 20
     """L-BFGS-B memory (scipy's maxcor)."""
+    ftol: float = 1e-13
+    """L-BFGS-B's relative-decrease stopping test (scipy's ftol) per stage."""
 
     def __post_init__(self) -> None:
         parse_objective(self.objective)
@@ -68,6 +78,7 @@ class BoundConfig:
                 "smoothing", self.smoothing, "a non-empty tuple of numbers >= 0")
         require(self.optimized_starts >= 1, "optimized_starts", self.optimized_starts, ">= 1")
         require(self.memory >= 1, "memory", self.memory, ">= 1")
+        require(self.ftol >= 0, "ftol", self.ftol, ">= 0")
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,50 +112,47 @@ class BoundResult:
 
 
 class _Problem:
-    """Objective and gradient of all roads' scaled settings x (K·T·2,) in [0, 1]."""
+    """Objective and gradient of all roads' scaled settings x (K·T·nc·2,) in [0, 1].
 
-    def __init__(self, road: np.ndarray, params: QuarterCarParams, dt: float, steps: int,
-                 substeps: int, w: float) -> None:
-        K, m, T = road.shape[0], int(substeps), int(steps)
-        require(road.ndim == 2 and road.shape[1] >= T * m, "road", road.shape,
-                f"(K, >= steps·substeps = {T * m})")
-        f_r = params.k_w * road[:, :T * m].reshape(K, T, m)
-        if params.c_w > 0:
-            require(road.shape[1] >= T * m + 1, "road", road.shape,
-                    f"(K, >= steps·substeps + 1 = {T * m + 1}) when c_w > 0")
-            f_r = f_r + params.c_w * (np.diff(road[:, :T * m + 1], axis=1)
-                                      / (dt / m)).reshape(K, T, m)
-        self.f_r = np.ascontiguousarray(f_r)
-        self.s0 = np.zeros((K, 4))
-        self.s0[:, 0] = self.s0[:, 1] = road[:, 0]
-        self.p, self.dt, self.K, self.T, self.w = params, float(dt), K, T, w
-        self.lo = np.array([params.c_a_min, params.k_a_min])
-        self.span = np.array([params.c_a_max - params.c_a_min, params.k_a_max - params.k_a_min])
+    x is laid out (K, T, nc, 2), each corner's (c_a, k_a) pair scaled to [0, 1] by the
+    actuator's bounds (the action order). The plant (`linear.LinearPlant`) gives the two
+    signals: v = plant.velocity·s at the control instants t_0..t_{T−1} and y, the
+    acceleration output, in true time.
+    """
+
+    def __init__(self, plant: LinearPlant, u: np.ndarray, s0: np.ndarray, dt: float,
+                 bounds: ActuatorBounds, w: float) -> None:
+        K, T, m, nc = u.shape
+        self.plant, self.u, self.s0 = plant, np.ascontiguousarray(u), np.ascontiguousarray(s0)
+        self.n_int = internal_steps(dt, m)
+        self.ex = expand(plant, dt / m / self.n_int)
+        self.K, self.T, self.nc, self.w = K, T, nc, w
+        self.lo = np.array([bounds.c_a_min, bounds.k_a_min])
+        self.span = np.array([bounds.c_a_max - bounds.c_a_min, bounds.k_a_max - bounds.k_a_min])
         self.evaluations = 0
-        v, a = self.signals(self.x_of(np.zeros((K, T)), np.zeros((K, T))))
+        v, a = self.signals(self.x_of(np.zeros((K, T, nc)), np.zeros((K, T, nc))))
         self.v_p, self.a_p = np.maximum(v, 1e-12), np.maximum(a, 1e-12)
         self.eps = 0.0
 
     def x_of(self, k_a: np.ndarray, c_a: np.ndarray) -> np.ndarray:
+        """Scaled x from settings (K, T, nc) each."""
         x = (np.stack([c_a, k_a], axis=-1) - self.lo) / np.where(self.span > 0, self.span, 1.0)
         return np.clip(x, 0.0, 1.0).ravel()
 
     def settings(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        u = x.reshape(self.K, self.T, 2) * self.span + self.lo
+        """(k_a, c_a), each (K, T, nc)."""
+        u = x.reshape(self.K, self.T, self.nc, 2) * self.span + self.lo
         return u[..., 1], u[..., 0]
 
-    def _run(self, x: np.ndarray):
+    def _run(self, x: np.ndarray, dense: bool):
         k_a, c_a = self.settings(x)
-        states, a_b, dense = forward_np(k_a, c_a, self.f_r, self.s0, self.p, self.dt,
-                                        dense=self.w < 1.0)
-        return k_a, c_a, states, a_b, dense
+        return forward(self.ex, k_a, c_a, self.u, self.s0, self.n_int, dense=dense)
 
     def signals(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Exact mean |ẋ_b| and true-time mean |ẍ_b| per road (K,)."""
-        k_a, c_a = self.settings(x)
-        states, _, dense = forward_np(k_a, c_a, self.f_r, self.s0, self.p, self.dt)
-        return (np.abs(states[:, :-1, 2]).mean(axis=1),
-                np.abs(dense).reshape(self.K, -1).mean(axis=1))
+        """Exact mean |v| and true-time mean |y| per road (K,)."""
+        tr = self._run(x, True)
+        return (np.abs(tr.states[:, :-1] @ self.plant.velocity).mean(axis=1),
+                np.abs(tr.dense).reshape(self.K, -1).mean(axis=1))
 
     def per_road(self, x: np.ndarray) -> np.ndarray:
         """Exact objective / passive objective per road (K,)."""
@@ -154,28 +162,30 @@ class _Problem:
     def __call__(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         """Smoothed (ε = self.eps) summed objective and its gradient."""
         self.evaluations += 1
-        k_a, c_a, states, a_b, dense = self._run(x)
-        K, T = self.K, self.T
-        g_states = np.zeros_like(states)
-        g_dense = np.zeros_like(dense)
+        tr = self._run(x, self.w < 1.0)
+        T = self.T
+        g_states = None
+        g_dense = None
         total = 0.0
         if self.w > 0:
-            v = states[:, :-1, 2]
+            states = tr.states
+            v = states[:, :-1] @ self.plant.velocity
             e = (self.eps * self.v_p)[:, None]
             mag = np.sqrt(v * v + e * e) if self.eps > 0 else np.abs(v)
             c = (self.w / self.v_p / T)[:, None]
             total += float((c * mag).sum())
-            g_states[:, :-1, 2] = c * (v / np.maximum(mag, 1e-300) if self.eps > 0
-                                       else np.sign(v))
+            gv = c * (v / np.maximum(mag, 1e-300) if self.eps > 0 else np.sign(v))
+            g_states = np.zeros(states.shape)
+            g_states[:, :-1] = gv[..., None] * self.plant.velocity
         if self.w < 1:
+            dense = tr.dense
             q = dense.shape[2]
             e = (self.eps * self.a_p)[:, None, None]
             mag = np.sqrt(dense * dense + e * e) if self.eps > 0 else np.abs(dense)
             c = ((1 - self.w) / self.a_p / (T * q))[:, None, None]
             total += float((c * mag).sum())
             g_dense = c * (dense / np.maximum(mag, 1e-300) if self.eps > 0 else np.sign(dense))
-        gk, gc = backward_np(k_a, c_a, self.f_r, states, g_states, np.zeros((K, T)), g_dense,
-                             self.p, self.dt)
+        gk, gc = backward(tr, g_states, None, g_dense)
         grad = np.stack([gc, gk], axis=-1) * self.span
         return total, grad.ravel()
 
@@ -186,6 +196,23 @@ class _Problem:
         self.eps = eps
         pg = x - np.clip(x - g, 0.0, 1.0)
         return np.abs(pg.reshape(self.K, -1)).max(axis=1)
+
+
+def quarter_car_problem(road: np.ndarray, params: QuarterCarParams, dt: float, steps: int,
+                        substeps: int, w: float) -> _Problem:
+    """The quarter car's problem from road heights (K, >= steps·substeps [+ 1]) [m]."""
+    K, m, T = road.shape[0], int(substeps), int(steps)
+    require(road.ndim == 2 and road.shape[1] >= T * m, "road", road.shape,
+            f"(K, >= steps·substeps = {T * m})")
+    f_r = params.k_w * road[:, :T * m].reshape(K, T, m)
+    if params.c_w > 0:
+        require(road.shape[1] >= T * m + 1, "road", road.shape,
+                f"(K, >= steps·substeps + 1 = {T * m + 1}) when c_w > 0")
+        f_r = f_r + params.c_w * (np.diff(road[:, :T * m + 1], axis=1)
+                                  / (dt / m)).reshape(K, T, m)
+    s0 = np.zeros((K, 4))
+    s0[:, 0] = s0[:, 1] = road[:, 0]
+    return _Problem(quarter_plant(params), f_r[..., None], s0, dt, params, w)
 
 
 def bound_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = 0.01,
@@ -209,30 +236,49 @@ def bound_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: floa
     config = BoundConfig() if config is None else config
     road = np.asarray(road, dtype=np.float64)
     w = parse_objective(config.objective)
-    prob = _Problem(road, params, dt, steps, substeps, w)
-    K, T = prob.K, prob.T
-    starts = [prob.x_of(np.zeros((K, T)), np.zeros((K, T)))]
+    prob = quarter_car_problem(road, params, dt, steps, substeps, w)
+    return solve(prob, params, config, initial, t0)
+
+
+def solve(prob: _Problem, bounds: ActuatorBounds, config: BoundConfig,
+          initial: Sequence[np.ndarray] = (), t0: float | None = None) -> BoundResult:
+    """L-BFGS-B on one `_Problem` from passive and the given normalised action sequences
+    (each (K, T, 2·nc), corner-major (c_a, k_a) pairs): the module docstring's method."""
+    t0 = time.perf_counter() if t0 is None else t0
+    # scipy's L-BFGS-B calls BLAS on the (K·T·2·nc)-vector at every iteration; OpenBLAS's
+    # threads, idle-spinning against each other on a shared machine, cost ten times the
+    # work itself (benchmarks/bench_oracle.py): one BLAS thread.
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _solve(prob, bounds, config, initial, t0)
+
+
+def _solve(prob: _Problem, bounds: ActuatorBounds, config: BoundConfig,
+           initial: Sequence[np.ndarray], t0: float) -> BoundResult:
+    K, T, nc = prob.K, prob.T, prob.nc
+    w = prob.w
+    zero = np.zeros((K, T, nc))
+    starts = [prob.x_of(zero, zero)]
     for a in initial:
         a = np.asarray(a, dtype=np.float64)
-        require(a.shape == (K, T, 2), "initial actions", a.shape, f"({K}, {T}, 2)")
-        k_a, c_a = action_to_actuator(a, params)
+        require(a.shape == (K, T, 2 * nc), "initial actions", a.shape, f"({K}, {T}, {2 * nc})")
+        k_a, c_a = action_to_actuator(a.reshape(K, T, nc, 2), bounds)
         starts.append(prob.x_of(k_a, c_a))
     start_values = np.stack([prob.per_road(x) for x in starts])          # (S, K)
     order = [0] + [1 + int(i) for i in np.argsort(start_values[1:].sum(axis=1))]
     run = set(order[:config.optimized_starts])
     finals, values = [], []
-    bounds = [(0.0, 1.0)] * (K * T * 2)
+    box = [(0.0, 1.0)] * (K * T * nc * 2)
     for s, x in enumerate(starts):
         if s in run:
             for eps in config.smoothing:
                 prob.eps = float(eps)
-                res = minimize(prob, x, jac=True, method="L-BFGS-B", bounds=bounds,
+                res = minimize(prob, x, jac=True, method="L-BFGS-B", bounds=box,
                                options={"maxiter": config.iterations, "maxcor": config.memory,
-                                        "ftol": 1e-13, "gtol": 1e-10})
+                                        "ftol": config.ftol, "gtol": 1e-10})
                 x = np.clip(res.x, 0.0, 1.0)
             val = prob.per_road(x)
             keep = val < start_values[s]                      # never worse than its start
-            x = np.where(np.repeat(keep, T * 2), x, starts[s])
+            x = np.where(np.repeat(keep, T * nc * 2), x, starts[s])
             val = np.where(keep, val, start_values[s])
         else:
             val = start_values[s]
@@ -240,7 +286,7 @@ def bound_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: floa
         values.append(val)
     values = np.stack(values)                                               # (S, K)
     best = values.argmin(axis=0)
-    X = np.stack([f.reshape(K, T * 2) for f in finals])
+    X = np.stack([f.reshape(K, T * nc * 2) for f in finals])
     x_best = X[best, np.arange(K)].ravel()
     opt = np.array(sorted(run))
     v_opt = values[opt]
@@ -248,7 +294,7 @@ def bound_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: floa
     pg = prob.projected_gradient(x_best)
     norm = prob.v_p if w == 1.0 else prob.a_p if w == 0.0 else np.ones(K)
     k_a, c_a = prob.settings(x_best)
-    actions = np.clip(actuator_to_action(k_a, c_a, params), -1.0, 1.0)
+    actions = np.clip(actuator_to_action(k_a, c_a, bounds), -1.0, 1.0).reshape(K, T, 2 * nc)
     flags = np.zeros(len(starts), dtype=bool)
     flags[opt] = True
     return BoundResult(actions=actions, objective=values[best, np.arange(K)] * norm,
@@ -267,3 +313,23 @@ def summary(res: BoundResult) -> dict[str, float]:
             "projected_gradient_median": stat(res.projected_gradient, np.median),
             "projected_gradient_max": stat(res.projected_gradient, np.max),
             "evaluations": res.evaluations, "seconds": res.seconds}
+
+
+def car_bound_sequences(vehicle, heights: np.ndarray, dt: float = 0.01, steps: int = 1000,
+                        substeps: int = 1, config: BoundConfig | None = None,
+                        initial: Sequence[np.ndarray] = ()) -> BoundResult:
+    """The road-aware optimum (best found) of a half or full car on every road.
+
+    heights (K, C, >= steps·substeps + 1) [m]: the road under each corner at the sub-step
+    grid (`rollout.engine.sample_roads`, the rear axle's delay included); initial: the
+    causal controllers' normalised action sequences (K, T, 2·C). Objectives as
+    `agents.oracle.cars` defines them for a car (mean |ż|, true-time mean |z̈|).
+    """
+    from .cars import car_inputs, car_plant
+
+    t0 = time.perf_counter()
+    config = BoundConfig() if config is None else config
+    w = parse_objective(config.objective)
+    u, s0 = car_inputs(vehicle, heights, dt, steps, substeps)
+    prob = _Problem(car_plant(vehicle), u, s0, dt, vehicle.params, w)
+    return solve(prob, vehicle.params, config, initial, t0)

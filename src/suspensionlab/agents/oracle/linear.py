@@ -1,0 +1,370 @@
+"""Any vehicle of the lab as a linear plant: its RK4 as one matrix per step, and the adjoint.
+
+For a held setting the equations every vehicle model is written in (the quarter car's
+`vehicle.quarter_car.derivative`, the half and full car's `vehicle.car.derivative`) are
+affine: ṡ = A(K, C)·s + B·f_r, with A affine in each corner's total stiffness K_c and
+damping C_c and f_r the road's force on each wheel. `read_plant` reads A₀, ∂A/∂K_c,
+∂A/∂C_c and B off the derivative itself (differences of evaluations at unit vectors, and
+a check that it is affine: a nonlinear derivative is refused), so there is one set of
+equations.
+
+Classical RK4 of a linear system with the input held is one affine map per internal step
+h, exactly (the four stages multiply out):
+
+    s' = P·s + Q·f_r,   X = h·A,  R = I + X/2 + X²/6 + X³/24,  P = I + X·R,  Q = h·R·B.
+
+The maps of a control step are polynomials of degree <= 4 in the setting
+(`Expansion`: exact products of the plant's matrices, built once), so `forward` evaluates
+them for all steps in one matrix product and the compiled kernel runs the recurrence,
+one S×S matrix-vector product per internal step (the vehicle's RK4 kernel evaluates the
+derivative four times); it equals that kernel to rounding (tests). The true-time output
+y = c·ṡ at the middle of each internal step uses the same cubic Hermite midpoint as the
+simulators (`quarter_car.midpoint_a_b`): mid = ½(s + s') + h/8·A·(s − s').
+
+`backward` is the exact discrete adjoint of `forward`: λ ← Pᵀλ per internal step, the
+outer products λ'sᵀ, λ'f_rᵀ and the outputs' terms accumulated into ∂L/∂(maps) of each
+step, and through the polynomial ∂L/∂K_c, ∂L/∂C_c.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ...common.validation import InputError
+from ...vehicle.quarter_car import MAX_INTERNAL_DT
+
+
+@dataclass(frozen=True, eq=False)
+class LinearPlant:
+    """ṡ = (A0 + Σ_c K_c·AK[c] + C_c·AC[c])·s + B·f_r, and the objective's two outputs."""
+
+    A0: np.ndarray
+    """A at K = C = 0 (S, S)."""
+    AK: np.ndarray
+    """∂A/∂K_c per corner (nc, S, S) [1/(N/m) units of A]."""
+    AC: np.ndarray
+    """∂A/∂C_c per corner (nc, S, S)."""
+    B: np.ndarray
+    """Road force on each wheel → ṡ (S, nc)."""
+    k_b: np.ndarray
+    """Passive stiffness per corner (nc,) [N/m]: K_c = k_b,c + k_a,c."""
+    c_b: np.ndarray
+    """Passive damping per corner (nc,) [N·s/m]: C_c = c_b,c + c_a,c."""
+    velocity: np.ndarray
+    """Velocity output v = velocity·s (S,) (ẋ_b, or the seat's heave velocity) [m/s]."""
+    acceleration: np.ndarray
+    """Acceleration output y = acceleration·ṡ (S,) (ẍ_b, or the seat's) [m/s²]."""
+
+    @property
+    def n_states(self) -> int:
+        return self.A0.shape[0]
+
+    @property
+    def n_corners(self) -> int:
+        return self.B.shape[1]
+
+
+def read_plant(f: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+               n_states: int, n_corners: int, k_b: np.ndarray, c_b: np.ndarray,
+               velocity: np.ndarray, acceleration: np.ndarray, what: str) -> LinearPlant:
+    """Read a `LinearPlant` off a derivative f(s, K, C, f_r) → ṡ (plain numpy floats).
+
+    Every column is a difference of two evaluations (f is affine in s, f_r, K and C); a
+    random point then checks that f really is that affine map (to 1e-9 relative), else
+    an InputError names `what` (a nonlinear model has no exact linear oracle).
+    """
+    S, nc = int(n_states), int(n_corners)
+    z_s, z_c = np.zeros(S), np.zeros(nc)
+
+    def jac(K, C):
+        f0 = f(z_s, K, C, z_c)
+        return np.stack([f(e, K, C, z_c) - f0 for e in np.eye(S)], axis=1)
+
+    A0 = jac(z_c, z_c)
+    # Read at the setting's own scale (a power of two: the division is exact), so that
+    # the rounding of f is relative to terms of the size they have in use.
+    sk = [_pow2(k) for k in np.atleast_1d(k_b)]
+    sc = [_pow2(c) for c in np.atleast_1d(c_b)]
+    AK = np.stack([(jac(sk[i] * e, z_c) - A0) / sk[i] for i, e in enumerate(np.eye(nc))])
+    AC = np.stack([(jac(z_c, sc[i] * e) - A0) / sc[i] for i, e in enumerate(np.eye(nc))])
+    f00 = f(z_s, z_c, z_c, z_c)
+    B = np.stack([f(z_s, z_c, z_c, e) - f00 for e in np.eye(nc)], axis=1)
+    rng = np.random.default_rng(0)
+    s, K, C, u = (rng.standard_normal(S), 1e4 * rng.uniform(0.5, 2, nc),
+                  1e3 * rng.uniform(0.5, 2, nc), 1e3 * rng.standard_normal(nc))
+    A = A0 + np.tensordot(K, AK, 1) + np.tensordot(C, AC, 1)
+    want, got = f(s, K, C, u), A @ s + B @ u + f00
+    if not np.allclose(want, got, rtol=1e-9, atol=1e-9 * np.abs(want).max()) or np.any(f00):
+        raise InputError(f"the road-aware optimum needs the linear {what}: its equations of "
+                         "motion are not affine in the state and setting (nonlinear terms "
+                         "switched on?)")
+    return LinearPlant(A0=A0, AK=AK, AC=AC, B=B, k_b=np.asarray(k_b, dtype=np.float64),
+                       c_b=np.asarray(c_b, dtype=np.float64),
+                       velocity=np.asarray(velocity, dtype=np.float64),
+                       acceleration=np.asarray(acceleration, dtype=np.float64))
+
+
+def _pow2(x: float) -> float:
+    """The power of two nearest x (1 for x <= 0)."""
+    return float(2.0 ** round(math.log2(x))) if x > 0 else 1.0
+
+
+def internal_steps(dt: float, substeps: int) -> int:
+    """RK4 steps per road sub-step, as the vehicles' kernels choose them."""
+    return max(1, math.ceil((dt / substeps) / MAX_INTERNAL_DT - 1e-9))
+
+
+
+
+@dataclass(frozen=True, eq=False)
+class Expansion:
+    """P, Q and the output rows as polynomials in the scaled setting, for one step h.
+
+    With κ_v = θ_v/σ_v (θ = (K_0.., C_0..), σ_v a power of two near the passive value)
+    every map of a control step is Σ_α κ^α·coef[α] over the monomials α of degree <= 4:
+    coef[α] = [P_α (S·S), Q_α (S·nc), a1_α (S), a2_α (S)] with a1 = Aᵀc, a2 = AᵀAᵀc (c the
+    acceleration row). Built once per problem from products of the plant's matrices; per
+    control step the kernels evaluate the monomials and one small matrix-vector product,
+    and the adjoint reads ∂/∂κ_v off the same coefficients.
+    """
+
+    plant: LinearPlant
+    h: float
+    """Internal RK4 step [s]."""
+    scale: np.ndarray
+    """σ_v (2·nc,)."""
+    coef: np.ndarray
+    """(n_mono, S·S + S·nc + 2·S)."""
+    parent: np.ndarray
+    """Monomial i = monomial parent[i] · κ[var[i]] (i >= 1; entry 0 is the constant 1)."""
+    var: np.ndarray
+    dmono: np.ndarray
+    """(2·nc, n_mono, n_mono): ∂κ^α_i/∂κ_v = Σ_j dmono[v, i, j]·κ^α_j (α_v where α_j = α_i
+    less one κ_v)."""
+    by: np.ndarray
+    """c·B (nc,): the road force's direct part of the acceleration output."""
+
+
+def expand(plant: LinearPlant, h: float) -> Expansion:
+    """The `Expansion` of `plant` for the internal step h [s] (exact products, no fit)."""
+    from itertools import product
+
+    p = plant
+    S, nc = p.n_states, p.n_corners
+    nv = 2 * nc
+    scale = np.array([_pow2(k) for k in p.k_b] + [_pow2(c) for c in p.c_b])
+    E = [p.A0] + [scale[v] * (p.AK[v] if v < nc else p.AC[v - nc]) for v in range(nv)]
+    monos = [()]                                       # sorted tuples of variable indices
+    for d in range(1, 5):
+        monos += [m for m in product(range(nv), repeat=d) if list(m) == sorted(m)]
+    index = {m: i for i, m in enumerate(monos)}
+    L_c = S * S + S * nc + 2 * S
+    coef = np.zeros((len(monos), L_c))
+    eye = np.eye(S)
+    Pm = np.zeros((len(monos), S, S))
+    Rm = np.zeros((len(monos), S, S))
+    Pm[0] += eye
+    Rm[0] += eye
+    a1 = np.zeros((len(monos), S))
+    a2 = np.zeros((len(monos), S))
+    fact = (1.0, 1.0, 2.0, 6.0, 24.0, 120.0)
+    for L in range(1, 5):
+        for word in product(range(nv + 1), repeat=L):
+            W = eye
+            for w in word:
+                W = W @ E[w]
+            i = index[tuple(sorted(w - 1 for w in word if w > 0))]
+            Pm[i] += h ** L * W / fact[L]
+            if L <= 3:
+                Rm[i] += h ** L * W / fact[L + 1]
+            if L == 1:
+                a1[i] += W.T @ p.acceleration
+            elif L == 2:
+                a2[i] += W.T @ p.acceleration
+    for i in range(len(monos)):
+        coef[i] = np.concatenate([Pm[i].ravel(), (h * Rm[i] @ p.B).ravel(), a1[i], a2[i]])
+    parent = np.zeros(len(monos), dtype=np.int64)
+    var = np.zeros(len(monos), dtype=np.int64)
+    deriv = []
+    for i, m in enumerate(monos):
+        if m:
+            parent[i], var[i] = index[m[:-1]], m[-1]
+            for v in sorted(set(m)):
+                rest = list(m)
+                rest.remove(v)
+                deriv.append((i, v, index[tuple(rest)], m.count(v)))
+    dmono = np.zeros((nv, len(monos), len(monos)))
+    for i, v, j, cnt in deriv:
+        dmono[v, i, j] = cnt
+    return Expansion(plant=p, h=float(h), scale=scale, coef=coef, parent=parent, var=var,
+                     dmono=dmono, by=p.acceleration @ p.B)
+
+
+def _source(S: int, nc: int) -> str:
+    """Python source of the forward and backward kernels for S states and nc corners, the
+    step's matrices and vectors unrolled into scalar locals (registers, not arrays): per
+    internal step one S×S matrix-vector product forward, and backward one more and the
+    outer products accumulated into ∂L/∂(maps) of the control step."""
+    rs, cs = range(S), range(nc)
+    L = S * S + S * nc + 2 * S
+    # Entry e of the flat maps: P (S·S), Q (S·nc), a1 (S), a2 (S), as local names.
+    names = ([f"p{r}_{c}" for r in rs for c in rs] + [f"q{r}_{c}" for r in rs for c in cs]
+             + [f"a{r}" for r in rs] + [f"b{r}" for r in rs])
+
+    def dot(terms):
+        return " + ".join(terms) if terms else "0.0"
+
+    fw = ["def forward(u, start, maps, by, h, n_int, fine, sampled, dense):",
+          "    n, T, m, _ = u.shape",
+          "    n_sub = m * n_int",
+          "    want = dense.shape[2] > 0",
+          "    h8 = 0.125 * h",
+          *[f"    by{c} = by[{c}]" for c in cs],
+          "    for i in range(n):",
+          *[f"        s{r} = start[i, {r}]" for r in rs],
+          *[f"        fine[i, 0, {r}] = s{r}" for r in rs],
+          "        for k in range(T):",
+          *[f"            {names[e]} = maps[i, k, {e}]" for e in range(L)],
+          f"            sampled[i, k] = {dot([f'a{r} * s{r}' for r in rs])}",
+          "            idx = k * n_sub",
+          "            for j in range(m):",
+          *[f"                u{c} = u[i, k, j, {c}]" for c in cs],
+          "                for _ in range(n_int):",
+          *[f"                    t{r} = " + dot([f"p{r}_{c} * s{c}" for c in rs]
+                                                + [f"q{r}_{c} * u{c}" for c in cs]) for r in rs],
+          "                    if want:",
+          "                        dense[i, k, idx - k * n_sub] = (0.5 * (" + dot(
+              [f"a{r} * (s{r} + t{r})" for r in rs]) + ") + h8 * (" + dot(
+              [f"b{r} * (s{r} - t{r})" for r in rs]) + ")" + "".join(
+              f" + by{c} * u{c}" for c in cs) + ")",
+          *[f"                    s{r} = t{r}" for r in rs],
+          "                    idx += 1",
+          *[f"                    fine[i, idx, {r}] = s{r}" for r in rs]]
+    bw = ["def backward(u, fine, maps, g_fine, g_sampled, g_dense, h, n_int, G, grad_s0):",
+          "    n, T, m, _ = u.shape",
+          "    n_sub = m * n_int",
+          "    want = g_dense.shape[2] > 0",
+          "    h8 = 0.125 * h",
+          "    for i in range(n):",
+          *[f"        l{r} = g_fine[i, T * n_sub, {r}]" for r in rs],
+          "        for k in range(T - 1, -1, -1):",
+          *[f"            {names[e]} = maps[i, k, {e}]" for e in range(S * S)],
+          *[f"            {names[e]} = maps[i, k, {e}]" for e in range(S * S + S * nc, L)],
+          *[f"            g{names[e]} = 0.0" for e in range(L)],
+          "            base = k * n_sub",
+          "            for q in range(n_sub - 1, -1, -1):",
+          "                j = q // n_int",
+          *[f"                u{c} = u[i, k, j, {c}]" for c in cs],
+          *[f"                s{r} = fine[i, base + q, {r}]" for r in rs],
+          "                gd = g_dense[i, k, q] if want else 0.0",
+          "                if gd != 0.0:",
+          *[f"                    t{r} = fine[i, base + q + 1, {r}]" for r in rs],
+          *[f"                    l{r} += gd * (0.5 * a{r} - h8 * b{r})" for r in rs],
+          *[f"                    ga{r} += gd * 0.5 * (s{r} + t{r})" for r in rs],
+          *[f"                    gb{r} += gd * h8 * (s{r} - t{r})" for r in rs],
+          *[f"                gp{r}_{c} += l{r} * s{c}" for r in rs for c in rs],
+          *[f"                gq{r}_{c} += l{r} * u{c}" for r in rs for c in cs],
+          *[f"                n{c} = " + dot([f"p{r}_{c} * l{r}" for r in rs])
+            + f" + gd * (0.5 * a{c} + h8 * b{c}) + g_fine[i, base + q, {c}]" for c in rs],
+          *[f"                l{r} = n{r}" for r in rs],
+          "            gs = g_sampled[i, k]",
+          *[f"            ga{r} += gs * fine[i, base, {r}]" for r in rs],
+          *[f"            l{r} += gs * a{r}" for r in rs],
+          *[f"            G[i, k, {e}] = g{names[e]}" for e in range(L)],
+          *[f"        grad_s0[i, {r}] = l{r}" for r in rs]]
+    return "\n".join(fw + [""] + bw) + "\n"
+
+
+@functools.cache
+def _kernels(S: int, nc: int):
+    """(forward, backward) compiled for S states and nc corners (`_source`; numba compiles
+    them once per process and size)."""
+    ns = {"np": np}
+    exec(compile(_source(S, nc), f"<oracle kernels S={S} nc={nc}>", "exec"), ns)  # noqa: S102
+    return numba.njit(ns["forward"]), numba.njit(ns["backward"])
+
+
+def _monomials(ex: Expansion, k_a: np.ndarray, c_a: np.ndarray) -> np.ndarray:
+    """κ^α of every control step (n, T, n_mono), κ = (k_b + k_a, c_b + c_a)/σ."""
+    p = ex.plant
+    th = np.concatenate([p.k_b + k_a, p.c_b + c_a], axis=-1) / ex.scale
+    mono = np.empty(th.shape[:-1] + (ex.coef.shape[0],))
+    mono[..., 0] = 1.0
+    for i in range(1, mono.shape[-1]):
+        mono[..., i] = mono[..., ex.parent[i]] * th[..., ex.var[i]]
+    return mono
+
+
+def _f64(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """One `forward` pass, kept for its `backward`."""
+
+    ex: Expansion
+    k_a: np.ndarray
+    c_a: np.ndarray
+    u: np.ndarray
+    n_int: int
+    fine: np.ndarray
+    """Internal states (n, T·m·n_int + 1, S)."""
+    maps: np.ndarray
+    sampled: np.ndarray
+    """Output at each step's start with its setting (n, T)."""
+    dense: np.ndarray
+    """Output in true time (n, T, m·n_int), or 0 columns."""
+    mono: np.ndarray
+    """κ^α per step (n, T, n_mono)."""
+
+    @property
+    def states(self) -> np.ndarray:
+        """States at the control instants (n, T + 1, S) (a view of `fine`)."""
+        return self.fine[:, ::self.u.shape[2] * self.n_int]
+
+
+def forward(ex: Expansion, k_a: np.ndarray, c_a: np.ndarray, u: np.ndarray, s0: np.ndarray,
+            n_int: int, dense: bool = True) -> Trajectory:
+    """T control steps of the plant: k_a, c_a (n, T, nc) [N/m, N·s/m]; u (n, T, m, nc) the
+    road force on each wheel over each of m sub-steps [N]; s0 (n, S); n_int internal RK4
+    steps of ``ex.h`` per sub-step. Each step's maps are Σ_α κ^α·coef[α], one matrix
+    product for all steps at once; the kernel runs the recurrence."""
+    p = ex.plant
+    k_a, c_a, u, s0 = _f64(k_a), _f64(c_a), _f64(u), _f64(s0)
+    n, T, m, _ = u.shape
+    mono = _monomials(ex, k_a, c_a)
+    maps = np.ascontiguousarray(mono @ ex.coef)
+    fine = np.empty((n, T * m * n_int + 1, p.n_states))
+    sampled = np.empty((n, T))
+    d = np.empty((n, T, m * n_int if dense else 0))
+    _kernels(p.n_states, p.n_corners)[0](u, s0, maps, ex.by, ex.h, int(n_int), fine, sampled, d)
+    return Trajectory(ex, k_a, c_a, u, int(n_int), fine, maps, sampled, d, mono)
+
+
+def backward(tr: Trajectory, g_states: np.ndarray | None, g_sampled: np.ndarray | None,
+             g_dense: np.ndarray | None, with_s0: bool = False):
+    """The exact discrete adjoint of `forward`: (∂L/∂k_a, ∂L/∂c_a), each (n, T, nc), from
+    ∂L/∂states (n, T + 1, S), ∂L/∂sampled (n, T) and ∂L/∂dense (None: zero); and
+    ∂L/∂s0 (n, S) third if `with_s0`. The kernel gives ∂L/∂(maps) of each step, G; then
+    ∂L/∂κ_v = Σ_α (coef[α]·G)·∂κ^α/∂κ_v."""
+    ex, p = tr.ex, tr.ex.plant
+    n, T, m, nc = tr.u.shape
+    g_fine = np.zeros_like(tr.fine)
+    if g_states is not None:
+        g_fine[:, ::m * tr.n_int] = g_states
+    gs = np.zeros((n, T)) if g_sampled is None else _f64(g_sampled)
+    gd = np.empty((n, T, 0)) if g_dense is None else _f64(g_dense)
+    G, g0 = np.empty(tr.maps.shape), np.empty((n, p.n_states))
+    _kernels(p.n_states, nc)[1](tr.u, tr.fine, tr.maps, g_fine, gs, gd, ex.h, tr.n_int, G, g0)
+    dots = G @ ex.coef.T                                   # (n, T, n_mono)
+    gkap = np.stack([((dots @ ex.dmono[v]) * tr.mono).sum(axis=-1) for v in range(2 * nc)],
+                    axis=-1) / ex.scale
+    gk, gc = gkap[..., :nc], gkap[..., nc:]
+    return (gk, gc, g0) if with_s0 else (gk, gc)
