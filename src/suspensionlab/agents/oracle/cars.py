@@ -1,11 +1,11 @@
 """The road-aware optimum's plant for the half and full car, read off `vehicle.car`'s equations.
 
 `car_plant` reads a `linear.LinearPlant` off the car's one `derivative` (`vehicle.car`,
-the same function its RK4 kernel and solve_ivp reference are built from); `car_problem`
-turns the heights under each corner (`rollout.engine.sample_roads`: the rear wheels see
-the front's profile L/v later) into the road force on each wheel per sub-step, exactly as
-the rollout does (k_t·x_r + c_t·ẋ_r, ẋ_r the forward difference over the sub-step), and
-the car's own `initial_state`.
+through its numpy reference `derivatives`: the function its kernels are built from);
+`car_inputs` turns the heights under each corner (`rollout.engine.sample_roads`: the rear
+wheels see the front's profile L/v later) into the road force on each wheel per
+sub-step, exactly as the rollout does (k_t·x_r + c_t·ẋ_r, ẋ_r the forward difference over
+the sub-step), and the car's own `initial_state`.
 
 Objectives on a car, the columns the evaluation reports for it: ``v_b`` is mean |ż| (the
 body's heave velocity at the centre of gravity, `mean_abs_v_b` of a car record) and
@@ -27,14 +27,12 @@ def car_plant(vehicle) -> LinearPlant:
     g = vehicle.geometry
     D, C = g.n_dof, g.n_corners
     S = 2 * (D + C)
-    scratch = np.empty((3, C))
 
     def f(s, K, C_, f_r):
-        out = np.empty(S)
-        car.derivative(np.asarray(s, dtype=np.float64), np.asarray(K, dtype=np.float64),
-                       np.asarray(C_, dtype=np.float64), np.asarray(f_r, dtype=np.float64),
-                       g.T, g.m_body, g.m_w, g.k_t, g.c_t, g.k_arb, scratch, out)
-        return out
+        # `car.derivatives` runs `car.derivative` on the actuator's part of the setting and
+        # the road height; f_r = k_t·x_r with ẋ_r = 0 (the road force is what enters).
+        return car.derivatives(s, np.asarray(C_) - g.c_s, np.asarray(K) - g.k_s,
+                               np.asarray(f_r) / g.k_t, g)
 
     heave = np.eye(S)[D + C]                            # ż in s, z̈ in ṡ
     return read_plant(f, S, C, g.k_s, g.c_s, heave, heave, vehicle.name + " car")
