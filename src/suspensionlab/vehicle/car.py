@@ -30,8 +30,8 @@ Speed: the equations are built per shape (C, D), so the loops over corners and
 DOFs have constant trip counts and unroll, and they run on blocks of `LANES`
 cars stored structure-of-arrays (a state block is (S, LANES), cars last): the
 loop over the block's cars is the innermost after unrolling, with unit stride,
-and compiles to SIMD (AVX2/AVX-512). A full car step costs about 1.4× the
-quarter car's (benchmarks/bench_vehicles.py, BENCHMARKS.md).
+and compiles to SIMD (AVX2/AVX-512). A full car's step costs about 0.85× the
+quarter car's CPU time (benchmarks/bench_vehicles.py, BENCHMARKS.md).
 """
 
 from __future__ import annotations
@@ -86,6 +86,11 @@ class Geometry:
         return 1.0 / self.m_w
 
     @property
+    def has_arb(self) -> bool:
+        """True if any anti-roll coupling is nonzero."""
+        return bool(np.any(self.k_arb != 0.0))
+
+    @property
     def n_dof(self) -> int:
         return self.T.shape[1]
 
@@ -94,7 +99,7 @@ class Geometry:
         return self.T.shape[0]
 
 
-def make_equations(force, nc: int, nd: int, jit=None):
+def make_equations(force, nc: int, nd: int, jit=None, arb: bool = True):
     """(corner_forces, derivative) of a car with `nc` corners and `nd` body DOFs.
 
     ``force(d, ḋ, K, C)`` is the suspension law. Built once in plain Python (for numpy:
@@ -102,9 +107,11 @@ def make_equations(force, nc: int, nd: int, jit=None):
     compiled callees, hence the factory). `nc` and `nd` are constants of the closures so
     the compiled loops over corners and DOFs unroll. Both functions work on a block of B
     cars, structure of arrays: a state block is (S, B), a per-corner block (C, B).
+    ``arb=False`` leaves out the anti-roll terms, for a `Geometry` whose `k_arb` is all
+    zero (they would subtract 0·d: the same numbers, for a sixth of the work).
     """
     jit = jit or (lambda f: f)
-    NC, ND = int(nc), int(nd)
+    NC, ND, ARB = int(nc), int(nd), bool(arb)
     W0, V0, U0 = ND, ND + NC, 2 * ND + NC       # offsets of z_w, q̇, ż_w in a state
 
     def corner_forces(s, b, K, C, T, k_arb, F, dfl, dfl_dot):
@@ -119,9 +126,10 @@ def make_equations(force, nc: int, nd: int, jit=None):
             dfl[c, b] = z
             dfl_dot[c, b] = v
             F[c, b] = force(z, v, K[c, b], C[c, b])
-        for c in range(NC):
-            for j in range(NC):
-                F[c, b] -= k_arb[c, j] * dfl[j, b]
+        if ARB:
+            for c in range(NC):
+                for j in range(NC):
+                    F[c, b] -= k_arb[c, j] * dfl[j, b]
 
     corner_forces = jit(corner_forces)
 
@@ -159,11 +167,11 @@ def _reference(nc: int, nd: int):
 
 
 @cache
-def _kernels(nc: int, nd: int):
-    """The compiled step kernels (serial, threaded) and outputs kernel of one shape, built
-    on first use (compiled, or loaded from numba's cache)."""
+def _kernels(nc: int, nd: int, arb: bool):
+    """The compiled step kernels (serial, threaded) and outputs kernel of one shape (with or
+    without anti-roll bars), built on first use (compiled, or loaded from numba's cache)."""
     _, derivative_nb = make_equations(suspension_force_nb, nc, nd,
-                                      numba.njit(cache=True, inline="always"))
+                                      numba.njit(cache=True, inline="always"), arb)
     S = 2 * (nc + nd)
     V0 = nd + nc
 
@@ -345,7 +353,7 @@ def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray,
     m = x_r.shape[2]
     n_int = internal_steps(dt, m)
     acc = np.empty((n, g.n_dof, m * n_int if dense else 0))
-    serial, parallel, _ = _kernels(nc, g.n_dof)
+    serial, parallel, _ = _kernels(nc, g.n_dof, g.has_arb)
     kernel = pick_kernel(n, serial, parallel, PARALLEL_MIN_ENVS)
     kernel(state, np.ascontiguousarray(c_a, dtype=np.float64),
            np.ascontiguousarray(k_a, dtype=np.float64), x_r, v_r, use_v_r, g.T, g.inv_m_body,
@@ -427,10 +435,11 @@ def signals(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray
         else x_r
     corner = np.empty((len(OUTPUT_ROWS), n, nc))
     body = np.empty((nd + 1, n))
-    _kernels(nc, nd)[2](state, np.ascontiguousarray(c_a, dtype=np.float64),
-                        np.ascontiguousarray(k_a, dtype=np.float64), x_r, v_r, use_v_r, g.T,
-                        g.inv_m_body, g.k_s, g.c_s, g.inv_m_w, g.k_t, g.c_t, g.k_arb,
-                        np.ascontiguousarray(seat, dtype=np.float64), corner, body)
+    kernel = _kernels(nc, nd, g.has_arb)[2]
+    kernel(state, np.ascontiguousarray(c_a, dtype=np.float64),
+           np.ascontiguousarray(k_a, dtype=np.float64), x_r, v_r, use_v_r, g.T, g.inv_m_body,
+           g.k_s, g.c_s, g.inv_m_w, g.k_t, g.c_t, g.k_arb,
+           np.ascontiguousarray(seat, dtype=np.float64), corner, body)
     return dict(zip(OUTPUT_ROWS, corner, strict=True)), body
 
 
