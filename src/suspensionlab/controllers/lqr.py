@@ -15,8 +15,9 @@ minimises
 with ẍ_b = C_a z + D_a f_a (a cross term between state and force), through
 `scipy.linalg.solve_continuous_are`. The desired force f_a = −K z is then
 realised by the (k_a, c_a) in bounds whose force is closest to it
-(`actuator.realise_force`): the clipped-optimal law. It reads the full state
-and road height (observation set "state").
+(`actuator.realise_force`): the clipped-optimal law. With the fully active force
+actuator (``force_max``, `vehicle.model.QuarterCar`) the force is applied as it is,
+clipped to ±F_max. It reads the full state and road height (observation set "state").
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
-from ..common.validation import require_nonnegative
+from ..common.validation import require_nonnegative, require_positive
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_R, STATE_X_W
 from ..vehicle.linear import state_space
 from ..vehicle.params import PAPER, QuarterCarParams
@@ -93,6 +94,9 @@ class ClippedLQR(FeedbackLaw):
         Weight of the tyre deflection (x_w − x_r)².
     r : float, [1/kg²]
         Extra weight of f_a² (ẍ_b² already weighs f_a by 1/m_b²).
+    force_max : float, optional, [N]
+        Drive the force actuator u ∈ [−F_max, F_max] (one action, u/F_max) with the LQR
+        force clipped to it; None = realise it with (k_a, c_a).
     """
 
     name = "lqr"
@@ -100,8 +104,11 @@ class ClippedLQR(FeedbackLaw):
 
     def __init__(self, params: QuarterCarParams = PAPER, q_v: float | None = None,
                  q_d: float | None = None, q_t: float | None = None, r: float | None = None,
-                 name: str | None = None) -> None:
+                 name: str | None = None, force_max: float | None = None) -> None:
         super().__init__(params, name)
+        if force_max is not None:
+            require_positive(force_max, "force_max")
+        self.force_max = force_max
         self.q_v, self.q_d, self.q_t, self.r = lqr_weights(q_v, q_d, q_t, r)
         self.K = self.gain_matrix()
 
@@ -127,6 +134,14 @@ class ClippedLQR(FeedbackLaw):
         z = np.stack([obs[:, STATE_X_B] - obs[:, STATE_X_W], obs[:, STATE_V_B],
                       obs[:, STATE_X_W] - obs[:, STATE_X_R], obs[:, STATE_V_W]], axis=-1)
         return -(z @ self.K.T)[:, 0]
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Normalised actions: (n, 2) for (k_a, c_a), or (n, 1) = u/F_max in [−1, 1] for the
+        force actuator."""
+        if self.force_max is None:
+            return super().act(obs)
+        f = self.desired_force(np.asarray(obs, dtype=np.float64))
+        return np.clip(f / self.force_max, -1.0, 1.0)[:, None]
 
     def actuator(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d = obs[:, STATE_X_B] - obs[:, STATE_X_W]

@@ -117,6 +117,13 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
         if key == "lqr":
             return CarLQR(vehicle)          # on the car's own linear model
         return PerCorner(_CLASSIC[key], vehicle)
+    force_max = getattr(vehicle, "force_max", None)
+    if force_max is not None and key in _CLASSIC:
+        # The force actuator: LQR's force is realisable as it is (clipped); passive is 0.
+        require(key in ("lqr", "passive"), "controller", spec,
+                "lqr, passive or a policy with one action on the force actuator "
+                "(the other classic laws command (k_a, c_a))")
+        return Passive(1) if key == "passive" else ClippedLQR(params, force_max=force_max)
     if key in _CLASSIC:
         return _CLASSIC[key](params)
     if key in _PREVIEW:

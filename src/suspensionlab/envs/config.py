@@ -17,7 +17,7 @@ from ..rollout import observations
 from ..rollout.rewards import RewardConfig
 from ..vehicle.full_car import COMMONROAD as FULL_CAR
 from ..vehicle.half_car import COMMONROAD as HALF_CAR
-from ..vehicle.model import VehicleModel
+from ..vehicle.model import QuarterCar, VehicleModel
 from ..vehicle.params import PAPER, QuarterCarParams
 from ..vehicle.registry import MODELS, is_vehicle_params, model_for
 from ..vehicle.spread import ParameterSpread, spread_from_spec
@@ -85,6 +85,9 @@ class EnvConfig:
     """Measurement delay [control steps]: the policy reads the observation of that many
     steps before; 0 = none."""
 
+    actuator_force_max: float | None = None
+    """The fully active force actuator u ∈ [−F_max, F_max] [N] (one action, u = F_max·a)
+    instead of the seed's (k_a, c_a); None = the seed's. Quarter car only."""
     spread: ParameterSpread | None = None
     """Parameter spread drawn per episode (domain randomisation, `vehicle.spread`): a
     `ParameterSpread`, names joined by "+" ("payload", "tyre", "damper-wear") or a mapping
@@ -126,6 +129,14 @@ class EnvConfig:
             object.__setattr__(self, "actuator_semi_active", tuple(self.actuator_semi_active))
         validate_actuator(self.actuator_lag, self.actuator_delay, self.actuator_rate,
                           self.actuator_semi_active, prefix="actuator_")
+        if self.actuator_force_max is not None:
+            f = self.actuator_force_max
+            require(isinstance(f, (int, float)) and not isinstance(f, bool) and math.isfinite(f)
+                    and f > 0, "actuator_force_max", f, "None or a force bound > 0 [N]")
+            require(isinstance(self.params, QuarterCarParams), "actuator_force_max", f,
+                    "None for a half or full car (the force actuator is the quarter car's)")
+            require(self.actuator_semi_active is None, "actuator_semi_active",
+                    self.actuator_semi_active, "None with the force actuator (actuator_force_max)")
         if self.spread is not None:
             require(isinstance(self.params, QuarterCarParams), "spread", self.spread,
                     "None for a half or full car (the spread is the quarter car's)")
@@ -166,7 +177,9 @@ class EnvConfig:
 
     @property
     def vehicle(self) -> VehicleModel:
-        """The vehicle model these parameters belong to."""
+        """The vehicle model these parameters belong to (with the force actuator if set)."""
+        if self.actuator_force_max is not None:
+            return QuarterCar(self.params, force_max=float(self.actuator_force_max))
         return model_for(self.params)
 
     @property

@@ -53,6 +53,10 @@ class QuarterCarEnv(gym.Env):
     ``actuator_lag`` [s], ``actuator_delay`` [steps], ``actuator_rate`` and
     ``actuator_semi_active`` put an actuator model between the action and the
     plant (`actuation`; off by default, so the ids' behaviour is unchanged).
+    ``actuator_force_max`` [N] replaces the (c_a, k_a) actuator by the fully active force
+    actuator: one action, u = F_max·a [N] ("u" in the step info); ``params.nonlinear``
+    switches on plant nonlinearities and ``spread`` draws the car per episode
+    (`vehicle.nonlinear`, `vehicle.spread`), all off by default.
 
     The same class serves ``suspensionlab/HalfCar-v0`` (``config="half"``) and
     ``suspensionlab/FullCar-v0`` (``config="full"``): the vehicle follows from

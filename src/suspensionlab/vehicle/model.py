@@ -16,11 +16,13 @@ first axle, so rear wheels see the front's profile later.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from ..common.validation import require
 from . import quarter_car
 from .linear import state_space
 from .params import PAPER, QuarterCarParams, action_setting, actuator_to_action
@@ -111,17 +113,19 @@ class QuarterCar:
     """The 2-DOF quarter car with a controllable spring and damper (seed, Section II).
 
     State ``[x_b, x_w, ẋ_b, ẋ_w]``; setting ``[c_a, k_a]``, the action's order
-    (a0 → c_a, a1 → k_a, `action_to_actuator`).
+    (a0 → c_a, a1 → k_a, `action_to_actuator`). With `force_max` the fully active force
+    actuator instead: one action a ∈ [−1, 1] → setting ``[u]``, u = F_max·a [N] on the
+    body (−u on the wheel), in parallel with the passive spring and damper.
     """
 
     params: QuarterCarParams = field(default_factory=lambda: PAPER)
     """Physical parameters."""
+    force_max: float | None = None
+    """Force actuator bound F_max [N]: u ∈ [−F_max, F_max]; None = the seed's (k_a, c_a)."""
 
     name = "quarter"
     n_states = 4
     state_names = ("x_b", "x_w", "v_b", "v_w")
-    n_actuators = 2
-    actuator_names = ("c_a", "k_a")
     n_corners = 1
     corner_offsets = (0.0,)
     corner_tracks = (0,)
@@ -133,11 +137,29 @@ class QuarterCar:
     """Added when a nonlinear term is on: 1.0 while the wheel is off the road (the tyre
     would have to pull) / a bump stop is engaged, else 0.0."""
 
+    def __post_init__(self) -> None:
+        if self.force_max is not None:
+            f = self.force_max
+            ok = isinstance(f, (int, float)) and not isinstance(f, bool) and math.isfinite(f)
+            require(ok and f > 0, "force_max", f, "None or a force bound > 0 [N]")
+
+    @property
+    def n_actuators(self) -> int:
+        return 2 if self.force_max is None else 1
+
+    @property
+    def actuator_names(self) -> tuple[str, ...]:
+        return ("c_a", "k_a") if self.force_max is None else ("u",)
+
     @property
     def output_units(self) -> dict[str, str]:
+        out = dict(self.LINEAR_OUTPUTS)
+        if self.force_max is not None:
+            del out["c_a"], out["k_a"]
+            out["u"] = "N"
         if self.params.nonlinear.active:
-            return {**self.LINEAR_OUTPUTS, **self.NONLINEAR_OUTPUTS}
-        return dict(self.LINEAR_OUTPUTS)
+            out.update(self.NONLINEAR_OUTPUTS)
+        return out
 
     @property
     def uses_road_velocity(self) -> bool:
@@ -155,11 +177,26 @@ class QuarterCar:
         return s
 
     def actuator(self, action: np.ndarray) -> np.ndarray:
-        return action_setting(action, self.params)
+        if self.force_max is None:
+            return action_setting(action, self.params)
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape[-1:] != (1,):
+            raise ValueError(f"action has shape {a.shape}: must be (..., 1) (force actuator)")
+        if not np.isfinite(a).all():
+            raise ValueError(f"action contains non-finite values: {a[~np.isfinite(a)][:3]}")
+        return self.force_max * np.clip(a, -1.0, 1.0)
 
     def action(self, setting: np.ndarray) -> np.ndarray:
         setting = np.asarray(setting, dtype=np.float64)
+        if self.force_max is not None:
+            return np.clip(setting / self.force_max, -1.0, 1.0)
         return actuator_to_action(setting[..., 1], setting[..., 0], self.params)
+
+    def _split(self, setting: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """(k_a, c_a, u) of a setting: the force actuator's u with k_a = c_a = 0."""
+        if self.force_max is None:
+            return setting[:, 1], setting[:, 0], None
+        return 0.0, 0.0, setting[:, 0]
 
     def step(self, state: np.ndarray, setting: np.ndarray, x_r: np.ndarray,
              v_r: np.ndarray | None, dt: float, rows: quarter_car.Rows | None = None
@@ -167,8 +204,8 @@ class QuarterCar:
         n = state.shape[0]
         x = x_r.reshape(n, -1)
         v = None if v_r is None else v_r.reshape(n, -1)
-        return quarter_car.step(state, setting[:, 1], setting[:, 0], x, self._table(rows), dt,
-                                v_r=v)[0]
+        k_a, c_a, u = self._split(setting)
+        return quarter_car.step(state, k_a, c_a, x, self._table(rows), dt, v_r=v, u=u)[0]
 
     def step_dense(self, state: np.ndarray, setting: np.ndarray, x_r: np.ndarray,
                    v_r: np.ndarray | None, dt: float, rows: quarter_car.Rows | None = None
@@ -176,8 +213,9 @@ class QuarterCar:
         n = state.shape[0]
         x = x_r.reshape(n, -1)
         v = None if v_r is None else v_r.reshape(n, -1)
-        nxt, _, a_dense = quarter_car.step(state, setting[:, 1], setting[:, 0], x,
-                                           self._table(rows), dt, v_r=v, dense=True)
+        k_a, c_a, u = self._split(setting)
+        nxt, _, a_dense = quarter_car.step(state, k_a, c_a, x, self._table(rows), dt, v_r=v,
+                                           dense=True, u=u)
         return nxt, {"a_b": a_dense}
 
     def sensors(self, state: np.ndarray, setting: np.ndarray,
@@ -194,7 +232,8 @@ class QuarterCar:
         if not self.params.nonlinear.active:
             for name in quarter_car.NONLINEAR_OUTPUTS:
                 del out[name]
-        out.update(v_b=state[:, 2], c_a=setting[:, 0], k_a=setting[:, 1])
+        out["v_b"] = state[:, 2]
+        out.update(zip(self.actuator_names, setting.T, strict=True))
         return out
 
     def param_rows(self, params: list[QuarterCarParams]) -> quarter_car.Rows:
@@ -213,8 +252,13 @@ class QuarterCar:
         x = np.ascontiguousarray(x_r[:, 0], dtype=np.float64)
         v = x if v_r is None else np.ascontiguousarray(v_r[:, 0], dtype=np.float64)
         out = np.empty((len(quarter_car.OUTPUT_ROWS), state.shape[0]))
-        quarter_car.outputs_kernel(state, setting[:, 0], setting[:, 1], x, v, v_r is not None,
-                                   table.p, table.nl, out)
+        if self.force_max is None:
+            c_a, k_a, u = setting[:, 0], setting[:, 1], quarter_car.NO_FORCE
+        else:
+            c_a = k_a = np.zeros(state.shape[0])
+            u = np.ascontiguousarray(setting[:, 0])
+        quarter_car.outputs_kernel(state, c_a, k_a, u, x, v, v_r is not None, table.p, table.nl,
+                                   out)
         return out
 
     def linear_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -78,7 +78,7 @@ def make_derivative(force, extra=suspension_extra, contact=tyre_contact):
     and `contact` are the nonlinear terms (`nonlinear.suspension_extra`, `tyre_contact`).
     """
 
-    def derivative(x_b, x_w, v_b, v_w, K, C, f_r, m_b, m_w, k_w, c_w, nl=None):
+    def derivative(x_b, x_w, v_b, v_w, K, C, f_r, m_b, m_w, k_w, c_w, nl=None, u=None):
         """The quarter car's equations of motion, written once.
 
         Every form of the model is built from this function: the numba RK4 kernel
@@ -94,12 +94,15 @@ def make_derivative(force, extra=suspension_extra, contact=tyre_contact):
         m_b, m_w, k_w, c_w : parameters (`QuarterCarParams`)
         nl : None (the linear model) or a row of `nonlinear.KERNEL_COLUMNS`
             The nonlinear terms: added to the suspension force, the tyre made unilateral.
+        u : None or the force actuator's force on the body [N] (−u on the wheel)
 
         Returns
         -------
         (ẋ_b, ẋ_w, ẍ_b, ẍ_w)
         """
         F = force(x_b - x_w, v_b - v_w, K, C)
+        if u is not None:
+            F = F + u
         if nl is None:
             return v_b, v_w, F / m_b, (-F + f_r - k_w * x_w - c_w * v_w) / m_w
         F = F + extra(x_b - x_w, v_b - v_w, nl)
@@ -115,14 +118,14 @@ derivative = make_derivative(suspension_force_term)
 def make_rk4(f):
     """One classical RK4 step of length h for a derivative ``f(x_b, x_w, v_b, v_w, *args)``."""
 
-    def rk4(xb, xw, vb, vw, h, K, C, f_r, m_b, m_w, k_w, c_w, nl=None):
-        k1 = f(xb, xw, vb, vw, K, C, f_r, m_b, m_w, k_w, c_w, nl)
+    def rk4(xb, xw, vb, vw, h, K, C, f_r, m_b, m_w, k_w, c_w, nl=None, u=None):
+        k1 = f(xb, xw, vb, vw, K, C, f_r, m_b, m_w, k_w, c_w, nl, u)
         k2 = f(xb + 0.5 * h * k1[0], xw + 0.5 * h * k1[1], vb + 0.5 * h * k1[2],
-               vw + 0.5 * h * k1[3], K, C, f_r, m_b, m_w, k_w, c_w, nl)
+               vw + 0.5 * h * k1[3], K, C, f_r, m_b, m_w, k_w, c_w, nl, u)
         k3 = f(xb + 0.5 * h * k2[0], xw + 0.5 * h * k2[1], vb + 0.5 * h * k2[2],
-               vw + 0.5 * h * k2[3], K, C, f_r, m_b, m_w, k_w, c_w, nl)
+               vw + 0.5 * h * k2[3], K, C, f_r, m_b, m_w, k_w, c_w, nl, u)
         k4 = f(xb + h * k3[0], xw + h * k3[1], vb + h * k3[2], vw + h * k3[3], K, C, f_r,
-               m_b, m_w, k_w, c_w, nl)
+               m_b, m_w, k_w, c_w, nl, u)
         s = h / 6.0
         return (xb + s * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
                 xw + s * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
@@ -145,7 +148,8 @@ rk4_nb = _jit(make_rk4(derivative_nb))
 
 
 @numba.njit(inline="always", cache=True)
-def midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h, K, C, fr, m_b, m_w, k_w, c_w, nl=None):
+def midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h, K, C, fr, m_b, m_w, k_w, c_w, nl=None,
+                 u=None):
     """ẍ_b at the middle of one RK4 step from s to s1, from `derivative`.
 
     The state there is the step's cubic Hermite interpolant (states and derivatives at
@@ -153,14 +157,14 @@ def midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h, K, C, fr, m_b, m_w, k_w,
     accurate to h⁴/384 times the state's fourth derivative (about 1e-6 relative at the
     wheel-hop frequency and h = 2 ms; less across a nonlinear term's kink).
     """
-    f0 = derivative_nb(xb, xw, vb, vw, K, C, fr, m_b, m_w, k_w, c_w, nl)
-    f1 = derivative_nb(xb1, xw1, vb1, vw1, K, C, fr, m_b, m_w, k_w, c_w, nl)
+    f0 = derivative_nb(xb, xw, vb, vw, K, C, fr, m_b, m_w, k_w, c_w, nl, u)
+    f1 = derivative_nb(xb1, xw1, vb1, vw1, K, C, fr, m_b, m_w, k_w, c_w, nl, u)
     q = 0.125 * h
     return derivative_nb(0.5 * (xb + xb1) + q * (f0[0] - f1[0]),
                          0.5 * (xw + xw1) + q * (f0[1] - f1[1]),
                          0.5 * (vb + vb1) + q * (f0[2] - f1[2]),
                          0.5 * (vw + vw1) + q * (f0[3] - f1[3]),
-                         K, C, fr, m_b, m_w, k_w, c_w, nl)[2]
+                         K, C, fr, m_b, m_w, k_w, c_w, nl, u)[2]
 
 
 MAX_SPLITS = 4
@@ -193,7 +197,7 @@ def _crossing(g0, g1):
 
 
 @numba.njit(inline="always", cache=True)
-def rk4_events(xb, xw, vb, vw, h, K, C, fr, m_b, m_w, k_w, c_w, nl):
+def rk4_events(xb, xw, vb, vw, h, K, C, fr, m_b, m_w, k_w, c_w, nl, u):
     """One internal step of length h of the nonlinear model, cut at the kinks it crosses.
 
     RK4 over the remaining time; if a switching function changes sign, step to the
@@ -204,15 +208,15 @@ def rk4_events(xb, xw, vb, vw, h, K, C, fr, m_b, m_w, k_w, c_w, nl):
     left = h
     g0 = switches(xb, xw, vb, vw, fr, k_w, c_w, nl)
     for _ in range(MAX_SPLITS):
-        xb1, xw1, vb1, vw1 = rk4_nb(xb, xw, vb, vw, left, K, C, fr, m_b, m_w, k_w, c_w, nl)
+        xb1, xw1, vb1, vw1 = rk4_nb(xb, xw, vb, vw, left, K, C, fr, m_b, m_w, k_w, c_w, nl, u)
         theta = _crossing(g0, switches(xb1, xw1, vb1, vw1, fr, k_w, c_w, nl))
         if theta >= 1.0 or theta * left <= SPLIT_TOL * h:
             return xb1, xw1, vb1, vw1
         hh = theta * left
-        xb, xw, vb, vw = rk4_nb(xb, xw, vb, vw, hh, K, C, fr, m_b, m_w, k_w, c_w, nl)
+        xb, xw, vb, vw = rk4_nb(xb, xw, vb, vw, hh, K, C, fr, m_b, m_w, k_w, c_w, nl, u)
         left -= hh
         g0 = switches(xb, xw, vb, vw, fr, k_w, c_w, nl)
-    return rk4_nb(xb, xw, vb, vw, left, K, C, fr, m_b, m_w, k_w, c_w, nl)
+    return rk4_nb(xb, xw, vb, vw, left, K, C, fr, m_b, m_w, k_w, c_w, nl, u)
 
 
 PARAM_COLUMNS = ("m_b", "m_w", "k_b", "c_b", "k_w", "c_w")
@@ -262,7 +266,7 @@ def _make_kernel(parallel: bool):
     rng = numba.prange if parallel else range
 
     @numba.njit(parallel=parallel, cache=True, fastmath=False)
-    def kernel(state, k_a, c_a, x_r, v_r, P, NL, dt, out, a_b0, dense):
+    def kernel(state, k_a, c_a, u, x_r, v_r, P, NL, dt, out, a_b0, dense):
         n = state.shape[0]
         m = x_r.shape[1]
         h_road = dt / m
@@ -271,6 +275,7 @@ def _make_kernel(parallel: bool):
         want = dense.shape[1] > 0                  # true-time ẍ_b asked for: (n, m·n_int)
         shared = P.shape[0] == 1                   # one parameter row for every car
         nonlin = NL.shape[1] > 0                   # any nonlinear term on
+        force_on = u.shape[0] > 0                  # the force actuator: u (n,) [N]
         for i in rng(n):
             r = 0 if shared else i
             m_b, m_w, k_b, c_b, k_w, c_w = P[r, 0], P[r, 1], P[r, 2], P[r, 3], P[r, 4], P[r, 5]
@@ -281,8 +286,11 @@ def _make_kernel(parallel: bool):
             xw = state[i, 1]
             vb = state[i, 2]
             vw = state[i, 3]
+            ui = u[i] if force_on else 0.0
             if nonlin:
-                a_b0[i] = derivative_nb(xb, xw, vb, vw, K, C, 0.0, m_b, m_w, k_w, c_w, nl)[2]
+                a_b0[i] = derivative_nb(xb, xw, vb, vw, K, C, 0.0, m_b, m_w, k_w, c_w, nl, ui)[2]
+            elif force_on:
+                a_b0[i] = (suspension_force_nb(xb - xw, vb - vw, K, C) + ui) / m_b
             else:
                 a_b0[i] = suspension_force_nb(xb - xw, vb - vw, K, C) / m_b
             q = 0
@@ -291,10 +299,16 @@ def _make_kernel(parallel: bool):
                 for _ in range(n_int):
                     if nonlin:
                         xb1, xw1, vb1, vw1 = rk4_events(xb, xw, vb, vw, h, K, C, fr, m_b, m_w,
-                                                        k_w, c_w, nl)
+                                                        k_w, c_w, nl, ui)
                         if want:
                             dense[i, q] = midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h,
-                                                       K, C, fr, m_b, m_w, k_w, c_w, nl)
+                                                       K, C, fr, m_b, m_w, k_w, c_w, nl, ui)
+                    elif force_on:
+                        xb1, xw1, vb1, vw1 = rk4_nb(xb, xw, vb, vw, h, K, C, fr, m_b, m_w, k_w,
+                                                    c_w, None, ui)
+                        if want:
+                            dense[i, q] = midpoint_a_b(xb, xw, vb, vw, xb1, xw1, vb1, vw1, h,
+                                                       K, C, fr, m_b, m_w, k_w, c_w, None, ui)
                     else:
                         xb1, xw1, vb1, vw1 = rk4_nb(xb, xw, vb, vw, h, K, C, fr, m_b, m_w, k_w,
                                                     c_w)
@@ -323,17 +337,19 @@ NONLINEAR_OUTPUTS = ("lift_off", "bump_stop")
 
 
 @numba.njit(cache=True)
-def outputs_kernel(state, c_a, k_a, x_r, v_r, use_v_r, P, NL, out):
+def outputs_kernel(state, c_a, k_a, u, x_r, v_r, use_v_r, P, NL, out):
     """Every output of one instant in one pass, out (8, n) in `OUTPUT_ROWS` order.
 
     ẍ_b = F/m_b, d = x_b − x_w, F (suspension, on the body, with the nonlinear terms),
-    F_a (the controlled part), F_a·ḋ, the dynamic tyre force k_w(x_r − x_w) +
+    F_a (the controlled part: the spring and damper's, or the force actuator's u if u has
+    n entries), F_a·ḋ, the dynamic tyre force k_w(x_r − x_w) +
     c_w(ẋ_r − ẋ_w) (ẋ_r = 0 unless `use_v_r`; with the unilateral tyre never below −W),
     and two flags (1.0/0.0): the wheel off the road (W + k_w(x_r − x_w) + c_w(ẋ_r − ẋ_w)
     < 0) and a bump stop engaged (|d| > gap).
     """
     shared = P.shape[0] == 1
     nonlin = NL.shape[1] > 0
+    force_on = u.shape[0] > 0
     for i in range(state.shape[0]):
         r = 0 if shared else i
         m_b, k_b, c_b, k_w, c_w = P[r, 0], P[r, 2], P[r, 3], P[r, 4], P[r, 5]
@@ -341,6 +357,9 @@ def outputs_kernel(state, c_a, k_a, x_r, v_r, use_v_r, P, NL, out):
         d_dot = state[i, 2] - state[i, 3]
         f_s = suspension_force_nb(d, d_dot, k_b + k_a[i], c_b + c_a[i])
         f_a = suspension_force_nb(d, d_dot, k_a[i], c_a[i])
+        if force_on:
+            f_a = u[i]
+            f_s = f_s + f_a
         v = v_r[i] if use_v_r else 0.0
         t = k_w * (x_r[i] - state[i, 1]) + c_w * (v - state[i, 3])
         lift = 0.0
@@ -375,7 +394,7 @@ def _as_road(x: np.ndarray | float, n: int, name: str) -> np.ndarray:
 
 def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
          params: QuarterCarParams | Rows, dt: float, v_r: np.ndarray | None = None,
-         dense: bool = False) -> tuple[np.ndarray, ...]:
+         dense: bool = False, u: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """Advance a batch of quarter cars by one control step.
 
     Parameters
@@ -396,6 +415,9 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
         Road velocity [m/s], only felt through c_w; zero if omitted.
     dense : bool
         Also return ẍ_b in true time: one value per internal RK4 step, at its middle.
+    u : ndarray, shape (n,) or scalar, optional
+        A force actuator's force [N] on the body (−u on the wheel), held over the step, in
+        parallel with k_a, c_a (the force actuator sets those to 0); None = none.
 
     Returns
     -------
@@ -425,8 +447,14 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
     a_dense = np.empty((n, dense_points(dt, x_r.shape[1]) if dense else 0))
     kernel = pick_kernel(n, _serial_kernel, _parallel_kernel, PARALLEL_MIN_ENVS)
     table = _table(params, n)
-    kernel(state, k_a, c_a, x_r, v_r, table.p, table.nl, float(dt), out, a_b, a_dense)
+    u = NO_FORCE if u is None else np.ascontiguousarray(
+        np.broadcast_to(np.asarray(u, dtype=np.float64), (n,)))
+    kernel(state, k_a, c_a, u, x_r, v_r, table.p, table.nl, float(dt), out, a_b, a_dense)
     return (out, a_b, a_dense) if dense else (out, a_b)
+
+
+NO_FORCE = np.empty(0)
+"""``u`` of the kernels without a force actuator."""
 
 
 def _table(params: QuarterCarParams | Rows, n: int) -> Rows:
