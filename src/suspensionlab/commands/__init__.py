@@ -6,6 +6,73 @@ that ``suspensionlab --help`` stays fast; `cli.py` lists them.
 """
 
 
+_TRUE, _FALSE = ("true", "yes", "on"), ("false", "no", "off")
+
+
+def literal(text: str):
+    """A ``--set`` VALUE: a Python literal (``256``, ``1e-3``, ``[32, 32]``, ``None``), else
+    a float (``nan``, ``inf``), else the text; ``true``/``false`` (any case) are booleans."""
+    import ast
+
+    text = text.strip()
+    try:
+        value = ast.literal_eval(text)
+    except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):
+        try:
+            value = float(text)             # nan, inf, 1_0.5e3 ...
+        except ValueError:
+            value = text
+    if isinstance(value, str) and value.lower() in _TRUE + _FALSE:
+        value = value.lower() in _TRUE
+    return value
+
+
+PLANT_FIELDS = "a QuarterCarParams field (m_b, k_w, ...), nonlinear.<field> or force_max"
+"""What ``simulate --set`` accepts."""
+
+
+def add_plant_argument(p) -> None:
+    """The ``--set FIELD=VALUE`` option of the quarter-car plant (repeatable)."""
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="quarter-car plant: a parameter (--set m_b=500), a nonlinearity "
+                        "(--set nonlinear.tyre_lift_off=true --set nonlinear.bump_stop_gap="
+                        "0.08) or the force actuator (--set force_max=2000 [N]); repeatable")
+
+
+def plant_from_args(vehicle, items: list[str]):
+    """`vehicle` with the ``--set`` items applied; `InputError` naming a bad one."""
+    import dataclasses
+
+    from ..common.validation import require
+    from ..vehicle.model import QuarterCar
+    from ..vehicle.nonlinear import Nonlinearities
+
+    if not items:
+        return vehicle
+    require(isinstance(vehicle, QuarterCar), "--set", items[0],
+            "only with --vehicle quarter (the plant options are the quarter car's)")
+    names = {f.name for f in dataclasses.fields(vehicle.params)} - {"nonlinear"}
+    nl_names = {f.name for f in dataclasses.fields(Nonlinearities)}
+    top, nl, force_max = {}, {}, vehicle.force_max
+    for item in items:
+        key, sep, text = str(item).partition("=")
+        key = key.strip()
+        sub = key.removeprefix("nonlinear.")
+        ok = bool(sep) and (key in names or key == "force_max"
+                            or (key.startswith("nonlinear.") and sub in nl_names))
+        require(ok, "--set", item, f"FIELD=VALUE with FIELD {PLANT_FIELDS}")
+        value = literal(text)
+        if key == "force_max":
+            force_max = value
+        elif key.startswith("nonlinear."):
+            nl[sub] = value
+        else:
+            top[key] = value
+    p = vehicle.params
+    nonlinear = dataclasses.replace(p.nonlinear, **nl) if nl else p.nonlinear
+    return QuarterCar(dataclasses.replace(p, **top, nonlinear=nonlinear), force_max=force_max)
+
+
 def add_vehicle_argument(p, extra: str = "") -> None:
     """The ``--vehicle quarter|half|full`` option of the commands that simulate."""
     p.add_argument("--vehicle", default="quarter",

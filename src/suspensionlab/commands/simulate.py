@@ -7,7 +7,13 @@ import argparse
 from ..common.files import check_output_file
 from ..common.limits import require_memory, require_seed
 from ..common.validation import require, require_positive
-from . import add_preview_arguments, add_vehicle_argument, preview_from_args
+from . import (
+    add_plant_argument,
+    add_preview_arguments,
+    add_vehicle_argument,
+    plant_from_args,
+    preview_from_args,
+)
 
 DEFAULT_SUBSTEPS = 10
 """Road samples per control step outside the paper's roads (1 kHz at dt = 0.01 s)."""
@@ -43,6 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="write the figure to this .png (the seed's six panels for the quarter "
                         "car; heave, pitch, roll and corner deflections for a car)")
     add_vehicle_argument(p)
+    add_plant_argument(p)
     add_preview_arguments(p)
 
 
@@ -58,7 +65,9 @@ def run(args: argparse.Namespace) -> int:
     require_seed(args.seed, "--seed")
     from ..vehicle.registry import make_vehicle
 
-    vehicle = make_vehicle(args.vehicle)
+    vehicle = plant_from_args(make_vehicle(args.vehicle), args.set)
+    require(not (args.plot and getattr(vehicle, "force_max", None)), "--plot", args.plot,
+            "no figure with the force actuator (the six panels show c_a and k_a); use --out")
     paper = is_paper_spec(args.road)
     speed = args.speed if args.speed is not None else (PAPER_SPEED if paper else 20.0)
     require_positive(speed, "--speed")

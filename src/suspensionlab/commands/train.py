@@ -6,12 +6,12 @@ No torch at import time: everything heavy is imported inside `run`.
 from __future__ import annotations
 
 import argparse
-import ast
 import dataclasses
 import sys
 from pathlib import Path
 
 from ..common.validation import InputError, require
+from . import literal
 
 PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full", "fast-preview", "fast-robust")
 
@@ -40,9 +40,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-_TRUE, _FALSE = ("true", "yes", "on"), ("false", "no", "off")
-
-
 def parse_set(items: list[str]) -> dict:
     """``--set FIELD=VALUE`` items → {field: value}; `InputError` for an unknown field.
 
@@ -59,16 +56,7 @@ def parse_set(items: list[str]) -> dict:
         key, text = key.strip(), text.strip()
         require(bool(sep) and key in names, "--set", item,
                 f"FIELD=VALUE with FIELD one of {', '.join(sorted(names))}")
-        try:
-            value = ast.literal_eval(text)
-        except (ValueError, TypeError, SyntaxError, MemoryError, RecursionError):
-            try:
-                value = float(text)             # nan, inf, 1_0.5e3 ...
-            except ValueError:
-                value = text
-        if isinstance(value, str) and value.lower() in _TRUE + _FALSE:
-            value = value.lower() in _TRUE
-        out[key] = value
+        out[key] = literal(text)
     return out
 
 
