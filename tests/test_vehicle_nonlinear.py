@@ -62,14 +62,16 @@ def test_event_located_rk4_matches_solve_ivp_with_events_across_every_switch():
     """An 8 cm hump then a 6 cm pothole at dt = 0.01 s, 10 road sub-steps (h = 1 ms):
     the wheel lifts off and lands, both bump stops (4 cm gap) engage, the asymmetric
     damper reverses many times. Reference: solve_ivp DOP853 at rtol 1e-12 on the
-    mode-switched equations, restarted at each kink. Tolerances: 1e-6 m, 1e-4 m/s
-    (measured 5e-8 / 3e-7 m, 3e-6 / 3e-5 m/s for body / wheel)."""
+    mode-switched equations, restarted at each kink. Tolerances: 2e-7 m in x_b, 1e-6 m,
+    1e-4 m/s
+    (measured 2.7e-8 / 3.1e-7 m, 2.7e-6 / 3.0e-5 m/s for body / wheel)."""
     dt, T, m = 0.01, 100, 10
     p = _with(ALL_ON)
     x_r = _hump_and_pothole(T, m, dt)
     ref, flips = reference(p, np.zeros(4), x_r, dt)
     assert (flips >= 1).all(), flips                   # every kind of kink was crossed
     s = _run(p, x_r, dt)
+    assert np.abs(s[:, 0] - ref[:, 0]).max() <= 2e-7     # plain RK4 (no cuts): 9.5e-7 m
     assert np.abs(s[:, :2] - ref[:, :2]).max() <= 1e-6
     assert np.abs(s[:, 2:] - ref[:, 2:]).max() <= 1e-4
     lin = _run(PAPER, x_r, dt)                          # the terms matter at this scale
