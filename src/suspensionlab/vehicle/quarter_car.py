@@ -262,7 +262,9 @@ def dense_points(dt: float, substeps: int) -> int:
     return substeps * internal_steps(dt, substeps)
 
 
-def _make_kernel(parallel: bool):
+def _make_kernel(parallel: bool, general: bool):
+    """The batched step; `general` compiles the nonlinear terms and the force actuator in,
+    otherwise the kernel is the linear (k_a, c_a) model alone (the nominal path's code)."""
     rng = numba.prange if parallel else range
 
     @numba.njit(parallel=parallel, cache=True, fastmath=False)
@@ -274,12 +276,15 @@ def _make_kernel(parallel: bool):
         h = h_road / n_int
         want = dense.shape[1] > 0                  # true-time ẍ_b asked for: (n, m·n_int)
         shared = P.shape[0] == 1                   # one parameter row for every car
-        nonlin = NL.shape[1] > 0                   # any nonlinear term on
-        force_on = u.shape[0] > 0                  # the force actuator: u (n,) [N]
+        nonlin = False
+        force_on = False
+        if general:
+            nonlin = NL.shape[1] > 0               # any nonlinear term on
+            force_on = u.shape[0] > 0              # the force actuator: u (n,) [N]
+        no_nl = NL[0, :0]
         for i in rng(n):
             r = 0 if shared else i
             m_b, m_w, k_b, c_b, k_w, c_w = P[r, 0], P[r, 1], P[r, 2], P[r, 3], P[r, 4], P[r, 5]
-            nl = NL[r]
             K = k_b + k_a[i]
             C = c_b + c_a[i]
             xb = state[i, 0]
@@ -287,6 +292,7 @@ def _make_kernel(parallel: bool):
             vb = state[i, 2]
             vw = state[i, 3]
             ui = u[i] if force_on else 0.0
+            nl = NL[r] if nonlin else no_nl
             if nonlin:
                 a_b0[i] = derivative_nb(xb, xw, vb, vw, K, C, 0.0, m_b, m_w, k_w, c_w, nl, ui)[2]
             elif force_on:
@@ -326,8 +332,10 @@ def _make_kernel(parallel: bool):
     return kernel
 
 
-_serial_kernel = _make_kernel(False)
-_parallel_kernel = _make_kernel(True)
+_serial_kernel = _make_kernel(False, False)
+_parallel_kernel = _make_kernel(True, False)
+_serial_general = _make_kernel(False, True)
+_parallel_general = _make_kernel(True, True)
 
 OUTPUT_ROWS = ("a_b", "deflection", "suspension_force", "actuator_force", "actuator_power",
                "tyre_force", "lift_off", "bump_stop")
@@ -445,10 +453,13 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
     out = np.empty_like(state)
     a_b = np.empty(n)
     a_dense = np.empty((n, dense_points(dt, x_r.shape[1]) if dense else 0))
-    kernel = pick_kernel(n, _serial_kernel, _parallel_kernel, PARALLEL_MIN_ENVS)
     table = _table(params, n)
     u = NO_FORCE if u is None else np.ascontiguousarray(
         np.broadcast_to(np.asarray(u, dtype=np.float64), (n,)))
+    if table.nl.shape[1] or u.shape[0]:
+        kernel = pick_kernel(n, _serial_general, _parallel_general, PARALLEL_MIN_ENVS)
+    else:
+        kernel = pick_kernel(n, _serial_kernel, _parallel_kernel, PARALLEL_MIN_ENVS)
     kernel(state, k_a, c_a, u, x_r, v_r, table.p, table.nl, float(dt), out, a_b, a_dense)
     return (out, a_b, a_dense) if dense else (out, a_b)
 
