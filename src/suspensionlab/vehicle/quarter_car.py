@@ -283,7 +283,7 @@ def _make_kernel(parallel: bool, general: bool):
             force_on = u.shape[0] > 0              # the force actuator: u (n,) [N]
         no_nl = NL[0, :0]
         for i in rng(n):
-            r = 0 if shared else i
+            r = 0 if shared else np.int64(i)     # one int type (a prange index is unsigned)
             m_b, m_w, k_b, c_b, k_w, c_w = P[r, 0], P[r, 1], P[r, 2], P[r, 3], P[r, 4], P[r, 5]
             K = k_b + k_a[i]
             C = c_b + c_a[i]
