@@ -26,7 +26,7 @@ import numpy as np
 from ...common.files import atomic_write_bytes
 from ...common.validation import require
 from ...vehicle.params import PAPER, QuarterCarParams
-from .optimize import OracleConfig, OracleResult, optimize_sequences
+from .optimize import OracleConfig, OracleResult, optimize_sequences, run_bound
 
 CACHE_VERSION = 3
 """Bumped when the optimiser changes what a cached file would hold."""
@@ -99,16 +99,10 @@ def _save(path: Path, res: OracleResult) -> None:
 
 def _car_result(vehicle, heights: np.ndarray, dt: float, steps: int, substeps: int,
                 config: OracleConfig, initial: Sequence[np.ndarray]) -> OracleResult:
-    from .lbfgs import BoundConfig, car_bound_sequences
+    from .lbfgs import car_bound_sequences
 
-    res = car_bound_sequences(vehicle, heights, dt, steps, substeps, BoundConfig(
-        objective=config.objective, iterations=config.iterations or 150,
-        smoothing=tuple(config.smoothing), optimized_starts=config.optimized_starts),
-        initial=initial)
-    return OracleResult(actions=res.actions, objective=res.objective,
-                        passive_objective=res.passive_objective, history=res.history,
-                        seconds=res.seconds, start_gap=res.start_gap,
-                        projected_gradient=res.projected_gradient)
+    return run_bound(lambda bound: car_bound_sequences(vehicle, heights, dt, steps, substeps,
+                                                       bound, initial=initial), config)
 
 
 def oracle_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = 0.01,

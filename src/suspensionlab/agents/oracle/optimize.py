@@ -155,6 +155,20 @@ def _theta_of(k_a: np.ndarray, c_a: np.ndarray, p: QuarterCarParams) -> np.ndarr
     return np.stack([inv(c_a, p.c_a_min, p.c_a_max), inv(k_a, p.k_a_min, p.k_a_max)], axis=-1)
 
 
+def run_bound(solve: Callable, config: OracleConfig) -> OracleResult:
+    """Run an L-BFGS-B bound (`solve(BoundConfig) -> BoundResult`) under `config`, as an
+    `OracleResult`: the one translation for the quarter car and the cars."""
+    from .lbfgs import BoundConfig
+
+    res = solve(BoundConfig(
+        objective=config.objective, iterations=config.iterations or 150,
+        smoothing=tuple(config.smoothing), optimized_starts=config.optimized_starts))
+    return OracleResult(actions=res.actions, objective=res.objective,
+                        passive_objective=res.passive_objective, history=res.history,
+                        seconds=res.seconds, start_gap=res.start_gap,
+                        projected_gradient=res.projected_gradient)
+
+
 def optimize_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = 0.01,
                        steps: int = 1000, substeps: int = 1,
                        config: OracleConfig | None = None,
@@ -185,16 +199,10 @@ def optimize_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: f
     """
     config = OracleConfig() if config is None else config
     if config.method == "lbfgsb":
-        from .lbfgs import BoundConfig, bound_sequences
+        from .lbfgs import bound_sequences
 
-        res = bound_sequences(road, params, dt, steps, substeps, BoundConfig(
-            objective=config.objective, iterations=config.iterations or 150,
-            smoothing=tuple(config.smoothing), optimized_starts=config.optimized_starts),
-            initial=initial)
-        return OracleResult(actions=res.actions, objective=res.objective,
-                            passive_objective=res.passive_objective, history=res.history,
-                            seconds=res.seconds, start_gap=res.start_gap,
-                            projected_gradient=res.projected_gradient)
+        return run_bound(lambda bound: bound_sequences(road, params, dt, steps, substeps,
+                                                       bound, initial=initial), config)
     prev_threads = torch.get_num_threads()
     torch.set_num_threads(config.torch_threads)
     try:
