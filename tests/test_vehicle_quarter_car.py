@@ -97,6 +97,33 @@ def test_step_is_pure_and_batched_equals_single():
         assert ai[0] == a1[i]
 
 
+@pytest.mark.parametrize("m, dense", [(1, False), (10, False), (3, True)])
+def test_blocked_kernel_equals_the_per_car_kernel_to_the_bit(m, dense):
+    """One parameter row runs the blocked (SIMD) kernel; n identical rows the per-car loop.
+    A batch of 2.5 blocks, the road velocity felt (c_w > 0), both thread counts."""
+    from dataclasses import replace
+
+    from suspensionlab.vehicle import quarter_car as qc
+
+    params = replace(PAPER, c_w=50.0)
+    rng = np.random.default_rng(3)
+    n = 2 * qc.BLOCK + qc.BLOCK // 2
+    state = rng.standard_normal((n, 4)) * 0.01
+    k_a, c_a = action_to_actuator(rng.uniform(-1, 1, (n, 2)))
+    x_r = rng.standard_normal((n, m)) * 0.01
+    v_r = rng.standard_normal((n, m)) * 0.1
+    ref = step(state, k_a, c_a, x_r, qc.rows([params] * n), DT, v_r=v_r, dense=dense)
+    table = qc.rows(params)
+    for kernel in (qc._serial_blocked, qc._parallel_blocked):
+        out, a_b = np.empty_like(state), np.empty(n)
+        a_dense = np.empty((n, qc.dense_points(DT, m) if dense else 0))
+        kernel(state, k_a, c_a, qc.NO_FORCE, x_r, v_r, table.p, table.nl, DT, out, a_b, a_dense)
+        np.testing.assert_array_equal(out, ref[0])
+        np.testing.assert_array_equal(a_b, ref[1])
+        if dense:
+            np.testing.assert_array_equal(a_dense, ref[2])
+
+
 def test_acceleration_is_the_suspension_force_over_body_mass():
     state = np.array([[0.01, -0.02, 0.3, -0.1]])
     _, a_b = step(state, 1000.0, -200.0, 0.0, PAPER, DT)

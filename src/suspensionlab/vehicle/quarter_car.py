@@ -38,7 +38,11 @@ terms) from rows of a table (`Rows`), one row shared by the batch or one per car
 the envs can draw parameters per episode (`vehicle.spread`) through the same kernel.
 
 The kernels are compiled with numba: a 4-state RK4 per env is a few hundred
-flops, far below numpy's per-call overhead at the batch sizes RL uses.
+flops, far below numpy's per-call overhead at the batch sizes RL uses. The nominal path
+(the linear model, one parameter row for the batch) steps `BLOCK` cars at a time with the
+cars in the innermost loop (`block_substep`), which the compiler turns into SIMD
+arithmetic: the same `rk4_nb` per car, the same numbers to the bit, about five times the
+per-car loop's speed on one core.
 """
 
 from __future__ import annotations
@@ -332,10 +336,99 @@ def _make_kernel(parallel: bool, general: bool):
     return kernel
 
 
+BLOCK = 128
+"""Cars the blocked kernel (`_make_blocked`) steps together [-]."""
+
+
+@numba.njit(inline="always", cache=True)
+def block_scratch():
+    """Per-block working arrays of the blocked kernels: x_b, x_w, ẋ_b, ẋ_w, K, C and the road
+    force of each lane, `BLOCK` long each (separate arrays, which the compiler vectorises)."""
+    return (np.empty(BLOCK), np.empty(BLOCK), np.empty(BLOCK), np.empty(BLOCK),
+            np.empty(BLOCK), np.empty(BLOCK), np.empty(BLOCK))
+
+
+@numba.njit(inline="always", cache=True)
+def block_substep(XB, XW, VB, VW, KK, CC, FR, L, h, n_int, m_b, m_w, k_w, c_w, dense, b0, q):
+    """`n_int` RK4 steps of length h (`rk4_nb`) of lanes 0..L−1 of one block of the linear
+    model with one parameter set, the road force FR held; lane l is car b0 + l. The lanes are
+    the innermost loop, so the compiler runs them in SIMD registers, each lane with the same
+    operations in the same order as the per-car kernel (the same numbers, to the bit). With
+    dense (n, q) columns, ẍ_b at each step's middle (`midpoint_a_b`) goes to column q, q + 1,
+    …; returns the next column."""
+    want = dense.shape[1] > 0
+    for _ in range(n_int):
+        if want:
+            for l in range(L):
+                xb1, xw1, vb1, vw1 = rk4_nb(XB[l], XW[l], VB[l], VW[l], h, KK[l], CC[l], FR[l],
+                                            m_b, m_w, k_w, c_w)
+                dense[b0 + l, q] = midpoint_a_b(XB[l], XW[l], VB[l], VW[l], xb1, xw1, vb1, vw1,
+                                                h, KK[l], CC[l], FR[l], m_b, m_w, k_w, c_w)
+                XB[l] = xb1
+                XW[l] = xw1
+                VB[l] = vb1
+                VW[l] = vw1
+            q += 1
+        else:
+            for l in range(L):
+                xb1, xw1, vb1, vw1 = rk4_nb(XB[l], XW[l], VB[l], VW[l], h, KK[l], CC[l], FR[l],
+                                            m_b, m_w, k_w, c_w)
+                XB[l] = xb1
+                XW[l] = xw1
+                VB[l] = vb1
+                VW[l] = vw1
+    return q
+
+
+def _make_blocked(parallel: bool):
+    """The linear (k_a, c_a) step of a batch with one parameter row, `BLOCK` cars at a time
+    (`block_substep`): the kernel of the nominal path, about five times the per-car loop's
+    speed on one core (benchmarks/bench_env.py), the same numbers to the bit."""
+    rng = numba.prange if parallel else range
+
+    @numba.njit(parallel=parallel, cache=True, fastmath=False)
+    def kernel(state, k_a, c_a, u, x_r, v_r, P, NL, dt, out, a_b0, dense):
+        n = state.shape[0]
+        m = x_r.shape[1]
+        h_road = dt / m
+        n_int = max(1, math.ceil(h_road / MAX_INTERNAL_DT - 1e-9))
+        h = h_road / n_int
+        m_b, m_w, k_b, c_b, k_w, c_w = P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[0, 4], P[0, 5]
+        for blk in rng((n + BLOCK - 1) // BLOCK):
+            b0 = blk * BLOCK
+            L = min(BLOCK, n - b0)
+            XB, XW, VB, VW, KK, CC, FR = block_scratch()
+            for l in range(L):
+                i = b0 + l
+                XB[l] = state[i, 0]
+                XW[l] = state[i, 1]
+                VB[l] = state[i, 2]
+                VW[l] = state[i, 3]
+                KK[l] = k_b + k_a[i]
+                CC[l] = c_b + c_a[i]
+                a_b0[i] = suspension_force_nb(XB[l] - XW[l], VB[l] - VW[l], KK[l], CC[l]) / m_b
+            q = 0
+            for j in range(m):
+                for l in range(L):
+                    FR[l] = k_w * x_r[b0 + l, j] + c_w * v_r[b0 + l, j]
+                q = block_substep(XB, XW, VB, VW, KK, CC, FR, L, h, n_int, m_b, m_w, k_w, c_w,
+                                  dense, b0, q)
+            for l in range(L):
+                i = b0 + l
+                out[i, 0] = XB[l]
+                out[i, 1] = XW[l]
+                out[i, 2] = VB[l]
+                out[i, 3] = VW[l]
+
+    return kernel
+
+
 _serial_kernel = _make_kernel(False, False)
 _parallel_kernel = _make_kernel(True, False)
 _serial_general = _make_kernel(False, True)
 _parallel_general = _make_kernel(True, True)
+_serial_blocked = _make_blocked(False)
+_parallel_blocked = _make_blocked(True)
 
 OUTPUT_ROWS = ("a_b", "deflection", "suspension_force", "actuator_force", "actuator_power",
                "tyre_force", "lift_off", "bump_stop")
@@ -458,6 +551,8 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
         np.broadcast_to(np.asarray(u, dtype=np.float64), (n,)))
     if table.nl.shape[1] or u.shape[0]:
         kernel = pick_kernel(n, _serial_general, _parallel_general, PARALLEL_MIN_ENVS)
+    elif table.p.shape[0] == 1:
+        kernel = pick_kernel(n, _serial_blocked, _parallel_blocked, PARALLEL_MIN_ENVS)
     else:
         kernel = pick_kernel(n, _serial_kernel, _parallel_kernel, PARALLEL_MIN_ENVS)
     kernel(state, k_a, c_a, u, x_r, v_r, table.p, table.nl, float(dt), out, a_b, a_dense)
