@@ -147,7 +147,9 @@ def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
           f"{result.stopped_by}")
     print(f"best actor: episode {result.best_episode}, validation on {c.validation_roads} roads "
           f"mean |ẋ_b| {m.get('velocity', float('nan')):+.2f} %, mean |ẍ_b| "
-          f"{m.get('acceleration', float('nan')):+.2f} % vs passive")
+          f"{m.get('acceleration', float('nan')):+.2f} %, seat a_w "
+          f"{m.get('seat', float('nan')):+.2f} %, RMS deflection "
+          f"{m.get('deflection', float('nan')):+.2f} % vs passive")
     print(f"run folder: {run_dir} (best_policy.safetensors, checkpoint.pt, log.csv, "
           "reward_curve.png, tb/)")
     if args.export is not None:

@@ -37,6 +37,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..common.numbers import percent_change
+from ..rollout.iso2631 import PITCH_FACTOR, ROLL_FACTOR
 from ..rollout.simulate import SimulationRecord
 from ..vehicle.model import VehicleModel
 from ..vehicle.params import PAPER, QuarterCarParams
@@ -221,10 +222,6 @@ def _contact_values(record: SimulationRecord, vehicle) -> dict[str, float]:
             "bump_stop_contacts": float(bump_stop_contacts(record.deflection, gap))}
 
 
-ROLL_FACTOR = 0.63
-"""ISO 2631-1 multiplying factor of roll (r_x) at the seat for comfort [m/rad]."""
-PITCH_FACTOR = 0.4
-"""ISO 2631-1 multiplying factor of pitch (r_y) at the seat for comfort [m/rad]."""
 
 
 def _dense_or_zero(record: SimulationRecord, name: str, like: np.ndarray) -> np.ndarray:

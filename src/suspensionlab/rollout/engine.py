@@ -51,7 +51,7 @@ from ..common.limits import require_memory
 from ..roads.profile import RoadProfile
 from ..roads.two_track import TwoTrackRoad, track_of
 from . import observations
-from .rewards import RewardConfig, StepOutputs, WkFilter, compute_reward
+from .rewards import RewardConfig, SeatFilter, StepOutputs, compute_reward
 from .road_store import RoadStore
 
 NON_FINITE = "non_finite_state"
@@ -194,7 +194,9 @@ class Rollout:
         self.t = np.zeros(self.n, dtype=np.int64)
         """Steps taken in the current episode."""
         comfort = self.reward_config.name == "comfort"
-        self.wk = WkFilter(self.n, 1.0 / self.dt) if comfort else None
+        self.rotations = tuple(k for k in ("a_pitch", "a_roll") if k in model.output_units)
+        """The body's rotational outputs the comfort reward weights (none: a quarter car)."""
+        self.wk = SeatFilter(self.n, 1.0 / self.dt, len(self.rotations)) if comfort else None
         self._cars = np.arange(self.n)
         if isinstance(actuator, ActuatorModel):
             actuator = actuator.build(self.n, model)
@@ -453,8 +455,11 @@ class Rollout:
         # Tyre force at t_{k+1}: the next road row and the next sub-step's velocity.
         v_next = None if v_sub is None else v_sub[:, :, self.m]
         end = self.model.outputs(self.state, self.setting, self.x_r, v_next, **self._kw)
-        step = StepOutputs(v_b=v_b, a_b=out["a_b"], deflection=_worst(end["deflection"]),
-                           tyre_force=_worst(end["tyre_force"]), a_w=self.wk.step(out["a_b"]))
+        a_rot = (np.stack([out[k] for k in self.rotations], axis=1) if self.rotations
+                 else None)
+        a_w = self.wk.step(out.get("a_seat", out["a_b"]), a_rot)
+        step = StepOutputs(v_b=v_b, a_b=out["a_b"], deflection=_corners(end["deflection"]),
+                           tyre_force=_corners(end["tyre_force"]), a_w=a_w)
         return compute_reward(c, step, self.model.static_tyre_load)
 
 
@@ -463,8 +468,6 @@ def _per_car(x: np.ndarray) -> np.ndarray:
     return x[:, 0] if x.ndim == 2 and x.shape[1] == 1 else (x.mean(axis=1) if x.ndim == 2 else x)
 
 
-def _worst(x: np.ndarray) -> np.ndarray:
-    """The largest-magnitude corner of a per-corner signal, one value per car."""
-    if x.ndim == 1:
-        return x
-    return np.take_along_axis(x, np.abs(x).argmax(axis=1)[:, None], axis=1)[:, 0]
+def _corners(x: np.ndarray) -> np.ndarray:
+    """A per-corner signal as the comfort reward takes it: (n,) for one corner, else (n, C)."""
+    return x[:, 0] if x.ndim == 2 and x.shape[1] == 1 else x

@@ -1,4 +1,4 @@
-"""The ISO 2631-1 frequency weighting Wk (vertical whole-body vibration), in one place.
+"""The ISO 2631-1 frequency weightings Wk (vertical) and We (rotational), in one place.
 
 Wk = H_h · H_l · H_t · H_s (ISO 2631-1:1997 Annex A, ISO 8041), with
 f1 = 0.4 Hz, f2 = 100 Hz, Q1 = Q2 = 1/√2 (band limiting), f3 = f4 = 12.5 Hz,
@@ -88,6 +88,21 @@ def wk_sos(fs: float) -> np.ndarray:
     z, p, k = signal.tf2zpk(b, a)
     zd, pd, kd = signal.bilinear_zpk(z, p, k, fs)
     return signal.zpk2sos(zd, pd, kd)
+
+
+def we_sos(fs: float) -> np.ndarray:
+    """A causal digital We (rotational; second-order sections) at sample rate fs [Hz], as
+    `wk_sos` is for Wk."""
+    b, a = we_analog(band_limit=F2 < fs / 2)
+    z, p, k = signal.tf2zpk(b, a)
+    zd, pd, kd = signal.bilinear_zpk(z, p, k, fs)
+    return signal.zpk2sos(zd, pd, kd)
+
+
+ROLL_FACTOR = 0.63
+"""ISO 2631-1 multiplying factor of roll (r_x) at the seat for comfort [m/rad]."""
+PITCH_FACTOR = 0.4
+"""ISO 2631-1 multiplying factor of pitch (r_y) at the seat for comfort [m/rad]."""
 
 
 def wk_weight(a: np.ndarray, fs: float, axis: int = -1, response=None) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""Rewards of the quarter-car environments: small pure functions of one step's outputs.
+"""Rewards of the environments (quarter, half, full car): small pure functions of one step's
+outputs.
 
 ==========================  ==========================================================
 name                        r_t
@@ -6,9 +7,21 @@ name                        r_t
 ``paper`` (the seed's)      −w_v·|ẋ_b(t+1)|, w_v = 0.1 s/m
 ``acceleration``            −w_a·|ẍ_b(t)|
 ``velocity_acceleration``   −(w_v·|ẋ_b(t+1)| + w_a·|ẍ_b(t)|)
-``comfort``                 −w_c·|a_w(t)| − w_travel·max(0, |Δ(t+1)| − Δ_lim)/Δ_lim
+``comfort``                 −w_c·a_w(t) − w_travel·max(0, |Δ(t+1)| − Δ_lim)/Δ_lim
+                            − w_travel2·(Δ(t+1)/Δ_lim)²
                             − w_tyre·max(0, |F_t(t+1)| − F_static)/F_static
 ==========================  ==========================================================
+
+On a half or full car the comfort terms are taken at the driver's seat and over the
+corners: a_w(t) = √(a_wz² + (0.4·a_wθ)² + (0.63·a_wφ)²), the instantaneous form of ISO
+2631-1's point vibration total value, with a_wz the seat's vertical acceleration
+(``a_seat``: heave plus the pitch and roll lever arms) weighted by Wk and a_wθ, a_wφ the
+pitch and roll accelerations [rad/s²] weighted by We, each filtered causally; the pitch
+and roll factors r_y = 0.4, r_x = 0.63 m/rad are the standard's axis factors (`PITCH_FACTOR`,
+`ROLL_FACTOR`). The travel hinge and the tyre term are those of the worst corner, each
+corner's tyre force relative to its own static load; the quadratic travel term is the mean
+of (Δ_c/Δ_lim)² over the corners. On the quarter car (one corner, no rotation) a_w = |a_wz|
+with a_wz = Wk(ẍ_b), the same numbers as before the car terms existed.
 
 ẍ_b(t) is the body acceleration at the start of step t with the step's action
 applied (the action's immediate effect); ẋ_b(t+1), the deflection
@@ -32,7 +45,7 @@ import numba
 import numpy as np
 
 from ..common.validation import require, require_nonnegative, require_positive
-from .iso2631 import wk_sos
+from .iso2631 import PITCH_FACTOR, ROLL_FACTOR, we_sos, wk_sos
 
 REWARDS = ("paper", "acceleration", "velocity_acceleration", "comfort")
 """Names of the reward functions."""
@@ -54,6 +67,8 @@ class RewardConfig:
     """Deflection |x_b − x_w| beyond which travel is penalized [m] (comfort)."""
     w_travel: float = 1.0
     """Weight of the relative travel excess [-] (comfort)."""
+    w_travel2: float = 0.0
+    """Weight of the quadratic travel term (Δ/Δ_lim)², mean over the corners [-] (comfort)."""
     w_tyre: float = 1.0
     """Weight of the relative tyre-load excess [-] (comfort)."""
     termination_penalty: float = 10.0
@@ -61,7 +76,8 @@ class RewardConfig:
 
     def __post_init__(self) -> None:
         require(self.name in REWARDS, "reward", self.name, f"one of {', '.join(REWARDS)}")
-        for name in ("w_v", "w_a", "w_c", "w_travel", "w_tyre", "termination_penalty"):
+        for name in ("w_v", "w_a", "w_c", "w_travel", "w_travel2", "w_tyre",
+                     "termination_penalty"):
             require_nonnegative(getattr(self, name), f"reward.{name}")
         require_positive(self.travel_limit, "reward.travel_limit")
 
@@ -75,11 +91,12 @@ class StepOutputs:
     a_b: np.ndarray
     """Body acceleration ẍ_b at the start of the step, with the step's action [m/s²]."""
     deflection: np.ndarray | None = None
-    """x_b − x_w at the end of the step [m] (comfort only)."""
+    """x_b − x_w at the end of the step [m], (n,) or per corner (n, C) (comfort only)."""
     tyre_force: np.ndarray | None = None
-    """Dynamic tyre force at the end of the step [N] (comfort only)."""
+    """Dynamic tyre force at the end of the step [N], (n,) or (n, C) (comfort only)."""
     a_w: np.ndarray | None = None
-    """Wk-weighted ẍ_b up to this step [m/s²] (comfort only)."""
+    """Weighted seat acceleration up to this step [m/s²], (n,) (comfort only): Wk(ẍ_b) on
+    the quarter car, the combined a_w of the module docstring on a car."""
 
 
 def paper_reward(v_b: np.ndarray, w_v: float = 0.1) -> np.ndarray:
@@ -99,12 +116,27 @@ def velocity_acceleration_reward(v_b: np.ndarray, a_b: np.ndarray, w_v: float = 
 
 
 def comfort_reward(a_w: np.ndarray, deflection: np.ndarray, tyre_force: np.ndarray,
-                   static_load: float, travel_limit: float = 0.08, w_c: float = 0.1,
-                   w_travel: float = 1.0, w_tyre: float = 1.0) -> np.ndarray:
-    """ISO 2631 comfort with travel and tyre-load penalties (module docstring)."""
-    travel = np.maximum(np.abs(deflection) - travel_limit, 0.0) / travel_limit
-    tyre = np.maximum(np.abs(tyre_force) - static_load, 0.0) / static_load
-    return -(w_c * np.abs(a_w) + w_travel * travel + w_tyre * tyre)
+                   static_load: float | np.ndarray, travel_limit: float = 0.08,
+                   w_c: float = 0.1, w_travel: float = 1.0, w_tyre: float = 1.0,
+                   w_travel2: float = 0.0) -> np.ndarray:
+    """ISO 2631 comfort with travel and tyre-load penalties (module docstring).
+
+    `deflection` and `tyre_force` are (n,) or per corner (n, C), `static_load` [N] a number
+    or one per corner (C,): the hinges are the worst corner's, the quadratic term the corner
+    mean."""
+    d = np.asarray(deflection, dtype=np.float64)
+    f = np.asarray(tyre_force, dtype=np.float64)
+    travel = np.maximum(np.abs(d) - travel_limit, 0.0) / travel_limit
+    tyre = np.maximum(np.abs(f) - static_load, 0.0) / static_load
+    quad = (d / travel_limit) ** 2
+    if d.ndim == 2:
+        travel, quad = travel.max(axis=1), quad.mean(axis=1)
+    if f.ndim == 2:
+        tyre = tyre.max(axis=1)
+    r = w_c * np.abs(a_w) + w_travel * travel + w_tyre * tyre
+    if w_travel2:
+        r = r + w_travel2 * quad
+    return -r
 
 
 def compute_reward(config: RewardConfig, out: StepOutputs, static_load: float) -> np.ndarray:
@@ -117,7 +149,7 @@ def compute_reward(config: RewardConfig, out: StepOutputs, static_load: float) -
     if c.name == "velocity_acceleration":
         return velocity_acceleration_reward(out.v_b, out.a_b, c.w_v, c.w_a)
     return comfort_reward(out.a_w, out.deflection, out.tyre_force, static_load,
-                          c.travel_limit, c.w_c, c.w_travel, c.w_tyre)
+                          c.travel_limit, c.w_c, c.w_travel, c.w_tyre, c.w_travel2)
 
 
 @numba.njit(cache=True)
@@ -133,29 +165,76 @@ def _sos_step(sos, zi, x, y):
         y[i] = v
 
 
+WEIGHTINGS = {"wk": wk_sos, "we": we_sos}
+"""ISO 2631-1 weightings a `WkFilter` can apply: Wk (vertical), We (rotational)."""
+
+
 class WkFilter:
-    """ISO 2631-1 Wk as a causal filter with one state per env, stepped one sample at a time.
+    """An ISO 2631-1 weighting (Wk by default) as a causal filter with one state per env and
+    column, stepped one sample at a time.
 
     The same sections and arithmetic as ``scipy.signal.sosfilt(wk_sos(fs), ·)``
     with zero initial state, so a stepped sequence equals the offline filter.
     At fs = 100 Hz (the 0.01 s control step) the bilinear transform keeps |Wk|
     within 0.1 dB of the analog filter up to 10 Hz and 1.2 dB at 20 Hz.
+
+    Parameters
+    ----------
+    n : int
+        Envs.
+    fs : float
+        Sample rate [Hz].
+    weighting : {"wk", "we"}
+        Wk (`iso2631.wk_sos`) or the rotational We (`iso2631.we_sos`).
+    width : int, optional
+        Columns filtered per env (a step takes (n, width)); None: one, a step takes (n,).
     """
 
-    def __init__(self, n: int, fs: float) -> None:
+    def __init__(self, n: int, fs: float, weighting: str = "wk",
+                 width: int | None = None) -> None:
         require(math.isfinite(fs) and fs > 0, "fs", fs, "a finite number > 0 [Hz]")
-        self.sos = np.ascontiguousarray(wk_sos(fs), dtype=np.float64)
+        require(weighting in WEIGHTINGS, "weighting", weighting, "wk or we")
+        self.sos = np.ascontiguousarray(WEIGHTINGS[weighting](fs), dtype=np.float64)
         if not np.allclose(self.sos[:, 3], 1.0):
-            raise ValueError("Wk sections must be normalized (a0 = 1)")
-        self.zi = np.zeros((n, self.sos.shape[0], 2))
+            raise ValueError("weighting sections must be normalized (a0 = 1)")
+        self.width = width
+        self.zi = np.zeros((n, 1 if width is None else width, self.sos.shape[0], 2))
 
     def reset(self, idx: np.ndarray | slice = slice(None)) -> None:
-        """Zero the state of the envs `idx` (a car at rest has ẍ_b = 0)."""
+        """Zero the state of the envs `idx` (a car at rest has no acceleration)."""
         self.zi[idx] = 0.0
 
     def step(self, x: np.ndarray) -> np.ndarray:
-        """Filter one sample per env: x (n,) [m/s²] → a_w (n,) [m/s²]."""
+        """Filter one sample per env (and column): x (n,) or (n, width) → the same shape."""
         x = np.ascontiguousarray(x, dtype=np.float64)
         y = np.empty_like(x)
-        _sos_step(self.sos, self.zi, x, y)
+        zi = self.zi.reshape(-1, *self.zi.shape[2:])
+        _sos_step(self.sos, zi, x.reshape(-1), y.reshape(-1))
         return y
+
+
+class SeatFilter:
+    """The comfort reward's a_w of n cars, stepped per control step (module docstring): Wk on
+    the seat's vertical acceleration and, on a car that pitches (and rolls), We on the body's
+    rotations, combined with the ISO 2631-1 axis factors."""
+
+    def __init__(self, n: int, fs: float, rotations: int = 0) -> None:
+        require(rotations in (0, 1, 2), "rotations", rotations, "0, 1 (pitch) or 2 (+ roll)")
+        self.wk = WkFilter(n, fs)
+        self.we = WkFilter(n, fs, "we", rotations) if rotations else None
+        self.factors = np.array((PITCH_FACTOR, ROLL_FACTOR)[:rotations])
+
+    def reset(self, idx: np.ndarray | slice = slice(None)) -> None:
+        """Zero the filters of the envs `idx`."""
+        self.wk.reset(idx)
+        if self.we is not None:
+            self.we.reset(idx)
+
+    def step(self, a_z: np.ndarray, a_rot: np.ndarray | None = None) -> np.ndarray:
+        """a_w (n,) [m/s²] from the seat's vertical acceleration a_z (n,) [m/s²] and the
+        body's pitch (and roll) accelerations a_rot (n, rotations) [rad/s²]."""
+        a_wz = self.wk.step(a_z)
+        if self.we is None:
+            return a_wz
+        rot = self.we.step(a_rot) * self.factors
+        return np.sqrt(a_wz**2 + (rot**2).sum(axis=1))

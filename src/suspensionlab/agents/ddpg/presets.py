@@ -15,18 +15,22 @@ from dataclasses import dataclass, field, fields
 from ...common.limits import format_bytes, require_memory, require_seed
 from ...common.validation import InputError, require
 from ...rollout import observations
+from ...rollout.rewards import RewardConfig
 from .noise import NOISE_KINDS, check_schedule
 
-SELECTIONS = ("velocity", "claims")
+SELECTIONS = ("velocity", "claims", "comfort")
 """Validation scores a run can keep its best actor by (`validation.score`)."""
-REWARDS = ("paper", "velocity_acceleration")
+REWARDS = ("paper", "velocity_acceleration", "comfort")
 """Rewards the trainer knows how to pass to the env (`rollout.rewards`)."""
+REWARD_FIELDS = ("w_v", "w_a", "w_c", "travel_limit", "w_travel", "w_travel2", "w_tyre")
+"""`DDPGConfig` fields that are the env's `rollout.rewards.RewardConfig` fields."""
 
 
 _INT_FIELDS = ("steps", "envs", "episodes", "seed", "batch_size", "buffer_size",
                "learning_starts", "validate_every", "validation_roads", "checkpoint_every",
                "torch_threads")
-_FLOAT_FIELDS = ("w_v", "w_a", "actor_lr", "critic_lr", "gamma", "tau", "updates_per_step",
+_FLOAT_FIELDS = ("w_v", "w_a", "w_c", "travel_limit", "w_travel", "w_travel2", "w_tyre",
+                 "actor_lr", "critic_lr", "gamma", "tau", "updates_per_step",
                  "ou_theta")
 _STR_FIELDS = ("preset", "env_id", "observation", "reward", "noise", "select_on")
 
@@ -96,12 +100,25 @@ class DDPGConfig:
     """The actor's observation set (`rollout.observations`): the seed's ``paper``, or
     e.g. ``preview:N`` (paper + N road samples ahead, one control step apart)."""
     reward: str = "paper"
-    """Env reward: "paper" −w_v·|ẋ_b(t+1)|, or "velocity_acceleration" −(w_v·|ẋ_b(t+1)| +
-    w_a·|ẍ_b(t)|)."""
+    """Env reward (`rollout.rewards`): "paper" −w_v·|ẋ_b(t+1)|, "velocity_acceleration"
+    −(w_v·|ẋ_b(t+1)| + w_a·|ẍ_b(t)|), or "comfort" −(w_c·a_w + w_travel·travel excess +
+    w_travel2·(Δ/travel_limit)² + w_tyre·tyre-load excess), a_w the seat's Wk vertical with
+    the We pitch and roll on a car."""
     w_v: float = 0.1
     """Weight of |ẋ_b| in the reward [s/m]."""
     w_a: float = 0.01
     """Weight of |ẍ_b| in the reward [s²/m] (velocity_acceleration only)."""
+    w_c: float = 0.1
+    """Weight of the weighted seat acceleration a_w [s²/m] (comfort only)."""
+    travel_limit: float = 0.08
+    """Deflection scale Δ_lim of the travel terms [m] (comfort only)."""
+    w_travel: float = 1.0
+    """Weight of the travel excess max(0, |Δ| − Δ_lim)/Δ_lim, worst corner [-] (comfort)."""
+    w_travel2: float = 0.0
+    """Weight of the quadratic travel term (Δ/Δ_lim)², corner mean [-] (comfort only)."""
+    w_tyre: float = 1.0
+    """Weight of the tyre-load excess max(0, |F_t| − F_static)/F_static, worst corner [-]
+    (comfort only)."""
     steps: int = 1000
     """Control steps per episode (0.01 s each in the paper env) [-]."""
     envs: int = 1
@@ -146,8 +163,9 @@ class DDPGConfig:
     validation_roads: int = 20
     """Roads of the fixed validation set (`seeds.validation_seeds`) [-]."""
     select_on: str = "velocity"
-    """Validation score the best actor is kept by: "velocity" (−Δ mean|ẋ_b| %) or "claims"
-    (min of the two reductions over the seed's ISO E claims, >= 1 meets both)."""
+    """Validation score the best actor is kept by: "velocity" (−Δ mean|ẋ_b| %), "claims"
+    (min of the two reductions over the seed's ISO E claims, >= 1 meets both) or "comfort"
+    (−Δ seat a_w % − max(0, Δ RMS deflection %): comfort at no more travel)."""
     checkpoint_every: int = 10
     """Episodes between checkpoints (and at the end) [-]."""
     save_replay: bool = True
@@ -205,9 +223,10 @@ class DDPGConfig:
         for name in ("actor_lr", "critic_lr", "updates_per_step"):
             value = getattr(self, name)
             require(value > 0, name, value, "a finite number > 0")
-        for name in ("w_v", "w_a", "ou_theta"):
+        for name in ("w_v", "w_a", "w_c", "w_travel", "w_travel2", "w_tyre", "ou_theta"):
             value = getattr(self, name)
             require(value >= 0, name, value, "a finite number >= 0")
+        require(self.travel_limit > 0, "travel_limit", self.travel_limit, "a finite number > 0")
         require(all(h >= 1 for h in self.actor_hidden + self.critic_hidden), "hidden",
                 (self.actor_hidden, self.critic_hidden), "one or more widths >= 1")
         require(0 <= self.gamma < 1, "gamma", self.gamma, "in [0, 1)")
@@ -217,6 +236,7 @@ class DDPGConfig:
         except ValueError as exc:
             raise InputError(str(exc)) from None
         require(self.reward in REWARDS, "reward", self.reward, f"one of {', '.join(REWARDS)}")
+        self.reward_config                      # noqa: B018  (the env's own checks)
         require(self.noise in NOISE_KINDS, "noise", self.noise,
                 f"one of {', '.join(NOISE_KINDS)}")
         require(self.select_on in SELECTIONS, "select_on", self.select_on,
@@ -227,6 +247,11 @@ class DDPGConfig:
         check_env(self.env)
         object.__setattr__(self, "env", {k: tuple(v) if isinstance(v, list) else v
                                          for k, v in self.env.items()})
+
+    @property
+    def reward_config(self) -> RewardConfig:
+        """The env's reward of this config (`rollout.rewards.RewardConfig`)."""
+        return RewardConfig(name=self.reward, **{k: getattr(self, k) for k in REWARD_FIELDS})
 
     def to_json(self) -> str:
         """The config as JSON (tuples become lists), for the run folder."""

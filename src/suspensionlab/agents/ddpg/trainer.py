@@ -52,7 +52,6 @@ from ...controllers.policy import MLPPolicy
 from ...envs.episode_roads import draw_episodes
 from ...roads.seeds import validation_seeds
 from ...rollout import observations
-from ...rollout.rewards import RewardConfig
 from . import checkpoint as ckpt
 from .logging import TensorBoardLog, write_csv
 from .networks import Actor, actor_to_policy
@@ -120,10 +119,9 @@ def block_scale(obs_scale, observation: str, n_states: int, n_corners: int):
 
 def make_env(config: DDPGConfig):
     """The vector env of a config: `gymnasium.make_vec(env_id, num_envs=envs, ...)`."""
-    reward = RewardConfig(name=config.reward, w_v=config.w_v, w_a=config.w_a)
     try:
         return gym.make_vec(config.env_id, num_envs=config.envs, max_steps=config.steps,
-                            reward=reward, observation=config.observation,
+                            reward=config.reward_config, observation=config.observation,
                             **config.env)
     except gym.error.Error as exc:
         raise InputError(f"env_id = {config.env_id!r}: {exc}") from exc
