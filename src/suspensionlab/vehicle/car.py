@@ -42,6 +42,7 @@ from functools import cache
 import numba
 import numpy as np
 
+from .jit_cache import stable_uuids
 from .quarter_car import (
     PARALLEL_MIN_ENVS,
     internal_steps,
@@ -326,7 +327,7 @@ def _kernels(nc: int, nd: int, arb: bool):
                     corner[5, i, c] = v_c
                     corner[6, i, c] = a_c
 
-    return make_step(False), make_step(True), outputs
+    return stable_uuids(make_step(False), make_step(True), outputs)  # cacheable closures
 
 
 def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray,
