@@ -38,7 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="objectives that `oracle` expands to: v_b, a_b, mix:W")
     p.add_argument("--oracle-iterations", type=int, default=None,
                    help="L-BFGS-B iterations per continuation stage and start of the "
-                        "road-aware optimum (default 150 paper, 100 standard)")
+                        "road-aware optimum (default 150 paper; standard 100, the exact stage 30, "
+                        "memory 10)")
     p.add_argument("--oracle-restarts", type=int, default=None,
                    help="restarts of the Adam method only (OracleConfig(method='adam'))")
     p.add_argument("--oracle-cache", default="results/oracle",

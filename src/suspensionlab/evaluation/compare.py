@@ -56,6 +56,11 @@ ORACLE_ITERATIONS = {"paper": 150, "standard": 100}
 """L-BFGS-B iterations per continuation stage and start unless asked: the standard
 protocol's 10 road sub-steps per step make each evaluation ten times dearer, and 100
 iterations reach its optimum to about 2e-4 relative (BENCHMARKS.md)."""
+ORACLE_STANDARD = {"final_iterations": 30, "memory": 10}
+"""The standard protocol's cheaper L-BFGS-B unless the iterations are asked: 30 iterations
+of the exact stage (it starts at the smoothed stage's optimum) and 10 pairs of memory; on
+iso_C@20 (K = 20) objective/passive within 1e-4 of 100 + 100 iterations with memory 20,
+at 65 % of the evaluations (BENCHMARKS.md). The paper protocol keeps `OracleConfig`'s defaults."""
 ORACLE_LABEL = "road-aware optimum (best found)"
 """What an oracle row is called in tables and documents (never a limit)."""
 
@@ -184,9 +189,9 @@ def _oracle_factory(objective: str, protocol: str, vehicle: VehicleModel, config
                     warm_starts: dict | None = None):
     """Scenario → ReplayController of the oracle's sequences (torch imported here).
 
-    `warm_starts` (scenario name → the causal controllers' action sequences) is shared by
-    the oracle rows of one comparison, so each causal controller is simulated once per
-    scenario, not once per objective."""
+    `warm_starts` (scenario name → controller name → its action sequences) is shared by
+    the rows of one comparison: the causal rows evaluated before fill it, so each causal
+    controller is simulated once per scenario, not again per objective."""
     from ..agents.oracle import OracleConfig, oracle_sequences
     from ..controllers.oracle import ReplayController
     from ..rollout.engine import sample_roads
@@ -213,12 +218,12 @@ def _oracle_factory(objective: str, protocol: str, vehicle: VehicleModel, config
         else:
             road = road_inputs(list(sc.roads), sc.speed, sc.dt, sc.steps, sc.substeps)
         t0 = time.perf_counter()
-        initial = None if warm_starts is None else warm_starts.get(sc.name)
-        if initial is None:
-            initial = [_actions(run_scenario(make_controller(n, params, vehicle), sc, vehicle),
-                                vehicle) for n in names]
-            if warm_starts is not None:
-                warm_starts[sc.name] = initial
+        done = {} if warm_starts is None else warm_starts.setdefault(sc.name, {})
+        for n in names:
+            if n not in done:
+                done[n] = _actions(run_scenario(make_controller(n, params, vehicle), sc,
+                                                vehicle), vehicle)
+        initial = [done[n] for n in names]
         res, cached = oracle_sequences(road, params, sc.dt, sc.steps, sc.substeps, config,
                                        cache_dir, label=f"{protocol}_{vehicle.name}_{sc.name}"
                                        if car else f"{protocol}_{sc.name}", initial=initial,
@@ -289,6 +294,11 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     cache = None if cache_dir is None else Path(cache_dir)
     rows = []
     warm_starts: dict = {}
+    # The oracle's warm starts: a causal row's sequences when it ran as the oracle would
+    # run it (by name, no preview sensor swapped in; deterministic, so the same sequences).
+    oracle = any(isinstance(c, str) and c.startswith(f"{ORACLE}:") for c in controllers)
+    warm = set(warm_start_names(vehicle.n_corners > 1)) if oracle else set()
+    plain: dict = {}
     for spec in controllers:
         info: dict = {}
         if isinstance(spec, str) and spec.startswith(f"{ORACLE}:"):
@@ -300,11 +310,14 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
             kw = dict(oracle_config or {})
             if kw.get("method", "lbfgsb") == "lbfgsb" and kw.get("iterations") is None:
                 kw["iterations"] = ORACLE_ITERATIONS.get(protocol)
+                if protocol == "standard":
+                    kw = {**ORACLE_STANDARD, **kw}
             ctrl = _oracle_factory(objective, protocol, vehicle, kw, cache, info, progress,
                                    warm_starts)
             kind = "oracle"
         else:
             ctrl = make_controller(spec, vehicle=vehicle) if isinstance(spec, str) else spec
+            plain[spec] = ctrl
             ctrl = with_preview(ctrl, preview)
             name = getattr(ctrl, "name", str(spec))
             kind = ("passive" if name == "passive" else
@@ -313,6 +326,9 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
         t0 = time.perf_counter()
         result = evaluate(ctrl, protocol, k, progress, vehicle, passive)
         info["evaluate_seconds"] = time.perf_counter() - t0
+        if kind != "oracle" and isinstance(spec, str) and spec in warm and ctrl is plain[spec]:
+            for r in result.results:                        # the oracle's warm start
+                warm_starts.setdefault(r.scenario.name, {})[spec] = _actions(r.record, vehicle)
         rows.append(Row(name=result.controller, kind=kind,
                         metrics={r.scenario.name: dict(r.metrics) for r in result.results},
                         change={r.scenario.name: dict(r.change) for r in result.results},

@@ -36,8 +36,9 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import Bounds, minimize
 from threadpoolctl import threadpool_limits
 
 from ...common.validation import require
@@ -70,6 +71,8 @@ class BoundConfig:
     """L-BFGS-B memory (scipy's maxcor)."""
     ftol: float = 1e-13
     """L-BFGS-B's relative-decrease stopping test (scipy's ftol) per stage."""
+    final_iterations: int | None = None
+    """L-BFGS-B iterations of the last (exact) stage; None: `iterations`."""
 
     def __post_init__(self) -> None:
         parse_objective(self.objective)
@@ -79,6 +82,8 @@ class BoundConfig:
         require(self.optimized_starts >= 1, "optimized_starts", self.optimized_starts, ">= 1")
         require(self.memory >= 1, "memory", self.memory, ">= 1")
         require(self.ftol >= 0, "ftol", self.ftol, ">= 0")
+        require(self.final_iterations is None or self.final_iterations >= 1,
+                "final_iterations", self.final_iterations, ">= 1")
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,6 +135,8 @@ class _Problem:
         self.lo = np.array([bounds.c_a_min, bounds.k_a_min])
         self.span = np.array([bounds.c_a_max - bounds.c_a_min, bounds.k_a_max - bounds.k_a_min])
         self.evaluations = 0
+        self.buffers: dict = {}
+        """`linear.forward`'s arrays, reused by every evaluation."""
         v, a = self.signals(self.x_of(np.zeros((K, T, nc)), np.zeros((K, T, nc))))
         self.v_p, self.a_p = np.maximum(v, 1e-12), np.maximum(a, 1e-12)
         self.eps = 0.0
@@ -146,7 +153,8 @@ class _Problem:
 
     def _run(self, x: np.ndarray, dense: bool):
         k_a, c_a = self.settings(x)
-        return forward(self.ex, k_a, c_a, self.u, self.s0, self.n_int, dense=dense)
+        return forward(self.ex, k_a, c_a, self.u, self.s0, self.n_int, dense=dense,
+                       buffers=self.buffers)
 
     def signals(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Exact mean |v| and true-time mean |y| per road (K,)."""
@@ -166,28 +174,27 @@ class _Problem:
         T = self.T
         g_states = None
         g_dense = None
-        total = 0.0
+        per_road = np.zeros(self.K)
         if self.w > 0:
             states = tr.states
             v = states[:, :-1] @ self.plant.velocity
             e = (self.eps * self.v_p)[:, None]
             mag = np.sqrt(v * v + e * e) if self.eps > 0 else np.abs(v)
             c = (self.w / self.v_p / T)[:, None]
-            total += float((c * mag).sum())
+            per_road += (c * mag).sum(axis=1)
             gv = c * (v / np.maximum(mag, 1e-300) if self.eps > 0 else np.sign(v))
-            g_states = np.zeros(states.shape)
+            g_states = self.buffers.setdefault("g_states", np.zeros(states.shape))
             g_states[:, :-1] = gv[..., None] * self.plant.velocity
         if self.w < 1:
             dense = tr.dense
-            q = dense.shape[2]
-            e = (self.eps * self.a_p)[:, None, None]
-            mag = np.sqrt(dense * dense + e * e) if self.eps > 0 else np.abs(dense)
-            c = ((1 - self.w) / self.a_p / (T * q))[:, None, None]
-            total += float((c * mag).sum())
-            g_dense = c * (dense / np.maximum(mag, 1e-300) if self.eps > 0 else np.sign(dense))
+            g_dense = self.buffers.setdefault("g_dense", np.empty(dense.shape))
+            _smooth_abs_sum(dense, self.eps * self.a_p,
+                            (1 - self.w) / self.a_p / (T * dense.shape[2]), g_dense, per_road)
         gk, gc = backward(tr, g_states, None, g_dense)
         grad = np.stack([gc, gk], axis=-1) * self.span
-        return total, grad.ravel()
+        self.last_per_road = per_road
+        """The smoothed objective of each road at the last evaluation (K,)."""
+        return float(per_road.sum()), grad.ravel()
 
     def projected_gradient(self, x: np.ndarray) -> np.ndarray:
         """∞-norm per road of x − clip(x − ∇, 0, 1) of the exact objective (K,)."""
@@ -196,6 +203,27 @@ class _Problem:
         self.eps = eps
         pg = x - np.clip(x - g, 0.0, 1.0)
         return np.abs(pg.reshape(self.K, -1)).max(axis=1)
+
+
+@numba.njit(cache=False)
+def _smooth_abs_sum(y: np.ndarray, e: np.ndarray, c: np.ndarray, grad: np.ndarray,
+                    per_road: np.ndarray) -> None:
+    """per_road[i] += c_i·Σ sqrt(y² + e_i²) over road i's samples y[i] (|y| where e_i = 0),
+    and its gradient into `grad` (y's shape), in one pass (the true-time acceleration term)."""
+    for i in range(y.shape[0]):
+        ci, ei2 = c[i], e[i] * e[i]
+        acc = 0.0
+        for k in range(y.shape[1]):
+            for j in range(y.shape[2]):
+                v = y[i, k, j]
+                if ei2 > 0.0:
+                    mag = math.sqrt(v * v + ei2)
+                    grad[i, k, j] = ci * v / mag
+                else:
+                    mag = abs(v)
+                    grad[i, k, j] = ci * (1.0 if v > 0.0 else -1.0 if v < 0.0 else 0.0)
+                acc += mag
+        per_road[i] += ci * acc
 
 
 def quarter_car_problem(road: np.ndarray, params: QuarterCarParams, dt: float, steps: int,
@@ -267,13 +295,17 @@ def _solve(prob: _Problem, bounds: ActuatorBounds, config: BoundConfig,
     order = [0] + [1 + int(i) for i in np.argsort(start_values[1:].sum(axis=1))]
     run = set(order[:config.optimized_starts])
     finals, values = [], []
-    box = [(0.0, 1.0)] * (K * T * nc * 2)
+    n = K * T * nc * 2
+    box = Bounds(np.zeros(n), np.ones(n))
+    last = len(config.smoothing) - 1
     for s, x in enumerate(starts):
         if s in run:
-            for eps in config.smoothing:
+            for i, eps in enumerate(config.smoothing):
                 prob.eps = float(eps)
+                its = (config.final_iterations if i == last and config.final_iterations
+                       else config.iterations)
                 res = minimize(prob, x, jac=True, method="L-BFGS-B", bounds=box,
-                               options={"maxiter": config.iterations, "maxcor": config.memory,
+                               options={"maxiter": its, "maxcor": config.memory,
                                         "ftol": config.ftol, "gtol": 1e-10})
                 x = np.clip(res.x, 0.0, 1.0)
             val = prob.per_road(x)

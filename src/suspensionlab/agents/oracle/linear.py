@@ -246,13 +246,13 @@ def _source(S: int, nc: int) -> str:
           *[f"                    s{r} = t{r}" for r in rs],
           "                    idx += 1",
           *[f"                    fine[i, idx, {r}] = s{r}" for r in rs]]
-    bw = ["def backward(u, fine, maps, g_fine, g_sampled, g_dense, h, n_int, G, grad_s0):",
+    bw = ["def backward(u, fine, maps, g_states, g_sampled, g_dense, h, n_int, G, grad_s0):",
           "    n, T, m, _ = u.shape",
           "    n_sub = m * n_int",
           "    want = g_dense.shape[2] > 0",
           "    h8 = 0.125 * h",
           "    for i in range(n):",
-          *[f"        l{r} = g_fine[i, T * n_sub, {r}]" for r in rs],
+          *[f"        l{r} = g_states[i, T, {r}]" for r in rs],
           "        for k in range(T - 1, -1, -1):",
           *[f"            {names[e]} = maps[i, k, {e}]" for e in range(S * S)],
           *[f"            {names[e]} = maps[i, k, {e}]" for e in range(S * S + S * nc, L)],
@@ -271,8 +271,9 @@ def _source(S: int, nc: int) -> str:
           *[f"                gp{r}_{c} += l{r} * s{c}" for r in rs for c in rs],
           *[f"                gq{r}_{c} += l{r} * u{c}" for r in rs for c in cs],
           *[f"                n{c} = " + dot([f"p{r}_{c} * l{r}" for r in rs])
-            + f" + gd * (0.5 * a{c} + h8 * b{c}) + g_fine[i, base + q, {c}]" for c in rs],
+            + f" + gd * (0.5 * a{c} + h8 * b{c})" for c in rs],
           *[f"                l{r} = n{r}" for r in rs],
+          *[f"            l{r} += g_states[i, k, {r}]" for r in rs],
           "            gs = g_sampled[i, k]",
           *[f"            ga{r} += gs * fine[i, base, {r}]" for r in rs],
           *[f"            l{r} += gs * a{r}" for r in rs],
@@ -290,14 +291,30 @@ def _kernels(S: int, nc: int):
     return numba.njit(ns["forward"]), numba.njit(ns["backward"])
 
 
-def _monomials(ex: Expansion, k_a: np.ndarray, c_a: np.ndarray) -> np.ndarray:
-    """κ^α of every control step (n, T, n_mono), κ = (k_b + k_a, c_b + c_a)/σ."""
+def _buffer(buffers: dict | None, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    """An uninitialised float64 array of `shape`, kept in `buffers` for the next call (a
+    fresh array of megabytes costs its page faults on every evaluation); None: a new one."""
+    if buffers is None:
+        return np.empty(shape)
+    a = buffers.get((name, shape))
+    if a is None:
+        a = buffers[(name, shape)] = np.empty(shape)
+    return a
+
+
+def _monomials(ex: Expansion, k_a: np.ndarray, c_a: np.ndarray,
+               buffers: dict | None = None) -> np.ndarray:
+    """κ^α of every control step (n_mono, n·T), κ = (k_b + k_a, c_b + c_a)/σ (monomial-major:
+    each product one contiguous pass)."""
     p = ex.plant
-    th = np.concatenate([p.k_b + k_a, p.c_b + c_a], axis=-1) / ex.scale
-    mono = np.empty(th.shape[:-1] + (ex.coef.shape[0],))
-    mono[..., 0] = 1.0
-    for i in range(1, mono.shape[-1]):
-        mono[..., i] = mono[..., ex.parent[i]] * th[..., ex.var[i]]
+    n, T, nc = k_a.shape
+    th = _buffer(buffers, "theta", (2 * nc, n * T))
+    th[:nc] = ((p.k_b + k_a) / ex.scale[:nc]).reshape(-1, nc).T
+    th[nc:] = ((p.c_b + c_a) / ex.scale[nc:]).reshape(-1, nc).T
+    mono = _buffer(buffers, "mono", (ex.coef.shape[0], n * T))
+    mono[0] = 1.0
+    for i in range(1, mono.shape[0]):
+        np.multiply(mono[ex.parent[i]], th[ex.var[i]], out=mono[i])
     return mono
 
 
@@ -322,7 +339,9 @@ class Trajectory:
     dense: np.ndarray
     """Output in true time (n, T, m·n_int), or 0 columns."""
     mono: np.ndarray
-    """κ^α per step (n, T, n_mono)."""
+    """κ^α per step (n_mono, n·T)."""
+    buffers: dict | None = None
+    """Arrays reused from call to call (`forward`'s `buffers`), or None."""
 
     @property
     def states(self) -> np.ndarray:
@@ -331,21 +350,27 @@ class Trajectory:
 
 
 def forward(ex: Expansion, k_a: np.ndarray, c_a: np.ndarray, u: np.ndarray, s0: np.ndarray,
-            n_int: int, dense: bool = True) -> Trajectory:
+            n_int: int, dense: bool = True, buffers: dict | None = None) -> Trajectory:
     """T control steps of the plant: k_a, c_a (n, T, nc) [N/m, N·s/m]; u (n, T, m, nc) the
     road force on each wheel over each of m sub-steps [N]; s0 (n, S); n_int internal RK4
     steps of ``ex.h`` per sub-step. Each step's maps are Σ_α κ^α·coef[α], one matrix
-    product for all steps at once; the kernel runs the recurrence."""
+    product for all steps at once; the kernel runs the recurrence.
+
+    `buffers` (a dict, kept by the caller): the arrays of this pass and its `backward` are
+    taken from it and left in it, so the next call overwrites this trajectory (an
+    optimiser's loop, one trajectory alive at a time)."""
     p = ex.plant
     k_a, c_a, u, s0 = _f64(k_a), _f64(c_a), _f64(u), _f64(s0)
     n, T, m, _ = u.shape
-    mono = _monomials(ex, k_a, c_a)
-    maps = np.ascontiguousarray(mono @ ex.coef)
-    fine = np.empty((n, T * m * n_int + 1, p.n_states))
-    sampled = np.empty((n, T))
-    d = np.empty((n, T, m * n_int if dense else 0))
+    mono = _monomials(ex, k_a, c_a, buffers)
+    maps = _buffer(buffers, "maps", (n * T, ex.coef.shape[1]))
+    np.matmul(mono.T, ex.coef, out=maps)
+    maps = maps.reshape(n, T, -1)
+    fine = _buffer(buffers, "fine", (n, T * m * n_int + 1, p.n_states))
+    sampled = _buffer(buffers, "sampled", (n, T))
+    d = _buffer(buffers, "dense", (n, T, m * n_int if dense else 0))
     _kernels(p.n_states, p.n_corners)[0](u, s0, maps, ex.by, ex.h, int(n_int), fine, sampled, d)
-    return Trajectory(ex, k_a, c_a, u, int(n_int), fine, maps, sampled, d, mono)
+    return Trajectory(ex, k_a, c_a, u, int(n_int), fine, maps, sampled, d, mono, buffers)
 
 
 def backward(tr: Trajectory, g_states: np.ndarray | None, g_sampled: np.ndarray | None,
@@ -356,15 +381,16 @@ def backward(tr: Trajectory, g_states: np.ndarray | None, g_sampled: np.ndarray 
     ∂L/∂κ_v = Σ_α (coef[α]·G)·∂κ^α/∂κ_v."""
     ex, p = tr.ex, tr.ex.plant
     n, T, m, nc = tr.u.shape
-    g_fine = np.zeros_like(tr.fine)
-    if g_states is not None:
-        g_fine[:, ::m * tr.n_int] = g_states
+    g_st = np.zeros((n, T + 1, p.n_states)) if g_states is None else _f64(g_states)
     gs = np.zeros((n, T)) if g_sampled is None else _f64(g_sampled)
     gd = np.empty((n, T, 0)) if g_dense is None else _f64(g_dense)
-    G, g0 = np.empty(tr.maps.shape), np.empty((n, p.n_states))
-    _kernels(p.n_states, nc)[1](tr.u, tr.fine, tr.maps, g_fine, gs, gd, ex.h, tr.n_int, G, g0)
-    dots = G @ ex.coef.T                                   # (n, T, n_mono)
-    gkap = np.stack([((dots @ ex.dmono[v]) * tr.mono).sum(axis=-1) for v in range(2 * nc)],
-                    axis=-1) / ex.scale
+    b = tr.buffers
+    G, g0 = _buffer(b, "G", tr.maps.shape), np.empty((n, p.n_states))
+    _kernels(p.n_states, nc)[1](tr.u, tr.fine, tr.maps, g_st, gs, gd, ex.h, tr.n_int, G, g0)
+    dots = np.matmul(ex.coef, G.reshape(n * T, -1).T,
+                     out=_buffer(b, "dots", (ex.coef.shape[0], n * T)))   # (n_mono, n·T)
+    part = _buffer(b, "part", dots.shape)
+    gkap = np.stack([np.einsum("jq,jq->q", np.matmul(ex.dmono[v].T, dots, out=part), tr.mono)
+                     for v in range(2 * nc)], axis=-1).reshape(n, T, -1) / ex.scale
     gk, gc = gkap[..., :nc], gkap[..., nc:]
     return (gk, gc, g0) if with_s0 else (gk, gc)

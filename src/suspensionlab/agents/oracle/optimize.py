@@ -85,6 +85,10 @@ class OracleConfig:
     """L-BFGS-B: continuation stages, ε relative to passive (`lbfgs.BoundConfig`)."""
     optimized_starts: int = 2
     """L-BFGS-B: starts it runs from (passive and the best warm starts)."""
+    final_iterations: int | None = None
+    """L-BFGS-B: iterations of the last (exact) continuation stage (None: `iterations`)."""
+    memory: int = 20
+    """L-BFGS-B memory (scipy's maxcor)."""
     restarts: int = 2
     """Starting points per road (passive, then passive + noise), run as one batch."""
     lr: float = 0.3
@@ -105,6 +109,9 @@ class OracleConfig:
         require(self.iterations is None or self.iterations >= 1, "iterations",
                 self.iterations, ">= 1")
         require(self.optimized_starts >= 1, "optimized_starts", self.optimized_starts, ">= 1")
+        require(self.final_iterations is None or self.final_iterations >= 1,
+                "final_iterations", self.final_iterations, ">= 1")
+        require(self.memory >= 1, "memory", self.memory, ">= 1")
         require(self.restarts >= 1, "restarts", self.restarts, ">= 1")
         require(self.lr > 0 and self.lr_final > 0, "lr", (self.lr, self.lr_final), "> 0")
         require(self.init_scale >= 0, "init_scale", self.init_scale, ">= 0")
@@ -162,7 +169,8 @@ def run_bound(solve: Callable, config: OracleConfig) -> OracleResult:
 
     res = solve(BoundConfig(
         objective=config.objective, iterations=config.iterations or 150,
-        smoothing=tuple(config.smoothing), optimized_starts=config.optimized_starts))
+        smoothing=tuple(config.smoothing), optimized_starts=config.optimized_starts,
+        final_iterations=config.final_iterations, memory=config.memory))
     return OracleResult(actions=res.actions, objective=res.objective,
                         passive_objective=res.passive_objective, history=res.history,
                         seconds=res.seconds, start_gap=res.start_gap,
