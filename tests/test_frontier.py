@@ -9,6 +9,27 @@ import pytest
 
 from suspensionlab.evaluation import frontier as fr
 from suspensionlab.roads.paper import SEED_TABLE_II
+from test_robustness import _doc_keys, _match
+
+
+def _leaves(doc, prefix=""):
+    """Key paths of a JSON document; the entries of a list of objects as `name[]`."""
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            yield from _leaves(v, f"{prefix}.{k}" if prefix else k)
+    elif isinstance(doc, list) and doc and all(isinstance(v, dict) for v in doc):
+        for v in doc:
+            yield from _leaves(v, prefix + "[]")
+    else:
+        yield prefix
+
+
+def _check_documented(doc: dict, patterns: set[str]) -> None:
+    leaves = set(_leaves(doc))
+    undocumented = sorted(p for p in leaves if not any(_match(p, q) for q in patterns))
+    assert not undocumented, f"keys not in docs/formats.md: {undocumented[:5]}"
+    unused = sorted(q for q in patterns if not any(_match(p, q) for p in leaves))
+    assert not unused, f"docs/formats.md documents keys frontier.json lacks: {unused}"
 
 
 def test_plan_quick_and_full_and_the_ddpg_runs_found(tmp_path):
@@ -61,6 +82,7 @@ def test_cli_writes_json_table_and_figure(tmp_path, monkeypatch, capsys):
                  "--no-progress"]) == 0
     doc = json.loads((out / "frontier.json").read_text())
     assert [p["point"]["id"] for p in doc["points"]] == ["lqr_qv300", "preview-lqr_h0.1"]
+    _check_documented(doc, _doc_keys("Frontier JSON"))
     assert (out / "frontier.png").stat().st_size > 10_000
     assert "best causal" in (out / "table_ii.md").read_text()
     assert "Table II cells" in capsys.readouterr().out

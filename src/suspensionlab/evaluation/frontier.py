@@ -43,10 +43,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .._version import __version__
 from ..common.files import atomic_write_bytes
 from ..common.validation import InputError, require
 from ..roads.paper import PAPER_DT, SEED_TABLE_II
 
+FORMAT = "suspensionlab-frontier"
+FORMAT_VERSION = 1
+"""frontier.json's layout (docs/formats.md, "Frontier JSON")."""
 HORIZONS = (0.0, 0.1, 0.25, 0.5, 1.0)
 """Preview horizons of the frontier [s]."""
 QUICK_HORIZONS = (0.0, 0.25, 0.5)
@@ -247,7 +251,9 @@ def run(points: list[Point], k: int, out_dir: str | Path,
         results.append(run_point(p, k, out_dir, passive, oracle_cache, progress))
     passive_metrics = {sc.name: {m: float(v[m]) for m in METRICS}
                        for sc, v in zip(passive.scenarios, passive.metrics, strict=True)}
-    return {"protocol": "paper", "k": k, "dt": PAPER_DT, "passive": passive_metrics,
+    return {"format": FORMAT, "format_version": FORMAT_VERSION,
+            "suspensionlab_version": __version__,
+            "protocol": "paper", "k": k, "dt": PAPER_DT, "passive": passive_metrics,
             "points": results, "groups": summarise(results), "table_ii": table_ii(results)}
 
 
