@@ -8,6 +8,7 @@ from suspensionlab.controllers import MPC, PreviewLQR, make_controller
 from suspensionlab.controllers.actuator import achievable_force_range, realise_force
 from suspensionlab.roads.paper import paper_hump_road
 from suspensionlab.rollout.simulate import simulate
+from suspensionlab.vehicle import QuarterCar
 from suspensionlab.vehicle.params import PAPER
 
 
@@ -85,3 +86,45 @@ def test_registry_and_validation():
         MPC(horizon=0)
     with pytest.raises(ValueError, match="stroke"):
         MPC(stroke=0.0)
+
+
+def test_force_actuator_plain_box_on_every_move_and_the_rollout_in_bounds():
+    # The fully active force actuator: |u| <= F_max, a box independent of the state. 300 N
+    # is reached on the humps (measured max |u| = F_max), so the box is active.
+    F = 300.0
+    car = QuarterCar(force_max=F)
+    mpc = MPC(horizon=20, n_preview=20, force_max=F)
+    moves = []
+    desired = mpc.desired_force
+
+    def checked(obs):
+        f = desired(obs)
+        moves.append(np.array([x[:mpc.horizon] * 1000.0 for x in mpc._last]))   # all moves
+        return f
+
+    mpc.desired_force = checked
+    roads = [paper_hump_road(), paper_hump_road(height=0.05)]
+    rec = simulate(car, roads, mpc, steps=200, dense=False)
+    assert set(mpc.statuses) == {"solved"}
+    assert np.abs(np.array(moves)).max() <= F + 0.05      # OSQP's tolerance: 1e-5 kN
+    assert np.abs(rec.u).max() <= F and np.isclose(np.abs(rec.u).max(), F)
+    assert mpc.act(np.zeros((3, 26))).shape == (3, 1)
+
+
+def test_force_actuator_inactive_box_is_the_preview_lqr_and_the_registry_passes_it():
+    obs = _obs()
+    lqr = PreviewLQR(n_preview=10, force_max=1e9)
+    f_lqr = lqr.desired_force(obs)
+    mpc = MPC(n_preview=10, horizon=5, stroke=10.0, eps=1e-9, force_max=1e9)
+    mpc.reset(len(obs))
+    assert np.abs(mpc.desired_force(obs) - f_lqr).max() <= 1e-6 * np.abs(f_lqr).max()
+    np.testing.assert_allclose(lqr.act(obs)[:, 0], f_lqr / 1e9, rtol=1e-12)
+    small = PreviewLQR(n_preview=10, force_max=1.0)
+    assert np.array_equal(small.act(obs)[:, 0], np.clip(f_lqr, -1.0, 1.0))
+    car = QuarterCar(force_max=2000.0)
+    for name in ("mpc", "preview-lqr"):
+        c = make_controller(name, vehicle=car)
+        assert c.force_max == 2000.0
+    assert make_controller("mpc").force_max is None
+    with pytest.raises(ValueError, match="force_max"):
+        MPC(force_max=0.0)

@@ -131,6 +131,9 @@ class FeedbackLaw:
 
     name = "law"
     observation = "paper"
+    force_max: float | None = None
+    """A law with `desired_force` may drive the fully active force actuator instead: its
+    bound F_max [N] (one action u/F_max); None = realise the force with (k_a, c_a)."""
 
     def __init__(self, params: QuarterCarParams = PAPER, name: str | None = None) -> None:
         self.params = params
@@ -145,8 +148,11 @@ class FeedbackLaw:
         raise NotImplementedError
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Observations (n, d) → normalised actions (n, 2) in [−1, 1] (a0 → c_a, a1 → k_a)."""
+        """Observations (n, d) → normalised actions (n, 2) in [−1, 1] (a0 → c_a, a1 → k_a);
+        with `force_max`, (n, 1) = clip(desired force/F_max, −1, 1)."""
         obs = np.asarray(obs, dtype=np.float64)
+        if self.force_max is not None:
+            return np.clip(self.desired_force(obs) / self.force_max, -1.0, 1.0)[:, None]
         k_a, c_a = self.actuator(obs)
         n = obs.shape[0]
         return actuator_to_action(np.broadcast_to(k_a, (n,)), np.broadcast_to(c_a, (n,)),

@@ -135,14 +135,6 @@ class ClippedLQR(FeedbackLaw):
                       obs[:, STATE_X_W] - obs[:, STATE_X_R], obs[:, STATE_V_W]], axis=-1)
         return -(z @ self.K.T)[:, 0]
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """Normalised actions: (n, 2) for (k_a, c_a), or (n, 1) = u/F_max in [−1, 1] for the
-        force actuator."""
-        if self.force_max is None:
-            return super().act(obs)
-        f = self.desired_force(np.asarray(obs, dtype=np.float64))
-        return np.clip(f / self.force_max, -1.0, 1.0)[:, None]
-
     def actuator(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d = obs[:, STATE_X_B] - obs[:, STATE_X_W]
         d_dot = obs[:, STATE_V_B] - obs[:, STATE_V_W]

@@ -18,7 +18,10 @@ constraints the first move is the preview LQR's for any H) or none.
 That interval, computed at the measured state of the step, is *held over the horizon*
 as a box on every f_i: exact for f_0, an approximation for the later moves (the true
 interval moves with the predicted (d, ḋ), which would make the problem non-convex).
-The move f_0 is realised by `actuator.realise_force`, as ClippedLQR does.
+The move f_0 is realised by `actuator.realise_force`, as ClippedLQR does. With the fully
+active force actuator (``force_max``) the box is the plain ±F_max on every move, exact
+over the horizon, and f_0 is applied as it is (clipped to the box against the solver's
+tolerance).
 ``hold_bounds=False`` bounds f_0 only; ``bounded=False`` drops the box (tests).
 
 **Stroke.** |x_b − x_w| ≤ s_max on the predicted states, softened by slacks ε_i
@@ -82,6 +85,10 @@ class MPC(FeedbackLaw):
         The achievable-force box on the moves: on all of them (default), on f_0 only, none.
     eps : float
         OSQP's absolute and relative tolerance.
+    force_max : float, optional, [N]
+        The fully active force actuator u ∈ [−F_max, F_max] (one action, u/F_max): the
+        moves get the plain box |f_i| <= F_max, exact over the whole horizon (`bounded`
+        still switches it off); None = the seed's (k_a, c_a), its state-dependent box.
     """
 
     name = "mpc"
@@ -91,8 +98,12 @@ class MPC(FeedbackLaw):
                  q_v: float | None = None, q_d: float | None = None, q_t: float | None = None,
                  r: float | None = None, stroke: float = 0.15, stroke_penalty: float = 1e2,
                  terminal: bool = True, bounded: bool = True, hold_bounds: bool = True,
-                 eps: float = 1e-5, name: str | None = None) -> None:
+                 eps: float = 1e-5, name: str | None = None,
+                 force_max: float | None = None) -> None:
         super().__init__(params, name)
+        if force_max is not None:
+            require_positive(force_max, "force_max")
+            self.force_max = float(force_max)
         if int(horizon) != horizon or horizon < 1:
             raise InputError(f"horizon = {horizon!r}: must be an integer >= 1")
         require_positive(stroke, "stroke")
@@ -177,9 +188,13 @@ class MPC(FeedbackLaw):
         if len(self._solvers) != obs.shape[0]:
             self.reset(obs.shape[0])
         X0 = self.lqr.augmented_state(obs)
-        d = obs[:, STATE_X_B] - obs[:, STATE_X_W]
-        f_lo, f_hi = achievable_force_range(d, obs[:, STATE_V_B] - obs[:, STATE_V_W],
-                                            self.params)
+        if self.force_max is not None:                       # the force actuator's box
+            f_hi = np.full(obs.shape[0], self.force_max)
+            f_lo = -f_hi
+        else:
+            d = obs[:, STATE_X_B] - obs[:, STATE_X_W]
+            f_lo, f_hi = achievable_force_range(d, obs[:, STATE_V_B] - obs[:, STATE_V_W],
+                                                self.params)
         H = self.horizon
         out = np.empty(obs.shape[0])
         for k, solver in enumerate(self._solvers):

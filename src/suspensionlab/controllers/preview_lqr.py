@@ -43,7 +43,8 @@ units and meaning; the discrete cost is the continuous one, not a re-tuned one.
 As dt → 0 the gain tends to ClippedLQR's (the tests state the error at dt = 0.01 s).
 
 The force −K X is realised by the bounded (k_a, c_a) closest to it
-(`actuator.realise_force`), as ClippedLQR does.
+(`actuator.realise_force`), as ClippedLQR does; with ``force_max`` (the fully active
+force actuator) it is applied as it is, clipped to ±F_max.
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm, solve_discrete_are
 
-from ..common.validation import InputError
+from ..common.validation import InputError, require_positive
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_R, STATE_X_W, layout
 from ..vehicle.linear import state_space
 from ..vehicle.params import PAPER, QuarterCarParams
@@ -209,6 +210,9 @@ class PreviewLQR(FeedbackLaw):
         Control step the law is designed for (the rollout's dt).
     q_v, q_d, q_t, r : float
         ClippedLQR's continuous weights (default its tuned ones), see the module docstring.
+    force_max : float, optional, [N]
+        Drive the fully active force actuator u ∈ [−F_max, F_max] (one action, u/F_max),
+        the force clipped to it; None = realise it with (k_a, c_a).
     """
 
     name = "preview-lqr"
@@ -216,10 +220,13 @@ class PreviewLQR(FeedbackLaw):
     def __init__(self, params: QuarterCarParams = PAPER, n_preview: int = DEFAULT_PREVIEW,
                  dt: float = 0.01, q_v: float | None = None, q_d: float | None = None,
                  q_t: float | None = None, r: float | None = None,
-                 name: str | None = None) -> None:
+                 name: str | None = None, force_max: float | None = None) -> None:
         super().__init__(params, name)
         if int(n_preview) != n_preview or n_preview < 0:
             raise InputError(f"n_preview = {n_preview!r}: must be an integer >= 0")
+        if force_max is not None:
+            require_positive(force_max, "force_max")
+            self.force_max = float(force_max)
         self.n_preview = int(n_preview)
         self.dt = float(dt)
         self.q_v, self.q_d, self.q_t, self.r = lqr_weights(q_v, q_d, q_t, r)

@@ -60,9 +60,9 @@ _CLASSIC: dict[str, Callable[[QuarterCarParams], Controller]] = {
     "lqr": lambda p: ClippedLQR(p),
 }
 
-_PREVIEW: dict[str, Callable[[QuarterCarParams], Controller]] = {
-    "preview-lqr": lambda p: PreviewLQR(p),
-    "mpc": lambda p: MPC(p),
+_PREVIEW: dict[str, Callable[..., Controller]] = {
+    "preview-lqr": lambda p, force_max=None: PreviewLQR(p, force_max=force_max),
+    "mpc": lambda p, force_max=None: MPC(p, force_max=force_max),
 }
 
 CLASSIC_NAMES: tuple[str, ...] = tuple(_CLASSIC)
@@ -130,7 +130,7 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
         if vehicle is not None and vehicle.n_corners > 1:
             raise InputError(f"controller = {spec!r}: the preview laws act on the quarter car "
                              f"only, not on {getattr(vehicle, 'name', 'this vehicle')!r}")
-        return _PREVIEW[key](params)
+        return _PREVIEW[key](params, force_max=force_max)
     if key == PRETRAINED_NAME or Path(spec).suffix.lower() in POLICY_SUFFIXES:
         return load_policy(PRETRAINED_NAME if key == PRETRAINED_NAME else spec)
     if Path(spec).is_file():
