@@ -65,6 +65,7 @@ def test_rollout_in_bounds_and_solved_every_step():
     assert np.all(np.isfinite(rec.v_b))
     times = np.array(mpc.solve_times)
     assert times.shape == (400,) and np.all(times > 0)
+    assert len(mpc.solve_cpu_times) == 400 and min(mpc.solve_cpu_times) >= 0
 
 
 def test_tight_stroke_lowers_the_deflection():

@@ -179,6 +179,9 @@ class MPC(FeedbackLaw):
         self._last = [None] * n
         self.solve_times: list[float] = []
         """Wall time of each OSQP solve [s]."""
+        self.solve_cpu_times: list[float] = []
+        """CPU time of this thread in each OSQP solve [s] (on a busy machine the wall time's
+        tail is the scheduler's time slices, not the solver)."""
         self.statuses: list[str] = []
         """OSQP's status of each solve."""
 
@@ -211,9 +214,10 @@ class MPC(FeedbackLaw):
             if self._last[k] is not None:
                 x = self._last[k]
                 solver.warm_start(x=np.concatenate([x[1:H], x[H - 1:H], x[H + 1:], [0.0]]))
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             res = solver.solve(raise_error=False) if self._v1 else solver.solve()
             self.solve_times.append(time.perf_counter() - t0)
+            self.solve_cpu_times.append(time.thread_time() - c0)
             self.statuses.append(res.info.status)
             x = res.x
             if x is None or not np.all(np.isfinite(x)):
