@@ -50,7 +50,7 @@ from ..actuation.sensors import Sensor, SensorModel
 from ..common.limits import require_memory
 from ..roads.profile import RoadProfile
 from ..roads.two_track import TwoTrackRoad, track_of
-from . import observations
+from . import fused, observations
 from .rewards import RewardConfig, SeatFilter, StepOutputs, compute_reward
 from .road_store import RoadStore
 
@@ -228,6 +228,11 @@ class Rollout:
                              f"× {d} ({n_measured} measured)")
         self.sensors = sensors
         """The sensor model (`actuation.sensors.Sensor`), None for ideal sensors."""
+        self._plan = fused.plan(self)
+        self.fused = self._plan is not None
+        """Whether `step` takes the fused one-pass step (`rollout.fused`: the quarter car's
+        common configurations, the same numbers as the general path); set False to force
+        the general path. `set_params` turns it off (per-car parameters)."""
 
     def set_params(self, idx: np.ndarray, params: Sequence) -> None:
         """Give cars `idx` their own parameters (one parameter set each, the model's type):
@@ -237,6 +242,7 @@ class Rollout:
             raise ValueError(f"vehicle model {getattr(self.model, 'name', self.model)!r} "
                              "has no per-car parameters (param_rows)")
         idx = np.asarray(idx, dtype=np.intp)
+        self.fused = False
         table = rows_of(list(params))
         if self.rows is None:
             base = rows_of([self.model.params] * self.n)
@@ -365,8 +371,10 @@ class Rollout:
             return obs
         return self.sensors.read(obs, self.t[sel], sel)
 
-    def _road_window(self) -> np.ndarray:
-        """Heights of this step's m sub-steps and the next two rows, (n, C, m + 2)."""
+    def _window_rows(self) -> int | np.ndarray:
+        """Row of `road` where each car's window (this step's m sub-steps and the next two
+        rows) starts, after refilling the held rows where they do not cover it: one int if
+        every car is at the same step (one block of rows), else (n,) int64."""
         m, last, held = self.m, self.steps - 1, self.road_held
         t0 = int(self.t[0])
         if np.all(self.t == t0):                       # all cars at the same step: rows
@@ -376,24 +384,39 @@ class Rollout:
                                        or not np.all(self.road_base == base)):
                 self._fill(self._cars, np.full(self.n, r, dtype=np.int64))
                 base = r
-            return np.moveaxis(self.road[r - base:r - base + m + 2], 0, 2)
+            return r - base
         r = np.minimum(self.t, last) * m
         if held < self.n_road:
             stale = (r + m + 2 > self.road_base + held) | (r < self.road_base)
             if stale.any():
                 cars = np.flatnonzero(stale)
                 self._fill(cars, r[cars])
-        rows = (r - self.road_base)[:, None] + np.arange(m + 2)
+        return r - self.road_base
+
+    def _road_window(self) -> np.ndarray:
+        """Heights of this step's m sub-steps and the next two rows, (n, C, m + 2)."""
+        start, m = self._window_rows(), self.m
+        if isinstance(start, int):
+            return np.moveaxis(self.road[start:start + m + 2], 0, 2)
+        rows = start[:, None] + np.arange(m + 2)
         return np.moveaxis(self.road[rows, self._cars[:, None]], 1, 2)
 
     def step(self, action: np.ndarray) -> StepResult:
         """Advance every car by one control step (cars past their last step are stepped on
         their last road rows; their results are meaningless and a caller resets them)."""
         model, m, dt = self.model, self.m, self.dt
-        action = np.asarray(action, dtype=np.float64)
+        action = np.asarray(action)
         if action.shape != (self.n, model.n_actuators):
             raise ValueError(f"action has shape {action.shape}: must be "
                              f"({self.n}, {model.n_actuators})")
+        if self.fused:
+            obs, reward, terminated, truncated, out, finite, over = fused.step(
+                self, self._plan, action)
+            reasons = None
+            if terminated.any():
+                reasons = _reasons(finite, None if self.stroke is None else over)
+            return StepResult(obs, reward, terminated, truncated, out, reasons)
+        action = np.asarray(action, dtype=np.float64)
         setting = model.actuator(action)
         if self.actuator is not None:
             setting = self.actuator.apply(setting, dt)
@@ -438,10 +461,7 @@ class Rollout:
             penalized = (np.where(finite, reward, 0.0)
                          - self.reward_config.termination_penalty)
             reward = np.where(terminated, penalized, reward)
-            reasons = np.full(self.n, "", dtype=object)
-            if over is not None:
-                reasons[over] = STROKE
-            reasons[~finite] = NON_FINITE
+            reasons = _reasons(finite, over)
         if self.n_ahead:
             self.ahead = self._read_preview(slice(None))
         return StepResult(self.observe(), reward, terminated, truncated, out, reasons, dense)
@@ -461,6 +481,16 @@ class Rollout:
         step = StepOutputs(v_b=v_b, a_b=out["a_b"], deflection=_corners(end["deflection"]),
                            tyre_force=_corners(end["tyre_force"]), a_w=a_w)
         return compute_reward(c, step, self.model.static_tyre_load)
+
+
+def _reasons(finite: np.ndarray, over: np.ndarray | None) -> np.ndarray:
+    """The termination reason of each car (object array, "" where none): `STROKE` where the
+    stroke was exceeded (`over`; None = no stroke), `NON_FINITE` where the state is not."""
+    reasons = np.full(finite.shape[0], "", dtype=object)
+    if over is not None:
+        reasons[over] = STROKE
+    reasons[~finite] = NON_FINITE
+    return reasons
 
 
 def _per_car(x: np.ndarray) -> np.ndarray:

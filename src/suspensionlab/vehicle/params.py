@@ -121,6 +121,15 @@ PAPER = QuarterCarParams()
 """The seed's Table I."""
 
 
+@numba.njit(inline="always", cache=True)
+def setting_of(a0, a1, c_lo, c_hi, k_lo, k_hi):
+    """(c_a, k_a) of one finite action (a0, a1), clipped to [−1, 1]: the one statement of the
+    action map (`action_setting`; the envs' fused step, `rollout.fused`)."""
+    a0 = min(max(a0, -1.0), 1.0)
+    a1 = min(max(a1, -1.0), 1.0)
+    return (c_hi * a0 if a0 > 0 else -c_lo * a0), (k_hi * a1 if a1 > 0 else -k_lo * a1)
+
+
 @numba.njit(cache=True)
 def _action_map(action, c_lo, c_hi, k_lo, k_hi, out):
     """out[i] = (c_a, k_a) of action[i] (clipped); False if any entry is not finite."""
@@ -129,10 +138,7 @@ def _action_map(action, c_lo, c_hi, k_lo, k_hi, out):
         a1 = action[i, 1]
         if not (math.isfinite(a0) and math.isfinite(a1)):
             return False
-        a0 = min(max(a0, -1.0), 1.0)
-        a1 = min(max(a1, -1.0), 1.0)
-        out[i, 0] = c_hi * a0 if a0 > 0 else -c_lo * a0
-        out[i, 1] = k_hi * a1 if a1 > 0 else -k_lo * a1
+        out[i, 0], out[i, 1] = setting_of(a0, a1, c_lo, c_hi, k_lo, k_hi)
     return True
 
 

@@ -437,6 +437,16 @@ NONLINEAR_OUTPUTS = ("lift_off", "bump_stop")
 """The rows that only mean something with nonlinear terms on (0 otherwise)."""
 
 
+@numba.njit(inline="always", cache=True)
+def linear_outputs(xw, vw, d, d_dot, k_a, c_a, x_r, v_r, k_b, c_b, k_w, c_w):
+    """The linear plant's suspension force F on the body, its controlled part F_a (the
+    spring k_a and damper c_a) and the dynamic tyre force k_w(x_r − x_w) + c_w(ẋ_r − ẋ_w)
+    [N] of one car at deflection d, rate ḋ (`outputs_kernel`; the envs' fused step)."""
+    f_s = suspension_force_nb(d, d_dot, k_b + k_a, c_b + c_a)
+    f_a = suspension_force_nb(d, d_dot, k_a, c_a)
+    return f_s, f_a, k_w * (x_r - xw) + c_w * (v_r - vw)
+
+
 @numba.njit(cache=True)
 def outputs_kernel(state, c_a, k_a, u, x_r, v_r, use_v_r, P, NL, out):
     """Every output of one instant in one pass, out (8, n) in `OUTPUT_ROWS` order.
@@ -456,13 +466,12 @@ def outputs_kernel(state, c_a, k_a, u, x_r, v_r, use_v_r, P, NL, out):
         m_b, k_b, c_b, k_w, c_w = P[r, 0], P[r, 2], P[r, 3], P[r, 4], P[r, 5]
         d = state[i, 0] - state[i, 1]
         d_dot = state[i, 2] - state[i, 3]
-        f_s = suspension_force_nb(d, d_dot, k_b + k_a[i], c_b + c_a[i])
-        f_a = suspension_force_nb(d, d_dot, k_a[i], c_a[i])
+        v = v_r[i] if use_v_r else 0.0
+        f_s, f_a, t = linear_outputs(state[i, 1], state[i, 3], d, d_dot, k_a[i], c_a[i],
+                                     x_r[i], v, k_b, c_b, k_w, c_w)
         if force_on:
             f_a = u[i]
             f_s = f_s + f_a
-        v = v_r[i] if use_v_r else 0.0
-        t = k_w * (x_r[i] - state[i, 1]) + c_w * (v - state[i, 3])
         lift = 0.0
         stop = 0.0
         if nonlin:
