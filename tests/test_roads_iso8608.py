@@ -22,6 +22,7 @@ from suspensionlab.roads import (
     iso_class,
     psd,
 )
+from suspensionlab.roads.iso8608 import PHASE_ERROR, IsoLines
 
 LETTERS = "ABCDEFGH"
 ROADS_PER_CLASS = 20
@@ -103,7 +104,11 @@ def test_fft_equals_direct_harmonic_sum(length):
     dx = 0.05
     fft = iso8608_road("E", length, np.random.default_rng(3), dx=dx, method="fft")
     direct = iso8608_road("E", length, np.random.default_rng(3), dx=dx, method="harmonics")
-    np.testing.assert_allclose(fft.height, direct.height, rtol=0, atol=1e-12)
+    # the FFT's lines have their phases within PHASE_ERROR of the drawn ones (float32 phasors)
+    lines = IsoLines("E", length, dx)
+    bound = PHASE_ERROR * lines.amplitude.sum()
+    np.testing.assert_allclose(fft.height, direct.height, rtol=0, atol=bound)
+    assert np.abs(fft.height - direct.height).max() > 1e-3 * bound      # the bound is tight
     # independent reference, phases from an identically seeded generator
     n_int = fft.distance.size - 1
     L = n_int * dx
@@ -114,7 +119,7 @@ def test_fft_equals_direct_harmonic_sum(length):
                       for lo, hi in zip(a, b, strict=True)])
     phase = np.random.default_rng(3).uniform(0, 2 * np.pi, n.size)
     ref = harmonic_heights(fft.distance, n, np.sqrt(2 * power), phase)
-    np.testing.assert_allclose(fft.height, ref, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(fft.height, ref, rtol=0, atol=bound + 1e-11)
     # interior lines: A_k ≈ sqrt(2 G_d(n_k)/L) to 0.5 %
     inner = (n > 0.05) & (n < 9.99)
     np.testing.assert_allclose(power[inner], psd(n[inner], ISO_CLASSES["E"]) / L, rtol=5e-3)

@@ -204,12 +204,54 @@ def iso8608_road(road_class: str | float, length: float, rng: np.random.Generato
     if method == "harmonics":
         return RoadProfile(x, harmonic_heights_on_grid(dx, x.size, n, amplitude, phase), name)
 
-    spectrum = np.zeros(n_int // 2 + 1, dtype=np.complex128)
-    spectrum[k] = 0.5 * n_int * amplitude * np.exp(1j * phase)
-    if n_int % 2 == 0 and k[-1] == n_int // 2:        # Nyquist line: cos(πj + φ) = cos φ·(−1)^j
-        spectrum[-1] = n_int * amplitude[-1] * np.cos(phase[-1])
-    z = np.fft.irfft(spectrum, n=n_int)
-    return RoadProfile(x, np.append(z, z[0]), name)
+    z = np.empty((1, n_int + 1))
+    _fft_heights(phase[None, :], k, amplitude, n_int, z)
+    return RoadProfile(x, z[0], name)
+
+
+PHASE_ERROR = 3.0e-7
+"""Largest difference between a line's phase in the road and the drawn φ [rad] (`_unit_phasors`)."""
+
+
+def _unit_phasors(phases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(cos φ, sin φ) of phases [rad], float64, of modulus 1 to rounding.
+
+    Evaluated in float32 (numpy's vectorised float32 sine and cosine run some 30 times its
+    float64 ones, which dominated a reset of 4096 ISO envs) and scaled back to modulus 1 in
+    float64: the line's amplitude is exact and its phase within `PHASE_ERROR` of φ (the
+    float32 rounding of φ), so a road's heights differ from the float64 construction by at
+    most PHASE_ERROR·Σ A_k and its variance is unchanged.
+    """
+    p = phases.astype(np.float32)
+    c, s = np.cos(p).astype(np.float64), np.sin(p).astype(np.float64)
+    r = np.sqrt(c * c + s * s)
+    return c / r, s / r
+
+
+def _fft_heights(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray, n_int: int,
+                 out: np.ndarray) -> None:
+    """Heights of roads with line phases (K, lines) on the Fourier lines k (consecutive) with
+    amplitudes A_k, into out (K, N + 1) [m]: the one construction of the ``fft`` roads.
+
+    Line k carries ½·N·A_k·e^{iφ_k} of the one-sided spectrum (e^{iφ} by `_unit_phasors`),
+    a Nyquist line N/2 the real N·A·cos φ (cos(πj + φ) = cos φ·(−1)^j); one inverse real
+    FFT per `BATCH_ROWS` roads, written in place; the last sample repeats the first (the
+    road is periodic over its length).
+    """
+    scale = 0.5 * n_int * amplitude
+    k0, k1 = int(k[0]), int(k[-1]) + 1
+    nyquist = n_int % 2 == 0 and k1 - 1 == n_int // 2
+    for s in range(0, phases.shape[0], BATCH_ROWS):
+        ph = phases[s:s + BATCH_ROWS]
+        c, sn = _unit_phasors(ph)
+        spectrum = np.zeros((ph.shape[0], n_int // 2 + 1), dtype=np.complex128)
+        spectrum.real[:, k0:k1] = scale * c
+        spectrum.imag[:, k0:k1] = scale * sn
+        if nyquist:
+            spectrum[:, -1] = n_int * amplitude[-1] * c[:, -1]
+        rows = out[s:s + ph.shape[0]]
+        np.fft.irfft(spectrum, n=n_int, axis=1, out=rows[:, :n_int])
+        rows[:, n_int] = rows[:, 0]
 
 
 BATCH_ROWS = 256
@@ -272,18 +314,8 @@ class IsoLines:
         phases = np.atleast_2d(np.asarray(phases, dtype=np.float64))
         require(phases.ndim == 2 and phases.shape[1] == self.k.size, "phases",
                 f"shape {phases.shape}", f"(K, {self.k.size})")
-        n_int, k, amplitude = self.n_int, self.k, self.amplitude
-        nyquist = n_int % 2 == 0 and k[-1] == n_int // 2
-        out = np.empty((phases.shape[0], n_int + 1))
-        for s in range(0, phases.shape[0], BATCH_ROWS):
-            ph = phases[s:s + BATCH_ROWS]
-            spectrum = np.zeros((ph.shape[0], n_int // 2 + 1), dtype=np.complex128)
-            spectrum[:, k] = 0.5 * n_int * amplitude * np.exp(1j * ph)
-            if nyquist:                    # Nyquist line: cos(πj + φ) = cos φ·(−1)^j
-                spectrum[:, -1] = n_int * amplitude[-1] * np.cos(ph[:, -1])
-            z = np.fft.irfft(spectrum, n=n_int, axis=1)
-            out[s:s + ph.shape[0], :n_int] = z
-            out[s:s + ph.shape[0], n_int] = z[:, 0]
+        out = np.empty((phases.shape[0], self.n_int + 1))
+        _fft_heights(phases, self.k, self.amplitude, self.n_int, out)
         return out
 
     def roads(self, phases: np.ndarray) -> list[RoadProfile]:
