@@ -1,6 +1,7 @@
 """Env-steps per second of QuarterCarVectorEnv, and a per-step solve_ivp loop for scale.
 
     .venv/bin/python benchmarks/bench_env.py            # the table in BENCHMARKS.md
+    .venv/bin/python benchmarks/bench_env.py --issue13  # every issue-13 figure, one run
     .venv/bin/python benchmarks/bench_env.py --n 1 64   # a subset
     .venv/bin/python benchmarks/bench_env.py --profile 4096 --configs paper
 
@@ -32,6 +33,12 @@ process) and the memory it needs: the peak allocated while building the env and 
 first reset, and what the env holds after it (``tracemalloc``: numpy's arrays), e.g. for
 the ISO env's road rows; ``--reset-compare DIR`` runs the same on the source tree DIR in a
 subprocess first (before/after in one run).
+
+``--issue13`` prints, in one run, every throughput figure of issue 13 at N = 4096 (or
+``--n``): the table above with each rate as a ratio to the physics kernel measured in the
+same run and the issue's targets (paper env steady >= 10 M env-steps/s, ISO env with
+resets >= 3 M, a reset of 4096 ISO envs <= 0.3 s), then the load study without and with
+the CPU hog (threads 1 / all / auto; under load the policy must not fall below one thread).
 
 The first call of every kernel (numba compile or cache load) is excluded by
 a warm-up. Times are the best of several runs (see `bench_vector`): the
@@ -338,6 +345,39 @@ def run_reset(n: int, configs: list[str], compare: str | None) -> None:
               f"load {os.getloadavg()[0]:.1f}", flush=True)
 
 
+TARGETS = {("paper", "steady"): 10e6, ("iso", "with resets"): 3e6}
+"""Issue 13's throughput targets at N = 4096 on a quiet machine [env-steps/s]."""
+RESET_TARGET_S = 0.3
+"""Issue 13's target for one reset of 4096 ISO envs [s]."""
+
+
+def run_issue13(n: int, configs: list[str], episodes: int, settle: float) -> None:
+    """Every issue-13 figure in one run: rates and ratios to the kernel, targets, load study."""
+    print(f"# issue 13 throughput, N = {n}; {os.cpu_count()} cores; "
+          f"{ENV_VAR} = {os.environ.get(ENV_VAR, 'unset (auto)')}; "
+          f"load average at the start: {os.getloadavg()[0]:.2f}", flush=True)
+    print(f"{'env':<6} {'physics':>10} {'steady':>10} {'/ phys':>7} {'with resets':>11} "
+          f"{'/ phys':>7} {'reset [s]':>9}   (env-steps/s)")
+    verdicts = []
+    for config in configs:
+        r = bench_vector(config, n, episodes)
+        print(f"{config:<6} {r['physics']:>10.3g} {r['steady']:>10.3g} "
+              f"{r['steady'] / r['physics']:>7.2f} {r['with resets']:>11.3g} "
+              f"{r['with resets'] / r['physics']:>7.2f} {r['reset_ms'] / 1e3:>9.3f}", flush=True)
+        for (cfg, what), target in TARGETS.items():
+            if cfg == config:
+                verdicts.append(f"{config} {what} {r[what]:.3g} (target >= {target:.3g}, "
+                                f"ratio to the kernel {r[what] / r['physics']:.2f})")
+        if config == "iso":
+            verdicts.append(f"iso reset {r['reset_ms'] / 1e3:.3f} s (target <= "
+                            f"{RESET_TARGET_S:g} s)")
+    print(f"# load average after the table: {os.getloadavg()[0]:.2f}")
+    for v in verdicts:
+        print(f"# {v}")
+    for hog in (False, True):
+        run_load_study(n, configs, hog, settle)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, nargs="+", default=[1, 64, 1024, 4096],
@@ -360,7 +400,14 @@ def main() -> None:
                         help="only the reset time and memory at N envs (per --configs)")
     parser.add_argument("--reset-compare", default=None, metavar="SRC",
                         help="with --reset: first the same on the source tree SRC")
+    parser.add_argument("--issue13", action="store_true",
+                        help="every issue-13 figure in one run (at the first --n if given, "
+                             "else 4096)")
     args = parser.parse_args()
+    if args.issue13:
+        n = args.n[0] if "--n" in sys.argv else 4096
+        run_issue13(n, args.configs, args.episodes, args.settle)
+        return
     if args.reset is not None:
         run_reset(args.reset, args.configs, args.reset_compare)
         return
