@@ -70,3 +70,25 @@ def test_held_rows_step_like_the_whole_grid(monkeypatch, config):
     np.testing.assert_array_equal(o1, o2)
     np.testing.assert_array_equal(_run(chunked, 140, a[150:]), _run(whole, 140, a[150:]))
     assert chunked._batch.loop.road.nbytes < whole._batch.loop.road.nbytes / 2
+
+
+def test_threaded_rows_equal_the_serial_rows_to_the_bit():
+    """600 cars (the threaded kernel's size) in blocks of BLOCK, against np.interp too."""
+    from suspensionlab.rollout import road_store as rs
+
+    rng = np.random.default_rng(9)
+    n, rows, count = 600, 90, 40
+    z = rng.normal(size=(n, rows))
+    xp = 0.05 * np.arange(rows)
+    cars = rng.permutation(n)[:555]
+    step = rng.uniform(0.01, 0.03, cars.size)
+    r0 = rng.integers(0, 50, cars.size)
+    outs = []
+    for kernel in (rs._interp_serial, rs._interp_parallel):
+        out = np.empty((count, cars.size))
+        kernel(z, xp, cars, -0.7, step, r0, out)
+        outs.append(out)
+    np.testing.assert_array_equal(outs[0], outs[1])
+    for i in (0, 300, cars.size - 1):
+        x = -0.7 + step[i] * (r0[i] + np.arange(count))
+        np.testing.assert_array_equal(outs[0][:, i], np.interp(x, xp, z[cars[i]]))

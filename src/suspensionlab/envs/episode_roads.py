@@ -105,6 +105,7 @@ def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
     out_speed = np.empty(k_envs)
     paper: dict[str, list[tuple[int, np.ndarray]]] = {}
     iso: dict[tuple[str | float, float], tuple[IsoLines, list[tuple[int, np.ndarray]]]] = {}
+    kinds: dict[str, tuple[str | None, str | float | None]] = {}
     for i, rng in enumerate(rngs):
         spec = None
         if roads[i] is None:
@@ -116,8 +117,10 @@ def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
             out_speed[i] = float(rng.uniform(lo, hi)) if hi > lo else lo
         if spec is None:
             continue
-        key = paper_spec_class(spec)
-        iso_class = None if key is not None else iso_spec_class(spec)
+        if spec not in kinds:                      # parsed once per spec, not per env
+            key = paper_spec_class(spec)
+            kinds[spec] = key, None if key is not None else iso_spec_class(spec)
+        key, iso_class = kinds[spec]
         length = max(out_speed[i] * config.dt * (config.max_steps + n_ahead), MIN_ROAD_LENGTH)
         if key is not None:
             paper.setdefault(key, []).append((i, draw_paper_phases(rng)))

@@ -21,52 +21,74 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..vehicle.threads import pick_kernel
+
 BLOCK = 32
 """Cars interpolated together (one output row segment per sub-step row)."""
+PARALLEL_MIN_CARS = 512
+"""Cars from which the rows are interpolated on numba's threads (`vehicle.threads`)."""
 
 
-@numba.njit(cache=True)
-def _interp_rows(z, xp, cars, start, step, r0, out):   # pragma: no cover - compiled
-    """out[r, i] = np.interp(start + step[i]·(r0[i] + r), xp, z[cars[i]]), bit for bit.
+def _make_interp(parallel: bool):
+    """`_interp_rows`, serial or with the blocks of cars spread over numba's threads."""
+    rng = numba.prange if parallel else range
 
-    Per car the bracket xp[lo] <= x < xp[lo + 1] is found once by bisection and then
-    advanced (x grows with r); cars go in blocks so that the reads of each car's row and
-    the writes of each output row stay sequential.
-    """
-    n_x = xp.size
-    count = out.shape[0]
-    lo = np.zeros(BLOCK, dtype=np.int64)
-    for b0 in range(0, cars.size, BLOCK):
-        b1 = min(b0 + BLOCK, cars.size)
-        for i in range(b0, b1):
-            xv = start + step[i] * np.float64(r0[i])
-            a, b = 0, n_x - 1
-            while b - a > 1:
-                mid = (a + b) >> 1
-                if xp[mid] <= xv:
-                    a = mid
-                else:
-                    b = mid
-            lo[i - b0] = a
-        for r in range(count):
+    @numba.njit(parallel=parallel, cache=True)
+    def interp_rows(z, xp, cars, start, step, r0, out):   # pragma: no cover - compiled
+        """out[r, i] = np.interp(start + step[i]·(r0[i] + r), xp, z[cars[i]]), bit for bit.
+
+        Per car the bracket xp[lo] <= x < xp[lo + 1] is found once by bisection and then
+        advanced (x grows with r); cars go in blocks so that the reads of each car's row and
+        the writes of each output row stay sequential.
+        """
+        n_x = xp.size
+        count = out.shape[0]
+        for blk in rng((cars.size + BLOCK - 1) // BLOCK):
+            b0 = blk * BLOCK
+            b1 = min(b0 + BLOCK, cars.size)
+            lo = np.zeros(BLOCK, dtype=np.int64)
             for i in range(b0, b1):
-                car = cars[i]
-                xv = start + step[i] * np.float64(r0[i] + r)
-                if xv < xp[0]:
-                    out[r, i] = z[car, 0]
-                    continue
-                if xv >= xp[n_x - 1]:
-                    out[r, i] = z[car, n_x - 1]
-                    continue
-                j = lo[i - b0]
-                while xp[j + 1] <= xv:
-                    j += 1
-                lo[i - b0] = j
-                if xv == xp[j]:
-                    out[r, i] = z[car, j]
-                else:
-                    slope = (z[car, j + 1] - z[car, j]) / (xp[j + 1] - xp[j])
-                    out[r, i] = slope * (xv - xp[j]) + z[car, j]
+                xv = start + step[i] * np.float64(r0[i])
+                a, b = 0, n_x - 1
+                while b - a > 1:
+                    mid = (a + b) >> 1
+                    if xp[mid] <= xv:
+                        a = mid
+                    else:
+                        b = mid
+                lo[i - b0] = a
+            for r in range(count):
+                for i in range(b0, b1):
+                    car = cars[i]
+                    xv = start + step[i] * np.float64(r0[i] + r)
+                    if xv < xp[0]:
+                        out[r, i] = z[car, 0]
+                        continue
+                    if xv >= xp[n_x - 1]:
+                        out[r, i] = z[car, n_x - 1]
+                        continue
+                    j = lo[i - b0]
+                    while xp[j + 1] <= xv:
+                        j += 1
+                    lo[i - b0] = j
+                    if xv == xp[j]:
+                        out[r, i] = z[car, j]
+                    else:
+                        slope = (z[car, j + 1] - z[car, j]) / (xp[j + 1] - xp[j])
+                        out[r, i] = slope * (xv - xp[j]) + z[car, j]
+
+    return interp_rows
+
+
+_interp_serial = _make_interp(False)
+_interp_parallel = _make_interp(True)
+
+
+def _interp_rows(z, xp, cars, start, step, r0, out) -> None:
+    """Interpolated road rows (see `_make_interp`), threaded by the `vehicle.threads` policy
+    for many cars (the rows of a reset or a refill of 4096 ISO envs)."""
+    kernel = pick_kernel(cars.size, _interp_serial, _interp_parallel, PARALLEL_MIN_CARS)
+    kernel(z, xp, cars, start, step, r0, out)
 
 
 class RoadStore:
