@@ -93,6 +93,34 @@ def test_bad_spreads_name_the_field(spread, field):
         EnvConfig(spread=spread)
 
 
-def test_the_spread_is_the_quarter_cars():
-    with pytest.raises(InputError, match="spread"):
-        dataclasses.replace(HALF_ENV, spread="payload")
+def test_a_half_car_env_with_spread_nonlinear_terms_and_force_actuator():
+    """HalfCar's vector env with the three plant features: the action is one force per
+    axle, the reset info has the drawn car (m_s and I_y by one factor), the step info the
+    per-corner lift-off and bump-stop flags; sub-env i equals a single env whose params are
+    the drawn ones (no spread), exactly."""
+    params = dataclasses.replace(HALF_ENV.params, nonlinear=STOPS_AND_LIFT_OFF)
+    cfg = dataclasses.replace(HALF_ENV, params=params, spread="payload+tyre+damper-wear",
+                              actuator_force_max=1500.0, max_steps=30, roads=("iso:D",))
+    n = 2
+    vec = QuarterCarVectorEnv(n, cfg)
+    assert vec.single_action_space.shape == (2,)
+    _, info = vec.reset(seed=5)
+    f = info["m_s"] / params.m_s
+    np.testing.assert_allclose(info["I_y"] / params.I_y, f, rtol=1e-15)
+    assert np.all(np.abs(f - 1) <= 0.3) and f[0] != f[1]
+    actions = np.random.default_rng(1).uniform(-1, 1, (cfg.max_steps, n, 2)).astype(np.float32)
+    obs = []
+    for k in range(cfg.max_steps):
+        o, _, _, _, step_info = vec.step(actions[k])
+        obs.append(o)
+    assert step_info["lift_off"].shape == (n, 2) and step_info["u"].shape == (n, 2)
+    for i in range(n):
+        drawn = dataclasses.replace(params, **{k: float(info[k][i]) for k in
+                                               ("m_s", "I_y", "k_tf", "k_tr", "c_sf", "c_sr")})
+        env = QuarterCarEnv(config=dataclasses.replace(cfg, spread=None, params=drawn))
+        env.reset(seed=5 + i)
+        for k in range(cfg.max_steps):
+            o, *_ = env.step(actions[k, i])
+            assert np.array_equal(o, obs[k][i]), (i, k)
+    with pytest.raises(InputError, match="spread.damper_wear"):
+        dataclasses.replace(HALF_ENV, spread={"damper_wear": 0.9})    # c_s·0.1 < 600

@@ -19,7 +19,8 @@ CommonRoad vehicle 1): with no floor the warp forces grow without bound and thei
 clipping makes the law worse than passive; with it, the law beats passive (tests/
 test_controllers_car_lqr.py: mean |ż| below 0.9 of passive on a two-track ISO D road).
 Each corner's force f_c = −(K (s − s_eq))_c is realised by its bounded
-(k_a, c_a) (`actuator.realise_force`), as in `ClippedLQR`. It reads the ``state`` set.
+(k_a, c_a) (`actuator.realise_force`), as in `ClippedLQR`; on the force actuator
+(``force_max``) it is applied as it is, clipped to ±F_max. It reads the ``state`` set.
 """
 
 from __future__ import annotations
@@ -91,6 +92,9 @@ class CarLQR:
         d = s[:, :D] @ T.T - s[:, D:D + C]
         d_dot = s[:, D + C:2 * D + C] @ T.T - s[:, 2 * D + C:]
         f = self.desired_force(obs)
+        force_max = getattr(self.vehicle, "force_max", None)
+        if force_max is not None:                  # the force actuator: f as it is, clipped
+            return np.clip(f / force_max, -1.0, 1.0)
         setting = np.empty((obs.shape[0], 2 * C))
         for c, p in enumerate(self.corners):
             k_a, c_a = realise_force(f[:, c], d[:, c], d_dot[:, c], p)

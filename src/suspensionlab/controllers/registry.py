@@ -112,6 +112,10 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
         require(car, "controller", spec, "used on a half or full car (--vehicle half|full)")
         return ModalSkyhook(vehicle)
     if key in _CLASSIC and car:
+        if getattr(vehicle, "force_max", None) is not None:
+            require(key in ("lqr", "passive"), "controller", spec,
+                    "lqr, passive or a policy with one action per corner on the force "
+                    "actuator (the other classic laws command (k_a, c_a))")
         if key == "passive":
             return Passive(vehicle.n_actuators)
         if key == "lqr":

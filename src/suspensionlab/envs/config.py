@@ -17,7 +17,7 @@ from ..rollout import observations
 from ..rollout.rewards import RewardConfig
 from ..vehicle.full_car import COMMONROAD as FULL_CAR
 from ..vehicle.half_car import COMMONROAD as HALF_CAR
-from ..vehicle.model import QuarterCar, VehicleModel
+from ..vehicle.model import VehicleModel
 from ..vehicle.params import PAPER, QuarterCarParams
 from ..vehicle.registry import MODELS, is_vehicle_params, model_for
 from ..vehicle.spread import ParameterSpread, spread_from_spec
@@ -86,12 +86,14 @@ class EnvConfig:
     steps before; 0 = none."""
 
     actuator_force_max: float | None = None
-    """The fully active force actuator u ∈ [−F_max, F_max] [N] (one action, u = F_max·a)
-    instead of the seed's (k_a, c_a); None = the seed's. Quarter car only."""
+    """The fully active force actuator u ∈ [−F_max, F_max] [N] at each corner (one action
+    per corner, u = F_max·a) instead of the seed's (k_a, c_a); None = the seed's."""
     spread: ParameterSpread | None = None
     """Parameter spread drawn per episode (domain randomisation, `vehicle.spread`): a
     `ParameterSpread`, names joined by "+" ("payload", "tyre", "damper-wear") or a mapping
-    of its fields; None = the nominal car every episode. Quarter car only."""
+    of its fields; None = the nominal car every episode. On the half and full car one draw
+    per car scales the sprung mass with its inertias, every tyre and every damper
+    (`vehicle.spread.spread_fields`)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "spread", spread_from_spec(self.spread))
@@ -133,13 +135,9 @@ class EnvConfig:
             f = self.actuator_force_max
             require(isinstance(f, (int, float)) and not isinstance(f, bool) and math.isfinite(f)
                     and f > 0, "actuator_force_max", f, "None or a force bound > 0 [N]")
-            require(isinstance(self.params, QuarterCarParams), "actuator_force_max", f,
-                    "None for a half or full car (the force actuator is the quarter car's)")
             require(self.actuator_semi_active is None, "actuator_semi_active",
                     self.actuator_semi_active, "None with the force actuator (actuator_force_max)")
         if self.spread is not None:
-            require(isinstance(self.params, QuarterCarParams), "spread", self.spread,
-                    "None for a half or full car (the spread is the quarter car's)")
             self.spread.check(self.params)
         validate_preview(self.preview_basis, self.preview_spacing, self.preview_noise,
                          self.preview_bias, self.preview_range, self.preview_beyond,
@@ -179,7 +177,8 @@ class EnvConfig:
     def vehicle(self) -> VehicleModel:
         """The vehicle model these parameters belong to (with the force actuator if set)."""
         if self.actuator_force_max is not None:
-            return QuarterCar(self.params, force_max=float(self.actuator_force_max))
+            return MODELS[type(self.params)](self.params,
+                                             force_max=float(self.actuator_force_max))
         return model_for(self.params)
 
     @property

@@ -20,6 +20,7 @@ import numpy as np
 from ..roads.profile import RoadProfile
 from ..rollout import observations
 from ..rollout.engine import NON_FINITE, STROKE, Rollout, sample_roads
+from ..vehicle.spread import spread_fields
 from .config import EnvConfig
 from .episode_roads import draw_episode_grids, draw_episodes
 
@@ -33,7 +34,13 @@ def info_keys(model) -> tuple[str, ...]:
     return tuple(model.output_units)
 
 SPREAD_INFO = ("m_b", "k_w", "c_b")
-"""Reset info of an env with a parameter spread: the episode's drawn parameters."""
+"""Reset info of a quarter-car env with a parameter spread: the episode's drawn parameters
+(a car's: every field the spread scales, `vehicle.spread.spread_fields`)."""
+
+
+def spread_info(params) -> tuple[str, ...]:
+    """The drawn parameters a spread reports at reset for a vehicle's parameters."""
+    return tuple(k for names in spread_fields(params) for k in names)
 
 __all__ = ["NON_FINITE", "SPREAD_INFO", "STROKE", "EnvBatch", "info_keys"]
 
@@ -82,7 +89,7 @@ class EnvBatch:
             cars = [c.spread.draw(c.params, rng) for rng in rngs]
             loop.set_params(idx, cars)
             info.update({name: np.array([getattr(p, name) for p in cars])
-                         for name in SPREAD_INFO})
+                         for name in spread_info(c.params)})
         if sensor:
             heights = sample_roads(road_list, speed, self.model, c.dt / c.substeps,
                                    loop.n_road)

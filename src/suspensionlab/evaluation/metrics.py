@@ -272,6 +272,11 @@ CORNER_METRICS: dict[str, tuple[str, str]] = {
     "rms_tyre_load_ratio": ("-", "RMS dynamic tyre force over the wheel's static load"),
     "tyre_liftoff_samples": ("-", "samples with the wheel's dynamic tyre force <= −its static "
                                   "load (off the road)"),
+    "tyre_liftoff_fraction": ("-", "fraction of the time the wheel is off the road: its "
+                                   "tyre_liftoff_samples over all samples"),
+    "bump_stop_contacts": ("-", "bump-stop contacts at the corner: times |deflection| goes "
+                                "beyond the model's bump_stop_gap (rising edges; 0 without "
+                                "bump stops)"),
 }
 """The per-corner safety metrics of a half or full car: name → (unit, definition)."""
 
@@ -284,12 +289,17 @@ def corner_metrics(record: SimulationRecord, vehicle) -> dict[str, dict[str, flo
         return {}
     static = np.broadcast_to(np.asarray(vehicle.static_tyre_load, dtype=np.float64),
                              (len(names),))
+    nl = getattr(getattr(vehicle, "params", None), "nonlinear", None)
+    gap = None if nl is None else nl.bump_stop_gap
     out = {}
     for c, name in enumerate(names):
         d = record.deflection[..., c]
         f = record.tyre_force[..., c]
+        lifted = lifted_off(f, static[c])
         out[name] = {"rms_deflection": float(np.sqrt(np.mean(d**2))),
                      "max_abs_deflection": float(np.abs(d).max()),
                      "rms_tyre_load_ratio": float(np.sqrt(np.mean(f**2)) / static[c]),
-                     "tyre_liftoff_samples": float(np.count_nonzero(lifted_off(f, static[c])))}
+                     "tyre_liftoff_samples": float(np.count_nonzero(lifted)),
+                     "tyre_liftoff_fraction": float(np.mean(lifted)),
+                     "bump_stop_contacts": float(bump_stop_contacts(d, gap))}
     return out

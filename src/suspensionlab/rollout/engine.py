@@ -248,7 +248,7 @@ class Rollout:
             base = rows_of([self.model.params] * self.n)
             self.rows = base._replace(p=base.p.copy(), nl=base.nl.copy())
             self._kw = {"rows": self.rows}
-        if table.nl.shape[1] != self.rows.nl.shape[1]:
+        if table.nl.shape[1:] != self.rows.nl.shape[1:]:
             raise ValueError("per-car parameters must keep the model's nonlinear terms on or off")
         self.rows.p[idx] = table.p
         self.rows.nl[idx] = table.nl

@@ -100,7 +100,8 @@ class Geometry:
         return self.T.shape[0]
 
 
-def make_equations(force, nc: int, nd: int, jit=None, arb: bool = True):
+def make_equations(force, nc: int, nd: int, jit=None, arb: bool = True, general: bool = False,
+                   extra=None, contact=None):
     """(corner_forces, derivative) of a car with `nc` corners and `nd` body DOFs.
 
     ``force(d, ḋ, K, C)`` is the suspension law. Built once in plain Python (for numpy:
@@ -110,12 +111,19 @@ def make_equations(force, nc: int, nd: int, jit=None, arb: bool = True):
     cars, structure of arrays: a state block is (S, B), a per-corner block (C, B).
     ``arb=False`` leaves out the anti-roll terms, for a `Geometry` whose `k_arb` is all
     zero (they would subtract 0·d: the same numbers, for a sixth of the work).
+
+    ``general=True`` builds the general form (`step_general`): the parameters per car,
+    i.e. blocks inv_m_body (D, B), inv_m_w, k_t, c_t (C, B); a force actuator's force u
+    (C, B) on the body at each corner (−u on the wheel); and, if ``nonlin``, the corner's
+    nonlinear terms ``extra(d, ḋ, nl)`` and ``contact(T, nl)`` (`vehicle.nonlinear`) from
+    its row nl[c, b] of `nonlinear.KERNEL_COLUMNS`. With ``general=False`` those branches
+    are not compiled (closure constants), so the nominal kernels run the linear arithmetic.
     """
     jit = jit or (lambda f: f)
-    NC, ND, ARB = int(nc), int(nd), bool(arb)
+    NC, ND, ARB, GEN = int(nc), int(nd), bool(arb), bool(general)
     W0, V0, U0 = ND, ND + NC, 2 * ND + NC       # offsets of z_w, q̇, ż_w in a state
 
-    def corner_forces(s, b, K, C, T, k_arb, F, dfl, dfl_dot):
+    def corner_forces(s, b, K, C, T, k_arb, F, dfl, dfl_dot, nl=None, u=None, nonlin=False):
         """Car b of the block: suspension force on the body F, deflection d and ḋ per
         corner, into F[:, b], dfl[:, b], dfl_dot[:, b]."""
         for c in range(NC):
@@ -127,6 +135,10 @@ def make_equations(force, nc: int, nd: int, jit=None, arb: bool = True):
             dfl[c, b] = z
             dfl_dot[c, b] = v
             F[c, b] = force(z, v, K[c, b], C[c, b])
+            if GEN:
+                F[c, b] += u[c, b]
+                if nonlin:
+                    F[c, b] += extra(z, v, nl[c, b])
         if ARB:
             for c in range(NC):
                 for j in range(NC):
@@ -134,7 +146,8 @@ def make_equations(force, nc: int, nd: int, jit=None, arb: bool = True):
 
     corner_forces = jit(corner_forces)
 
-    def derivative(s, K, C, f_r, T, inv_m_body, inv_m_w, k_t, c_t, k_arb, scratch, out):
+    def derivative(s, K, C, f_r, T, inv_m_body, inv_m_w, k_t, c_t, k_arb, scratch, out,
+                   nl=None, u=None, nonlin=False):
         """ṡ of a block of cars into `out`: the module's equations, written once.
 
         s : (S, B) states ``[q, z_w, q̇, ż_w]``; K, C : (C, B) total stiffness k_s + k_a
@@ -142,21 +155,35 @@ def make_equations(force, nc: int, nd: int, jit=None, arb: bool = True):
         k_t·x_r + c_t·ẋ_r [N]; inv_m_body (D,), inv_m_w (C,): 1/m_body, 1/m_w; the rest
         from `Geometry`; scratch : (3, C, B) work space, left holding F, d and ḋ. Plain
         loops, so that numba compiles them into the kernels and numpy runs the same lines
-        for the reference.
+        for the reference. The general form (``general``): the parameters per car, (D, B)
+        and (C, B); nl (C, B, 8) the nonlinear rows, u (C, B) the force actuator [N].
         """
         F, dfl, dfl_dot = scratch[0], scratch[1], scratch[2]
         for b in range(s.shape[1]):
-            corner_forces(s, b, K, C, T, k_arb, F, dfl, dfl_dot)
+            if GEN:
+                corner_forces(s, b, K, C, T, k_arb, F, dfl, dfl_dot, nl, u, nonlin)
+            else:
+                corner_forces(s, b, K, C, T, k_arb, F, dfl, dfl_dot)
             for d in range(ND):
                 acc = 0.0
                 for c in range(NC):
                     acc += T[c, d] * F[c, b]
                 out[d, b] = s[V0 + d, b]
-                out[V0 + d, b] = acc * inv_m_body[d]
+                if GEN:
+                    out[V0 + d, b] = acc * inv_m_body[d, b]
+                else:
+                    out[V0 + d, b] = acc * inv_m_body[d]
             for c in range(NC):
                 out[W0 + c, b] = s[U0 + c, b]
-                out[U0 + c, b] = (-F[c, b] + f_r[c, b] - k_t[c] * s[W0 + c, b]
-                                  - c_t[c] * s[U0 + c, b]) * inv_m_w[c]
+                if GEN and nonlin:
+                    t = f_r[c, b] - k_t[c, b] * s[W0 + c, b] - c_t[c, b] * s[U0 + c, b]
+                    out[U0 + c, b] = (-F[c, b] + contact(t, nl[c, b])) * inv_m_w[c, b]
+                elif GEN:
+                    out[U0 + c, b] = (-F[c, b] + f_r[c, b] - k_t[c, b] * s[W0 + c, b]
+                                      - c_t[c, b] * s[U0 + c, b]) * inv_m_w[c, b]
+                else:
+                    out[U0 + c, b] = (-F[c, b] + f_r[c, b] - k_t[c] * s[W0 + c, b]
+                                      - c_t[c] * s[U0 + c, b]) * inv_m_w[c]
 
     return corner_forces, jit(derivative)
 

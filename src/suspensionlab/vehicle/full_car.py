@@ -17,12 +17,13 @@ axle's 65.67 kg). No anti-roll bars by default (k_arb_f = k_arb_r = 0).
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .car import Geometry
-from .params import ActuatorBounds
+from .nonlinear import OFF, Nonlinearities
+from .params import ActuatorBounds, coerce_nonlinear
 
 CORNERS = ("fl", "fr", "rl", "rr")
 """Corner names: front-left, front-right, rear-left, rear-right."""
@@ -79,8 +80,15 @@ class FullCarParams(ActuatorBounds):
     """Driver's seat ahead of the centre of gravity [m]."""
     y_seat: float = 0.0
     """Driver's seat to the left of the centre of gravity [m]."""
+    nonlinear: Nonlinearities = field(default_factory=lambda: OFF)
+    """Plant nonlinearities of every corner's suspension and tyre (`vehicle.nonlinear`), all
+    off by default; a mapping of its fields is accepted. Each corner gets the same terms,
+    its own static tyre load (the unilateral tyre's W) and its own passive damping (the
+    asymmetric damper's mean); the stiffnesses (bump stops, spring k_3) are per corner of
+    the model, as k_s (the half car's corner is an axle: both wheels together)."""
 
     def __post_init__(self) -> None:
+        coerce_nonlinear(self)
         self._validate(positive=("m_s", "I_y", "I_x", "a", "b", "t_f", "t_r", "m_wf", "m_wr",
                                   "k_sf", "k_sr", "k_tf", "k_tr"),
                   nonnegative=("c_sf", "c_sr", "c_tf", "c_tr", "k_arb_f", "k_arb_r"),

@@ -19,12 +19,13 @@ quarter car (Table I), so results connect to the paper.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .car import Geometry
-from .params import ActuatorBounds
+from .nonlinear import OFF, Nonlinearities
+from .params import ActuatorBounds, coerce_nonlinear
 
 CORNERS = ("f", "r")
 """Corner names: front and rear axle."""
@@ -64,8 +65,15 @@ class HalfCarParams(ActuatorBounds):
     """Rear axle tyre damping [N·s/m]."""
     x_seat: float = 0.0
     """Driver's seat ahead of the centre of gravity [m] (for the seat acceleration)."""
+    nonlinear: Nonlinearities = field(default_factory=lambda: OFF)
+    """Plant nonlinearities of every corner's suspension and tyre (`vehicle.nonlinear`), all
+    off by default; a mapping of its fields is accepted. Each corner gets the same terms,
+    its own static tyre load (the unilateral tyre's W) and its own passive damping (the
+    asymmetric damper's mean); the stiffnesses (bump stops, spring k_3) are per corner of
+    the model, as k_s (the half car's corner is an axle: both wheels together)."""
 
     def __post_init__(self) -> None:
+        coerce_nonlinear(self)
         self._validate(positive=("m_s", "I_y", "a", "b", "m_wf", "m_wr", "k_sf", "k_sr",
                                   "k_tf", "k_tr"),
                   nonnegative=("c_sf", "c_sr", "c_tf", "c_tr"), springs=("k_sf", "k_sr"),

@@ -62,6 +62,20 @@ class ActuatorBounds:
                     f">= -{name} ({-c}) so that {name} + c_a stays non-negative")
 
 
+def coerce_nonlinear(params) -> None:
+    """``params.nonlinear`` as a `Nonlinearities` (a mapping of its fields is accepted);
+    InputError otherwise. For the vehicles' frozen parameter dataclasses."""
+    nl = params.nonlinear
+    if isinstance(nl, dict):
+        names = {f.name for f in fields(Nonlinearities)}
+        for key in nl:
+            require(key in names, "nonlinear", key, f"a field of {', '.join(sorted(names))}")
+        object.__setattr__(params, "nonlinear", Nonlinearities(**nl))
+    elif not isinstance(nl, Nonlinearities):
+        raise InputError(f"nonlinear = {nl!r}: must be a Nonlinearities or a mapping of "
+                         "its fields")
+
+
 @dataclass(frozen=True)
 class QuarterCarParams:
     """Physical parameters of a 2-DOF quarter car with a controllable spring and damper.
@@ -99,15 +113,7 @@ class QuarterCarParams:
     _validate = ActuatorBounds._validate
 
     def __post_init__(self) -> None:
-        nl = self.nonlinear
-        if isinstance(nl, dict):
-            names = {f.name for f in fields(Nonlinearities)}
-            for key in nl:
-                require(key in names, "nonlinear", key, f"a field of {', '.join(sorted(names))}")
-            object.__setattr__(self, "nonlinear", Nonlinearities(**nl))
-        elif not isinstance(nl, Nonlinearities):
-            raise InputError(f"nonlinear = {nl!r}: must be a Nonlinearities or a mapping of "
-                             "its fields")
+        coerce_nonlinear(self)
         self._validate(positive=("m_b", "m_w", "k_b", "k_w"), nonnegative=("c_b", "c_w"),
                        springs=("k_b",), dampers=("c_b",))
 

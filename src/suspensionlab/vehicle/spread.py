@@ -1,5 +1,5 @@
-"""Parameter spread: named distributions of the quarter car's parameters, drawn per
-episode (domain randomisation).
+"""Parameter spread: named distributions of a vehicle's parameters, drawn per episode
+(domain randomisation).
 
 Each factor is drawn independently and uniformly from a seeded Generator:
 
@@ -10,6 +10,14 @@ Each factor is drawn independently and uniformly from a seeded Generator:
 - ``damper-wear``: passive damping c_b·(1 − w·U(0, 1)), w = 0.4 by name (a damper that has
   lost up to 40 % of its damping; an assumed range, worn-damper studies commonly treat a
   loss of about half as the end of a damper's life).
+
+On the half and full car (`spread_fields`) one draw per car scales the car as a whole:
+the payload scales the sprung mass m_s and its pitch and roll inertias I_y, I_x by the
+same factor (a payload spread like the body's own mass: the centre of gravity and the
+radii of gyration unchanged; a load in the boot, which would move the centre of gravity
+rearwards and add more pitch inertia, is not modelled), the tyre factor every corner's
+tyre stiffness and the damper wear every corner's passive damping (one set of tyres and
+dampers of one age; differences between corners are not modelled).
 
 Names combine with "+" ("payload+tyre"); a `ParameterSpread` with explicit widths
 does the rest. Every factor is drawn for every episode (three uniforms per car, in
@@ -27,7 +35,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..common.validation import InputError, require
-from .params import QuarterCarParams
 
 
 def _real(v: object) -> bool:
@@ -59,16 +66,16 @@ class ParameterSpread:
         """True if any width is > 0."""
         return self.payload > 0 or self.tyre > 0 or self.damper_wear > 0
 
-    def check(self, params: QuarterCarParams) -> None:
+    def check(self, params) -> None:
         """`InputError` naming the spread's field if an extreme draw is not a valid car
         (e.g. a worn c_b below the actuator's −c_a_min)."""
-        for name, lo in (("payload", (1 - self.payload, "m_b")),
-                         ("tyre", (1 - self.tyre, "k_w")),
-                         ("damper_wear", (1 - self.damper_wear, "c_b"))):
-            factor, field = lo
+        for name, factor, names in zip(("payload", "tyre", "damper_wear"),
+                                       (1 - self.payload, 1 - self.tyre, 1 - self.damper_wear),
+                                       spread_fields(params), strict=True):
             try:
-                dataclasses.replace(params, **{field: getattr(params, field) * factor})
+                _scaled(params, names, factor)
             except InputError as exc:
+                field = names[0]
                 raise InputError(f"spread.{name} = {getattr(self, name)!r}: its extreme draw "
                                  f"{field} = {getattr(params, field) * factor:g} is not a "
                                  f"valid car ({exc})") from None
@@ -79,11 +86,27 @@ class ParameterSpread:
         return (1.0 + self.payload * (2.0 * u[0] - 1.0), 1.0 + self.tyre * (2.0 * u[1] - 1.0),
                 1.0 - self.damper_wear * u[2])
 
-    def draw(self, params: QuarterCarParams, rng: np.random.Generator) -> QuarterCarParams:
-        """One car: `params` with m_b, k_w and c_b scaled by `factors`."""
-        f_m, f_k, f_c = self.factors(rng)
-        return dataclasses.replace(params, m_b=params.m_b * f_m, k_w=params.k_w * f_k,
-                                   c_b=params.c_b * f_c)
+    def draw(self, params, rng: np.random.Generator):
+        """One car: `params` with the fields of `spread_fields` (the quarter car: m_b, k_w
+        and c_b) scaled by `factors`."""
+        changes: dict[str, float] = {}
+        for names, f in zip(spread_fields(params), self.factors(rng), strict=True):
+            changes.update({k: getattr(params, k) * f for k in names})
+        return dataclasses.replace(params, **changes)
+
+
+def spread_fields(params) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
+    """The parameters each factor scales (payload, tyre, damper wear) for a vehicle's
+    parameters: the quarter car's m_b, k_w, c_b; the car's sprung mass and inertias,
+    tyre stiffness and passive damping per corner (module docstring)."""
+    if hasattr(params, "m_b"):
+        return ("m_b",), ("k_w",), ("c_b",)
+    mass = ("m_s", "I_y", "I_x") if hasattr(params, "I_x") else ("m_s", "I_y")
+    return mass, ("k_tf", "k_tr"), ("c_sf", "c_sr")
+
+
+def _scaled(params, names: tuple[str, ...], factor: float):
+    return dataclasses.replace(params, **{k: getattr(params, k) * factor for k in names})
 
 
 NAMED: dict[str, ParameterSpread] = {
