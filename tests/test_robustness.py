@@ -216,3 +216,60 @@ def test_trainer_env_field_is_validated_and_reaches_the_env():
                       ({"nope": 1}, "env field"), ([1], "env")):
         with pytest.raises(InputError, match=word):
             preset("fast", env=bad)
+
+
+def test_the_grid_on_a_half_car_with_the_nonlinear_plant_and_sensor_noise_per_corner():
+    """The same one-factor grid on the half car: passive is 0 % in every condition; the
+    mass condition scales m_s and I_y; the nonlinear condition switches the terms on at
+    both axles; the noise scale has one RMS per observed channel (per corner); a
+    condition's numbers are `simulate`'s with that condition's car."""
+    from suspensionlab.vehicle.corner_car import HalfCar
+    from suspensionlab.vehicle.nonlinear import STOPS_AND_LIFT_OFF
+
+    scs, _ = _small()
+    car = HalfCar()
+    grid = [c for c in conditions(car) if c.name in ("nominal", "noise_3pct", "mass_+30pct",
+                                                      "nonlinear")]
+    assert len(grid) == 4
+    mass = next(c for c in grid if c.factor == "mass").vehicle(car)
+    assert mass.params.m_s == pytest.approx(1.3 * car.params.m_s, rel=1e-15)
+    assert mass.params.I_y == pytest.approx(1.3 * car.params.I_y, rel=1e-15)
+    nl = next(c for c in grid if c.factor == "nonlinear").vehicle(car)
+    assert nl.params.nonlinear == STOPS_AND_LIFT_OFF and "lift_off" in nl.output_units
+    cache = Cache()
+    res = [evaluate_robustness(make_controller(n, vehicle=car), vehicle=car, cache=cache,
+                               scenario_list=scs, condition_list=grid)
+           for n in ("passive", "skyhook")]
+    passive, sky = res
+    for c in grid:
+        assert passive.change("iso_E", c.name, "mean_abs_v_b") == 0.0
+    from suspensionlab.rollout import observations
+
+    blocks = observations.layout("paper", car.n_states, car.n_corners)
+    width = max(b.stop for b in blocks.values())
+    assert len(passive.rms["iso_E"]) == width and width >= 2 * car.n_corners   # per corner
+    rec = simulate(nl, list(scs[0].roads), make_controller("skyhook", vehicle=car),
+                   dt=scs[0].dt, steps=scs[0].steps, speed=scs[0].speed,
+                   rng=np.random.default_rng((0, 0, 3)))
+    assert metrics(rec, nl)["mean_abs_v_b"] == sky.values["iso_E"]["nonlinear"]["mean_abs_v_b"]
+    assert sky.change("iso_E", "nominal", "mean_abs_v_b") < 0
+
+
+def test_robustness_honours_the_preview_options(tmp_path, monkeypatch):
+    """compare --protocol robustness with --preview-noise drives the preview controller on
+    the noisy preview (its numbers move); without it, on the error-free one."""
+    import suspensionlab.evaluation.robustness as rob
+
+    scs, _ = _small()
+    short = [c for c in conditions() if c.name in ("nominal", "delay_20ms")]
+    monkeypatch.setattr(rob, "robustness_scenarios", lambda k: scs)
+    monkeypatch.setattr(rob, "conditions", lambda vehicle=None, combined=True: short)
+    out = {}
+    for key, extra in (("clean", []), ("noisy", ["--preview-noise", "0.01"])):
+        path = tmp_path / f"{key}.json"
+        argv = ["compare", "--protocol", "robustness", "--controllers", "preview-lqr",
+                "--k", "2", "--json", str(path), *extra]
+        assert cli.main(argv) == 0
+        out[key] = json.loads(path.read_text())
+    a, b = (json.dumps(out[k]["controllers"]) for k in ("clean", "noisy"))
+    assert a != b

@@ -110,7 +110,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
-    """`compare --protocol robustness`: every controller over the robustness grid."""
+    """`compare --protocol robustness`: every controller over the robustness grid (each
+    preview controller with the ``--preview-*`` sensor)."""
+    from ..controllers.previewed import with_preview
     from ..controllers.registry import make_controller
     from ..evaluation.report import write_json
     from ..evaluation.robustness import Cache, evaluate_robustness
@@ -126,8 +128,9 @@ def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
             "computed for the nominal car only)")
     start = time.perf_counter()
     cache = Cache()
-    results = [evaluate_robustness(make_controller(n, vehicle=vehicle), args.k, vehicle,
-                                   progress=True, cache=cache) for n in names]
+    preview = preview_from_args(args)
+    results = [evaluate_robustness(with_preview(make_controller(n, vehicle=vehicle), preview),
+                                   args.k, vehicle, progress=True, cache=cache) for n in names]
     print(format_robustness_comparison(results))
     figure = None
     if args.figure:

@@ -14,17 +14,24 @@ factor          levels                      what changes
 ``noise``       1, 3 %                      Gaussian noise on every measured observation
                                             column, σ = that fraction of the column's RMS
                                             under passive on the scenario's roads, seeded
-``mass``        −20, +30 %                  sprung mass (m_b; a car's m_s), the plant
-                                            only: the controller keeps its nominal design
+``mass``        −20, +30 %                  sprung mass (m_b; a car's m_s with its
+                                            pitch and roll inertias, as the payload of
+                                            `vehicle.spread`), the plant only: the
+                                            controller keeps its nominal design
 ``nonlinear``   on                          unilateral tyre and bump stops 8 cm either
                                             side (``params.nonlinear`` =
-                                            ``STOPS_AND_LIFT_OFF``; the quarter car)
+                                            ``STOPS_AND_LIFT_OFF``) on every corner
 ==============  ==========================  =============================================
 
 plus ``nominal`` and one ``combined`` condition with every factor at its largest level
 (40 ms, 20 ms, 3 %, +30 %, nonlinear on), reported but left out of the worst case, which is over the
-one-factor grid. In each condition passive is driven on the same car (its settings are 0,
-so actuator and sensor errors do not change it; it is simulated once per distinct car).
+one-factor grid. The grid is the same on every vehicle (``--vehicle quarter|half|full``);
+sensor noise is per observed channel (each corner's), scaled by that channel's own RMS;
+the vehicle's actuator (the seed's (c_a, k_a) or the force actuator) is kept. A preview
+controller reads the road through its own preview sensor (``--preview-*``,
+`controllers.with_preview`) in every condition. In each condition passive is driven on
+the same car (its settings are 0, so actuator and sensor errors do not change it; it is
+simulated once per distinct car).
 Per scenario, condition and metric we report the controller's value, passive's, the
 change against passive in the same condition and the change against the controller's
 own nominal value; per metric the worst condition: the largest change against passive
@@ -48,7 +55,7 @@ from ..controllers.base import Controller, Passive
 from ..rollout import observations
 from ..rollout.simulate import observation_rms
 from ..vehicle.model import QuarterCar, VehicleModel
-from ..vehicle.registry import model_for
+from ..vehicle.spread import spread_fields
 from .metrics import metrics
 from .protocols import DEFAULT_K, Scenario, robustness_scenarios, run_scenario
 
@@ -65,8 +72,6 @@ METRIC_KEYS = ("mean_abs_v_b", "mean_abs_a_b", "wk_rms_a_b", "rms_deflection",
 """Metrics of the robustness tables (all "lower is better"); the JSON has every metric."""
 SENSOR_SEED = 8_608_000
 """Sensor noise of scenario i is drawn from ``default_rng(SENSOR_SEED + i)``."""
-MASS_FIELDS = ("m_b", "m_s")
-"""The sprung-mass field of a vehicle's parameters (quarter car; half and full car)."""
 
 
 @dataclass(frozen=True)
@@ -111,14 +116,15 @@ class Condition:
         terms) changed."""
         params = nominal.params
         changes = {}
-        if self.mass_change:
-            name = next((f for f in MASS_FIELDS if hasattr(params, f)), None)
-            require(name is not None, "vehicle", getattr(nominal, "name", nominal),
-                    f"a vehicle whose parameters have a sprung mass ({', '.join(MASS_FIELDS)})")
-            changes[name] = getattr(params, name) * (1.0 + self.mass_change)
+        if self.mass_change:                 # the payload's fields: m_b; m_s, I_y (, I_x)
+            for name in spread_fields(params)[0]:
+                changes[name] = getattr(params, name) * (1.0 + self.mass_change)
         if self.nonlinear:
             changes["nonlinear"] = nonlinear_spec(params)
-        return model_for(dataclasses.replace(params, **changes)) if changes else nominal
+        if not changes:
+            return nominal
+        # The same model (its actuator kept: force_max) on the changed parameters.
+        return dataclasses.replace(nominal, params=dataclasses.replace(params, **changes))
 
 
 def nonlinear_spec(params):
