@@ -29,6 +29,7 @@ import numba
 import numpy as np
 
 from .car import LANES, Geometry, make_equations
+from .jit_cache import stable_uuids
 from .quarter_car import (
     MAX_SPLITS,
     PARALLEL_MIN_ENVS,
@@ -347,7 +348,7 @@ def _kernels(nc: int, nd: int, arb: bool):
                     corner[7, i, c] = lift
                     corner[8, i, c] = stop
 
-    return make_step(False), make_step(True), outputs
+    return stable_uuids(make_step(False), make_step(True), outputs)  # cacheable closures
 
 
 def _table(table: Rows, n: int) -> Rows:
