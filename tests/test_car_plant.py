@@ -105,12 +105,12 @@ def _quarter(axle_mass, nl):
     return dataclasses.replace(PAPER, m_b=axle_mass, nonlinear=nl)
 
 
-@pytest.mark.parametrize("nl, tol", [(SMOOTH, 1e-9), (ALL_ON, 1e-6)])
+@pytest.mark.parametrize("nl, tol", [(SMOOTH, 1e-9), (ALL_ON, 1e-8)])
 def test_half_car_at_dynamic_index_one_is_two_nonlinear_quarter_cars(nl, tol):
     """half_car.SEED (I_y = m_s·a·b) with the terms on against two quarter cars of 450 kg
-    with the same terms. Without kinks the arithmetic is the same (1e-9 m); with kinks
-    each car's steps are cut at either axle's kinks, so they agree to the integration's
-    accuracy (measured 1.4e-8 m; tolerance 1e-6 m)."""
+    with the same terms. Without kinks the arithmetic is the same (measured 5.6e-17 m;
+    tolerance 1e-9 m); with kinks each car's steps are cut at either axle's kinks, so they
+    agree to the integration's accuracy (measured 2.3e-9 m; tolerance 1e-8 m)."""
     dt, T, m = 0.01, 70, 10
     hc = HalfCar(dataclasses.replace(half_car.SEED, nonlinear=nl))
     x_r = _roads(T, m, dt, 2)
