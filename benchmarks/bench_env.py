@@ -34,6 +34,10 @@ first reset, and what the env holds after it (``tracemalloc``: numpy's arrays), 
 the ISO env's road rows; ``--reset-compare DIR`` runs the same on the source tree DIR in a
 subprocess first (before/after in one run).
 
+``--steady-cpu N`` (issue 13) times steady env steps and the physics kernel per CPU-second
+at N envs, alternated (medians of 11 chunks of 40 steps; robust to other jobs);
+``--steady-compare SRC`` runs the same on the source tree SRC first.
+
 ``--issue13`` prints, in one run, every throughput figure of issue 13 at N = 4096 (or
 ``--n``): the table above with each rate as a ratio to the physics kernel measured in the
 same run and the issue's targets (paper env steady >= 10 M env-steps/s, ISO env with
@@ -345,6 +349,44 @@ def run_reset(n: int, configs: list[str], compare: str | None) -> None:
               f"load {os.getloadavg()[0]:.1f}", flush=True)
 
 
+def steady_cpu(config: str, n: int, rounds: int = 11, chunk: int = 40) -> tuple[float, float]:
+    """Steady env-steps and kernel car-steps per CPU-s at n envs, alternated, medians."""
+    env = QuarterCarVectorEnv(n, config)
+    env.reset(seed=0)
+    pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
+    for k in range(3):
+        env.step(pool[k])
+    state, k_a = np.zeros((n, 4)), np.zeros(n)
+    x_sub = np.zeros((n, env.config.substeps))
+    quarter_car.step(state, k_a, k_a, x_sub, PAPER, env.config.dt)
+    env_rates, kernel_rates = [], []
+    for _ in range(rounds):
+        c0 = time.process_time()
+        for k in range(chunk):
+            env.step(pool[k & 15])
+        env_rates.append(n * chunk / (time.process_time() - c0))
+        c0 = time.process_time()
+        for _ in range(chunk):
+            quarter_car.step(state, k_a, k_a, x_sub, PAPER, env.config.dt)
+        kernel_rates.append(n * chunk / (time.process_time() - c0))
+    return float(np.median(env_rates)), float(np.median(kernel_rates))
+
+
+def run_steady_cpu(n: int, configs: list[str], compare: str | None) -> None:
+    """Print steady env and kernel rates per CPU-s (and those of another tree, run first)."""
+    if compare is not None:
+        env = {**os.environ, "PYTHONPATH": str(Path(compare).resolve())}
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--steady-cpu", str(n),
+               "--configs", *configs]
+        print(f"# {compare}:", flush=True)
+        subprocess.run(cmd, env=env, check=True)
+        print("# this tree:", flush=True)
+    for config in configs:
+        e, k = steady_cpu(config, n)
+        print(f"{config:<6} N = {n}: env steady {e:.3g} env-steps/CPU-s, kernel {k:.3g} "
+              f"car-steps/CPU-s, ratio {e / k:.2f}; load {os.getloadavg()[0]:.1f}", flush=True)
+
+
 TARGETS = {("paper", "steady"): 10e6, ("iso", "with resets"): 3e6}
 """Issue 13's throughput targets at N = 4096 on a quiet machine [env-steps/s]."""
 RESET_TARGET_S = 0.3
@@ -400,6 +442,10 @@ def main() -> None:
                         help="only the reset time and memory at N envs (per --configs)")
     parser.add_argument("--reset-compare", default=None, metavar="SRC",
                         help="with --reset: first the same on the source tree SRC")
+    parser.add_argument("--steady-cpu", type=int, default=None, metavar="N",
+                        help="steady env and kernel rates per CPU-s at N (per --configs)")
+    parser.add_argument("--steady-compare", default=None, metavar="SRC",
+                        help="with --steady-cpu: first the same on the source tree SRC")
     parser.add_argument("--issue13", action="store_true",
                         help="every issue-13 figure in one run (at the first --n if given, "
                              "else 4096)")
@@ -407,6 +453,9 @@ def main() -> None:
     if args.issue13:
         n = args.n[0] if "--n" in sys.argv else 4096
         run_issue13(n, args.configs, args.episodes, args.settle)
+        return
+    if args.steady_cpu is not None:
+        run_steady_cpu(args.steady_cpu, args.configs, args.steady_compare)
         return
     if args.reset is not None:
         run_reset(args.reset, args.configs, args.reset_compare)
