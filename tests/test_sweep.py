@@ -16,6 +16,9 @@ from suspensionlab.common.validation import InputError
 from suspensionlab.sweep.results import median_interval, summarize, table
 from suspensionlab.sweep.spec import load_spec, parse_spec, trials
 
+# Under pytest-xdist (`make test`) every test here runs on one worker: one Ray at a time.
+pytestmark = pytest.mark.xdist_group("ray")
+
 REPO = Path(__file__).resolve().parent.parent
 TINY = """
 [sweep]
