@@ -57,7 +57,8 @@ def test_lqr_on_a_large_force_actuator_is_the_unconstrained_linear_closed_loop()
     """F_max = 1e9 N never clips: the loop is u_k = −K z(t_k) held over each 0.01 s step on
     the linear model, 10 road sub-steps. Reference: solve_ivp (rtol 1e-10) of
     ẋ = A x + B [x_r, u_k] over each road sub-step. Tolerance 1e-7 m, 1e-5 m/s, and 1e-5 of
-    the largest force on u (measured 7.5e-8 m in x_w, 4.4e-6 m/s in ẋ_w, 7e-3 N)."""
+    the largest force on u (measured with the discrete gain: 7.3e-8 m in x_w, 4.3e-6 m/s
+    in ẋ_w, 5.5e-3 N of 4.7 kN)."""
     car = QuarterCar(force_max=1e9)
     law = make_controller("lqr", vehicle=car)
     dt, m, steps, speed = 0.01, 10, 150, 20.0
@@ -107,3 +108,22 @@ def test_force_actuator_refusals():
         make_controller("skyhook", vehicle=QuarterCar(force_max=1000.0))
     assert make_controller("passive", vehicle=QuarterCar(force_max=1000.0)).act(
         np.zeros((3, 4))).shape == (3, 1)
+
+
+def test_lqr_on_the_force_actuator_is_the_discrete_design_and_beats_passive_on_the_hump():
+    """`lqr` on the force actuator uses the discrete gain for the control step (the
+    continuous one held over 10 ms chattered between ±F_max: hump mean |ẍ_b| +169 % vs
+    passive). It equals PreviewLQR without preview, and lowers the hump's true-time mean
+    and Q3 |ẍ_b| against passive (paper protocol, one road)."""
+    from suspensionlab.controllers.lqr import ClippedLQR
+    from suspensionlab.controllers.preview_lqr import PreviewLQR
+    from suspensionlab.evaluation.runner import evaluate
+
+    car = QuarterCar(force_max=2000.0)
+    law = make_controller("lqr", vehicle=car)
+    np.testing.assert_allclose(law.K, PreviewLQR(n_preview=0, force_max=2000.0).K_z,
+                               rtol=1e-12)
+    assert not np.allclose(law.K, ClippedLQR().K, rtol=0.05)   # not the continuous gain
+    hump = {r.scenario.name: r.change for r in evaluate(law, "paper", 1, vehicle=car).results
+            }["hump"]
+    assert hump["mean_abs_a_b"] < -50.0 and hump["q3_abs_a_b"] < -50.0

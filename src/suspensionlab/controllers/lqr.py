@@ -15,9 +15,18 @@ minimises
 with ẍ_b = C_a z + D_a f_a (a cross term between state and force), through
 `scipy.linalg.solve_continuous_are`. The desired force f_a = −K z is then
 realised by the (k_a, c_a) in bounds whose force is closest to it
-(`actuator.realise_force`): the clipped-optimal law. With the fully active force
-actuator (``force_max``, `vehicle.model.QuarterCar`) the force is applied as it is,
-clipped to ±F_max. It reads the full state and road height (observation set "state").
+(`actuator.realise_force`): the clipped-optimal law. It reads the full state and road
+height (observation set "state").
+
+With the fully active force actuator (``force_max``, `vehicle.model.QuarterCar`) the
+force is applied as it is, clipped to ±F_max, and the gain is the **discrete** design
+for the control step dt (`preview_lqr.discretise`: the same cost integrated exactly
+under the zero-order hold, solved with the DARE; `PreviewLQR` with no preview): the
+continuous gain held over a 10 ms step drives the force actuator between its bounds
+(hump mean |ẍ_b| +169 % against passive with F_max = 2000 N; BENCHMARKS.md, "preview
+on the fully active actuator"), the discrete one does not (tests/test_actuation_force.py).
+On the seed's (k_a, c_a) actuator the realisable force is bounded by the passive
+element's reach, so the continuous gain stays the law there (the tuned weights are its).
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ import numpy as np
 from scipy.linalg import solve_continuous_are
 
 from ..common.validation import require_nonnegative, require_positive
+from ..roads.paper import PAPER_DT
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_R, STATE_X_W
 from ..vehicle.linear import state_space
 from ..vehicle.params import PAPER, QuarterCarParams
@@ -95,8 +105,11 @@ class ClippedLQR(FeedbackLaw):
     r : float, [1/kg²]
         Extra weight of f_a² (ẍ_b² already weighs f_a by 1/m_b²).
     force_max : float, optional, [N]
-        Drive the force actuator u ∈ [−F_max, F_max] (one action, u/F_max) with the LQR
-        force clipped to it; None = realise it with (k_a, c_a).
+        Drive the force actuator u ∈ [−F_max, F_max] (one action, u/F_max) with the
+        discrete LQR force (for the step `dt`) clipped to it; None = realise the
+        continuous LQR force with (k_a, c_a).
+    dt : float, [s]
+        Control step of the discrete design (used with `force_max` only).
     """
 
     name = "lqr"
@@ -104,11 +117,15 @@ class ClippedLQR(FeedbackLaw):
 
     def __init__(self, params: QuarterCarParams = PAPER, q_v: float | None = None,
                  q_d: float | None = None, q_t: float | None = None, r: float | None = None,
-                 name: str | None = None, force_max: float | None = None) -> None:
+                 name: str | None = None, force_max: float | None = None,
+                 dt: float = PAPER_DT) -> None:
         super().__init__(params, name)
         if force_max is not None:
             require_positive(force_max, "force_max")
+            force_max = float(force_max)
+        require_positive(dt, "dt")
         self.force_max = force_max
+        self.dt = float(dt)
         self.q_v, self.q_d, self.q_t, self.r = lqr_weights(q_v, q_d, q_t, r)
         self.K = self.gain_matrix()
 
@@ -116,7 +133,13 @@ class ClippedLQR(FeedbackLaw):
         return {"q_v": self.q_v, "q_d": self.q_d, "q_t": self.q_t, "r": self.r}
 
     def gain_matrix(self) -> np.ndarray:
-        """K of f_a = −K z, z = [d, ẋ_b, x_w − x_r, ẋ_w]; shape (1, 4)."""
+        """K of f_a = −K z, z = [d, ẋ_b, x_w − x_r, ẋ_w]; shape (1, 4): the continuous
+        design, or with `force_max` the discrete one for `dt` (module docstring)."""
+        if self.force_max is not None:
+            from .preview_lqr import discretise, dlqr  # it builds on this module
+
+            lq = discretise(self.params, self.dt, self.q_v, self.q_d, self.q_t, self.r)
+            return dlqr(lq.Phi, lq.Gamma, lq.Q, lq.R, lq.N)[0]
         A_z, B_z, _ = relative_state_space(self.params)
         _, _, C, D = state_space(self.params)
         # ẍ_b in z: the seed's output row 2 acts on x = M z + e·x_r (C e = 0 for that row).
