@@ -21,6 +21,12 @@ from pathlib import Path
 
 from suspensionlab.sweep.results import format_time
 
+LABELS = {"ddpg_fast": "our DDPG, fast preset", "sb3_td3": "SB3 TD3",
+          "sb3_sac": "SB3 SAC (zoo defaults)", "sb3_ppo": "SB3 PPO (zoo defaults)",
+          "sb3_ddpg": "SB3 DDPG"}
+"""Row label of each sweep of examples/algorithms/ (a sweep named otherwise: its name; a
+searched setting's file names its setting in its sweep name)."""
+
 
 def _cell(stat: dict | None, fmt: str = "{:+.2f}") -> str:
     if stat is None:
@@ -55,7 +61,8 @@ def load(folder: str | Path) -> dict:
             else json.loads((Path(folder) / "results.json").read_text()))
     if len(data["rows"]) != 1:
         raise SystemExit(f"{folder}: {len(data['rows'])} configurations; one expected")
-    return {"name": data["name"], "trainer": data["trainer"], "k": data["k"],
+    return {"name": LABELS.get(data["name"], data["name"]), "trainer": data["trainer"],
+            "k": data["k"],
             **data["rows"][0]}
 
 

@@ -25,6 +25,7 @@ import torch
 from ..common.files import atomic_write_bytes
 from ..common.validation import InputError
 from ..controllers.sb3 import SB3Policy
+from .sb3_options import check_sb3_options
 
 ALGOS = ("td3", "sac", "ppo", "ddpg")
 """SB3 algorithms a run can use."""
@@ -150,7 +151,15 @@ def train_sb3(algo: str, run_dir: str | Path, env_preset: str = "paper",
     on_step : callable, optional
         ``on_step(timesteps, seconds_so_far, policy)`` after every vector step.
     **kwargs
-        Keyword arguments of the algorithm (over `DEFAULTS`).
+        Keyword arguments of the algorithm (over `DEFAULTS`), checked by
+        `sb3_options.check_sb3_options` (e.g. SAC's ``ent_coef = "auto_0.01"``: tuned,
+        starting at 0.01; PPO's ``normalize_advantage``, ``use_sde``; ``policy_kwargs``
+        with ``net_arch`` and ``log_std_init``).
+
+    Raises
+    ------
+    InputError
+        For a keyword the algorithm does not take or a bad value.
     """
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -160,8 +169,11 @@ def train_sb3(algo: str, run_dir: str | Path, env_preset: str = "paper",
     if clock not in ("wall", "cpu"):
         raise InputError(f"clock = {clock!r}: must be wall or cpu")
     tick = time.process_time if clock == "cpu" else time.perf_counter
-    if seconds is not None and not (isinstance(seconds, (int, float)) and seconds > 0):
-        raise InputError(f"seconds = {seconds!r}: must be a number > 0")
+    own = {"timesteps": timesteps, "n_envs": n_envs, "seed": seed, "chunk": chunk,
+           "torch_threads": torch_threads, "seconds": seconds, "obs_scale": obs_scale,
+           "noise_sigma": noise_sigma}
+    check_sb3_options(algo, {**DEFAULTS[algo], **kwargs,
+                             **{k: v for k, v in own.items() if v is not None}})
     torch.set_num_threads(int(torch_threads))
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -177,8 +189,6 @@ def train_sb3(algo: str, run_dir: str | Path, env_preset: str = "paper",
     if noise_sigma is not None:
         from stable_baselines3.common.noise import NormalActionNoise, VectorizedActionNoise
 
-        if not (isinstance(noise_sigma, (int, float)) and noise_sigma > 0):
-            raise InputError(f"noise_sigma = {noise_sigma!r}: must be a number > 0")
         options["action_noise"] = VectorizedActionNoise(
             NormalActionNoise(np.zeros(venv.action_space.shape),
                               float(noise_sigma) * np.ones(venv.action_space.shape)), int(n_envs))

@@ -331,12 +331,13 @@ def check_params(spec: SweepSpec, params: dict[str, Any]) -> None:
             cfg["minutes"] = spec.budget_s / 60.0
         check_size(preset(spec.preset, **cfg))
         return
-    from ..agents.sb3_trainer import sweep_env_overrides
+    from ..agents.sb3_options import check_sb3_options
+    from ..agents.sb3_trainer import DEFAULTS, sweep_env_overrides
     from ..envs.config import resolve_config
 
     resolve_config(spec.preset, **sweep_env_overrides({k: _tupled(v) for k, v in spec.env.items()}))
-    for name in ("timesteps", "n_envs"):
-        if name in params:
-            _int(spec.source, name, params[name], 1)
-    if "seed" in params:
-        _int(spec.source, "seed", params["seed"], 0)
+    algo = spec.trainer.split(":", 1)[1]
+    try:
+        check_sb3_options(algo, {**DEFAULTS[algo], **params})
+    except InputError as exc:
+        raise InputError(f"{spec.source}: {exc}") from None
