@@ -28,6 +28,11 @@ chunks, not bests, since contention is what is measured. ``--hog`` runs a CPU ho
 (``python -c "while True: pass"``, one core) during it, after waiting ``--settle``
 seconds for the load average to see it.
 
+``--policy N`` (issue 13) times steady env steps at N envs under the thread policy against
+one thread, alternated chunks in one run, quiet and with a CPU hog started right before
+(no settling: the policy must react to a new load within a few steps), and prints the
+thread count of each of the first 12 steps after the hog started.
+
 ``--reset N`` (issue 13) times one reset of N envs (median of 3, wall and CPU of this
 process) and the memory it needs: the peak allocated while building the env and making its
 first reset, and what the env holds after it (``tracemalloc``: numpy's arrays), e.g. for
@@ -42,7 +47,8 @@ at N envs, alternated (medians of 11 chunks of 40 steps; robust to other jobs);
 ``--n``): the table above with each rate as a ratio to the physics kernel measured in the
 same run and the issue's targets (paper env steady >= 10 M env-steps/s, ISO env with
 resets >= 3 M, a reset of 4096 ISO envs <= 0.3 s), then the load study without and with
-the CPU hog (threads 1 / all / auto; under load the policy must not fall below one thread).
+the CPU hog (threads 1 / all / auto; under load the policy must not fall below one thread),
+then ``--policy`` (the policy against one thread with a fresh hog).
 
 The first call of every kernel (numba compile or cache load) is excluded by
 a warm-up. Times are the best of several runs (see `bench_vector`): the
@@ -65,8 +71,8 @@ from scipy.integrate import solve_ivp
 
 from suspensionlab.envs import QuarterCarVectorEnv
 from suspensionlab.roads import paper_iso_road
-from suspensionlab.vehicle import PAPER, action_to_actuator, derivatives, quarter_car
-from suspensionlab.vehicle.threads import ENV_VAR, kernel_threads
+from suspensionlab.vehicle import PAPER, action_to_actuator, derivatives, quarter_car, threads
+from suspensionlab.vehicle.threads import ENV_VAR
 
 
 def _best(fn, repeat: int) -> tuple[float, float]:
@@ -188,7 +194,8 @@ def _median_rate(fn, n_items: int, repeat: int) -> float:
 
 def load_study(config: str, n: int, chunk: int = 50, repeat: int = 15) -> dict[str, float]:
     """Rates [env-steps/s] at n envs: the kernel at 1 / all / auto threads, the env (steady and
-    with resets) under the auto policy, and the threads the policy chose."""
+    with resets) under the auto policy, and the share of the kernel's calls the policy ran
+    on one thread."""
     env = QuarterCarVectorEnv(n, config)
     steps, m = env.config.max_steps, env.config.substeps
     pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
@@ -202,6 +209,7 @@ def load_study(config: str, n: int, chunk: int = 50, repeat: int = 15) -> dict[s
                 os.environ.pop(ENV_VAR, None)
             else:
                 os.environ[ENV_VAR] = setting
+            threads.reset_choices()
             quarter_car.step(state, k_a, k_a, x_sub, PAPER, env.config.dt)
 
             def physics() -> None:
@@ -209,7 +217,8 @@ def load_study(config: str, n: int, chunk: int = 50, repeat: int = 15) -> dict[s
                     quarter_car.step(state, k_a, k_a, x_sub, PAPER, env.config.dt)
 
             out[label] = _median_rate(physics, n * chunk, repeat)
-        out["threads (auto)"] = kernel_threads(n, quarter_car.PARALLEL_MIN_ENVS)
+        counts = threads.choice_counts()
+        out["auto: 1 thread"] = counts.get(1, 0) / max(1, sum(counts.values()))
         env.reset(seed=0)
         for k in range(3):
             env.step(pool[k])
@@ -237,6 +246,81 @@ def load_study(config: str, n: int, chunk: int = 50, repeat: int = 15) -> dict[s
         else:
             os.environ[ENV_VAR] = saved
     return out
+
+
+def _start_hog() -> subprocess.Popen:
+    """A one-core CPU hog (``python -c "while True: pass"``, nice 0)."""
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
+def policy_study(config: str, n: int, hog: bool, pairs: int = 15, chunk: int = 20
+                 ) -> dict[str, object]:
+    """The thread policy against one thread, steady env steps at n envs, with a CPU hog
+    started (if `hog`) right before the measurement, with no settling time.
+
+    The env first runs 60 steps under the policy (on a quiet machine it settles on the
+    threads); then the hog starts and the first 12 steps under the policy are timed one by
+    one (the thread count each ran on: the policy's reaction); then `pairs` chunks of
+    `chunk` steps under the policy alternate with chunks on one thread
+    (``SUSPENSIONLAB_NUM_THREADS=1``). Medians of the chunks' rates [env-steps/s].
+    """
+    env = QuarterCarVectorEnv(n, config)
+    pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
+    saved = os.environ.get(ENV_VAR)
+    os.environ.pop(ENV_VAR, None)
+    threads.reset_choices()
+    proc = None
+    try:
+        env.reset(seed=0)
+        for k in range(60):
+            env.step(pool[k & 15])
+        if hog:
+            proc = _start_hog()
+        first: list[int] = []
+        for k in range(12):
+            before = threads.choice_counts()
+            env.step(pool[k & 15])
+            after = threads.choice_counts()
+            first.append(max(after, key=lambda t: after[t] - before.get(t, 0)))
+        auto, one = [], []
+        for _ in range(pairs):
+            for rates, setting in ((auto, None), (one, "1")):
+                if setting is None:
+                    os.environ.pop(ENV_VAR, None)
+                else:
+                    os.environ[ENV_VAR] = setting
+                t0 = time.perf_counter()
+                for k in range(chunk):
+                    env.step(pool[k & 15])
+                rates.append(n * chunk / (time.perf_counter() - t0))
+    finally:
+        if proc is not None:
+            proc.terminate()
+            proc.wait()
+        if saved is None:
+            os.environ.pop(ENV_VAR, None)
+        else:
+            os.environ[ENV_VAR] = saved
+    counts = threads.choice_counts()
+    return {"policy": float(np.median(auto)), "1 thread": float(np.median(one)),
+            "first steps": first, "share on 1 thread": counts.get(1, 0) / sum(counts.values())}
+
+
+def run_policy_study(n: int, configs: list[str]) -> None:
+    """Print the policy against one thread, without and with a fresh hog."""
+    print(f"# thread policy against one thread, steady env steps, N = {n}; a hog (if any) "
+          "started right before, no settling; medians of alternated chunks")
+    print(f"{'env':<6} {'hog':<4} {'load':>5} {'policy':>10} {'1 thread':>10} {'ratio':>6} "
+          f"{'on 1 thread':>11}  threads of the 12 steps after the hog started")
+    for hog in (False, True):
+        for config in configs:
+            load = os.getloadavg()[0]
+            r = policy_study(config, n, hog)
+            print(f"{config:<6} {'yes' if hog else 'no':<4} {load:>5.2f} {r['policy']:>10.3g} "
+                  f"{r['1 thread']:>10.3g} {r['policy'] / r['1 thread']:>6.2f} "
+                  f"{r['share on 1 thread']:>10.0%}  {' '.join(map(str, r['first steps']))}",
+                  flush=True)
+    print(f"# load average at the end: {os.getloadavg()[0]:.2f}")
 
 
 FEATURES = {
@@ -287,7 +371,7 @@ def run_load_study(n: int, configs: list[str], hog: bool, settle: float) -> None
     proc = None
     try:
         if hog:
-            proc = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+            proc = _start_hog()
             print(f"# CPU hog pid {proc.pid}; waiting {settle:g} s for the load average",
                   flush=True)
             time.sleep(settle)
@@ -298,7 +382,7 @@ def run_load_study(n: int, configs: list[str], hog: bool, settle: float) -> None
             r = load_study(config, n)
             base = r["kernel 1"]
             for key, value in r.items():
-                if key in ("threads (auto)", "reset [s]"):
+                if key in ("auto: 1 thread", "reset [s]"):
                     print(f"{config:<6} {key:<16} {value:>12.3g}")
                 else:
                     print(f"{config:<6} {key:<16} {value:>12.3g} {value / base:>10.2f}",
@@ -418,6 +502,7 @@ def run_issue13(n: int, configs: list[str], episodes: int, settle: float) -> Non
         print(f"# {v}")
     for hog in (False, True):
         run_load_study(n, configs, hog, settle)
+    run_policy_study(n, configs)
 
 
 def main() -> None:
@@ -434,6 +519,9 @@ def main() -> None:
                         help="kernel threads 1 / all / auto and the env under the policy, at N")
     parser.add_argument("--features", type=int, default=None, metavar="N",
                         help="sensor errors on against off at N envs (per --configs)")
+    parser.add_argument("--policy", type=int, default=None, metavar="N",
+                        help="the thread policy against one thread at N, quiet and with a "
+                             "fresh CPU hog")
     parser.add_argument("--hog", action="store_true",
                         help="with --load-study: run a one-core CPU hog meanwhile")
     parser.add_argument("--settle", type=float, default=60.0,
@@ -453,6 +541,9 @@ def main() -> None:
     if args.issue13:
         n = args.n[0] if "--n" in sys.argv else 4096
         run_issue13(n, args.configs, args.episodes, args.settle)
+        return
+    if args.policy is not None:
+        run_policy_study(args.policy, args.configs)
         return
     if args.steady_cpu is not None:
         run_steady_cpu(args.steady_cpu, args.configs, args.steady_compare)

@@ -1,4 +1,4 @@
-"""Kernel and thread count from batch size, SUSPENSIONLAB_NUM_THREADS and the machine's load."""
+"""Kernel and thread count from batch size, SUSPENSIONLAB_NUM_THREADS and timing of both."""
 
 import numba
 import numpy as np
@@ -8,26 +8,54 @@ from suspensionlab.common.validation import InputError
 from suspensionlab.vehicle import PAPER, quarter_car, threads
 from suspensionlab.vehicle.threads import (
     ENV_VAR,
-    RECHECK_S,
-    kernel_threads,
+    PROBE_FIRST,
+    PROBE_MAX,
+    WINDOW,
     parse_setting,
     pick_kernel,
-    threads_for_load,
 )
 
 MIN = quarter_car.PARALLEL_MIN_ENVS
 
 
+class Machine:
+    """Two kernels whose calls take the (settable) times `cost` [s] on a fake clock."""
+
+    def __init__(self, serial=1.0, threaded=0.5):
+        self.t = 0.0
+        self.cost = {1: serial, 2: threaded}
+        self.first = {1: 100.0, 2: 100.0}      # the first call in the process compiles
+
+    def clock(self):
+        return self.t
+
+    def _call(self, k):
+        self.t += self.first.pop(k, 0.0) + self.cost[k]
+        return k
+
+    def serial(self):
+        return self._call(1)
+
+    def parallel(self):
+        return self._call(2)
+
+    def run(self, calls, n=MIN, work=1):
+        """Thread counts the policy ran `calls` calls on."""
+        return [pick_kernel(n, self.serial, self.parallel, MIN, work=work)()
+                for _ in range(calls)]
+
+
 @pytest.fixture
-def fresh_probe(monkeypatch):
-    """A probe that has never checked, and a machine of 2 cores whose load the test sets."""
-    probe = threads._LoadProbe(0.0, 0.0)
-    monkeypatch.setattr(threads, "_probe", probe)
-    monkeypatch.setattr(threads.os, "cpu_count", lambda: 2)
+def machine(monkeypatch):
+    """A 2-thread numba pool, no setting, fresh sites, the fake clock."""
+    m = Machine()
     monkeypatch.delenv(ENV_VAR, raising=False)
-    load = {"value": 0.0}
-    monkeypatch.setattr(threads.os, "getloadavg", lambda: (load["value"], 0.0, 0.0))
-    return probe, load
+    monkeypatch.setattr(threads, "max_threads", lambda: 2)
+    monkeypatch.setattr(threads.numba, "set_num_threads", lambda k: None)
+    monkeypatch.setattr(threads, "clock", m.clock)
+    monkeypatch.setattr(threads, "_sites", {})
+    monkeypatch.setattr(threads, "_warm", set())
+    return m
 
 
 @pytest.mark.parametrize("value, expected", [(None, None), ("", None), ("auto", None),
@@ -42,21 +70,10 @@ def test_bad_setting_names_the_variable(value):
         parse_setting(value)
 
 
-@pytest.mark.parametrize("load, own, expected", [
-    (0.0, 0.0, 2),          # quiet: every core
-    (0.3, 0.0, 2),          # background noise
-    (1.0, 0.0, 1),          # a hog on one of 2 cores: the serial kernel
-    (2.0, 2.0, 2),          # the load is our own 2 threads: keep them
-    (3.0, 1.3, 1),          # a hog plus us: serial
-    (8.0, 0.0, 1),          # never fewer than one
-])
-def test_threads_for_load(load, own, expected):
-    assert threads_for_load(load, own, cores=2, cap=2) == expected
-
-
 def test_small_batches_run_serial_whatever_the_setting(monkeypatch):
     monkeypatch.setenv(ENV_VAR, "2")
-    assert kernel_threads(MIN - 1, MIN) == 1
+    assert pick_kernel(MIN - 1, "serial", "parallel", MIN) == "serial"
+    monkeypatch.delenv(ENV_VAR)
     assert pick_kernel(1, "serial", "parallel", MIN) == "serial"
 
 
@@ -64,33 +81,68 @@ def test_setting_fixes_the_count_capped_by_numba(monkeypatch):
     monkeypatch.setenv(ENV_VAR, "1")
     assert pick_kernel(MIN, "serial", "parallel", MIN) == "serial"
     monkeypatch.setenv(ENV_VAR, "64")
-    assert kernel_threads(MIN, MIN) == numba.config.NUMBA_NUM_THREADS
+    assert pick_kernel(MIN, "serial", "parallel", MIN) == (
+        "parallel" if numba.config.NUMBA_NUM_THREADS > 1 else "serial")
+    if numba.config.NUMBA_NUM_THREADS > 1:
+        assert numba.get_num_threads() == numba.config.NUMBA_NUM_THREADS
     monkeypatch.setenv(ENV_VAR, "nope")
     with pytest.raises(InputError, match=ENV_VAR):
-        kernel_threads(MIN, MIN)
+        pick_kernel(MIN, "serial", "parallel", MIN)
 
 
-def test_load_is_checked_at_most_every_recheck_interval(fresh_probe, monkeypatch):
-    probe, load = fresh_probe
-    monkeypatch.setattr(threads.time, "process_time", lambda: 0.0)   # no own CPU use
-    assert threads._by_load(100.0, cap=2) == 2
-    load["value"] = 1.2                       # a hog starts
-    assert threads._by_load(100.0 + RECHECK_S / 2, cap=2) == 2       # not yet re-checked
-    assert threads._by_load(100.0 + RECHECK_S, cap=2) == 1           # serial now
-    load["value"] = 0.1
-    assert threads._by_load(100.0 + 2 * RECHECK_S, cap=2) == 2       # and back
+def test_quiet_machine_runs_threaded_and_probes_ever_less(machine):
+    ran = machine.run(5000)
+    start = [1] * (WINDOW + 1) + [2] * (WINDOW + 1)       # time both (a first call each)
+    assert ran[:len(start)] == start
+    rest = ran[len(start):]
+    assert rest.count(2) > 0.95 * len(rest)
+    probes = [i for i in range(1, len(rest)) if rest[i] == 1 and rest[i - 1] == 2]
+    gaps = np.diff(probes) - 1                           # intervals doubling to PROBE_MAX
+    assert gaps[0] >= 2 * PROBE_FIRST and gaps[-1] == PROBE_MAX
+    assert all(b == min(2 * a, PROBE_MAX) for a, b in zip(gaps[:-1], gaps[1:], strict=True))
+    assert all(rest[p:p + 2] == [1, 2] for p in probes)  # a slower first call ends a probe
 
 
-def test_own_cpu_use_is_not_counted_as_load(fresh_probe, monkeypatch):
-    probe, load = fresh_probe
-    cpu = {"t": 0.0}
-    monkeypatch.setattr(threads.time, "process_time", lambda: cpu["t"])
-    threads._by_load(10.0, cap=2)
-    load["value"] = 2.0                       # our own two threads at 2 CPU-s per second
-    cpu["t"] = 2.0 * RECHECK_S
-    assert threads._by_load(10.0 + RECHECK_S, cap=2) == 2
-    cpu["t"] += 1.0 * RECHECK_S               # we get 1 CPU-s/s of the same load: a hog
-    assert threads._by_load(10.0 + 2 * RECHECK_S, cap=2) == 1
+def test_a_new_hog_moves_to_serial_within_a_few_calls_and_back_after_it(machine):
+    machine.run(200)                                     # threaded, probing rarely
+    machine.cost[2] = 3.0                                # a hog: threads 3x slower than 1
+    ran = machine.run(100)
+    switch = ran.index(1)
+    assert switch <= WINDOW - 1                          # the median sees it at once
+    assert ran[switch:switch + 2 * WINDOW] == [1] * (2 * WINDOW)
+    assert ran[switch:].count(2) <= 2 * WINDOW           # only probes of the threads
+    machine.cost[2] = 0.5                                # the hog ends
+    ran = machine.run(PROBE_MAX + 2 * WINDOW)
+    back = len(ran) - ran[::-1].index(1)                 # after the last serial call
+    assert ran[back:] == [2] * (len(ran) - back) and len(ran) - back > PROBE_FIRST
+
+
+def test_hysteresis_keeps_the_kernel_within_the_margin(machine):
+    machine.cost = {1: 1.0, 2: 0.95}                     # threads 5 % faster: keep serial
+    machine.run(20)
+    (site,) = threads._sites.values()
+    for cost in (0.95, 0.92, 1.05, 0.96):                # noise inside the margin
+        machine.cost[2] = cost
+        ran = machine.run(60)
+        assert site.current == 1 and ran.count(2) <= 2 * WINDOW   # probes only
+    machine.cost[2] = 0.8                                # 20 % faster: worth it
+    machine.run(200)
+    assert site.current == 2
+
+
+def test_sites_are_timed_apart_and_a_setting_overrides_timing(machine, monkeypatch):
+    machine.cost[2] = 3.0
+    assert machine.run(20)[-1] == 1                      # this site: serial
+    other = Machine(serial=1.0, threaded=0.5)
+    monkeypatch.setattr(threads, "clock", other.clock)
+    assert other.run(20, work=10)[-1] == 2               # 10x the work per car: its own
+    assert threads.choice_counts()[2] >= 10
+    monkeypatch.setenv(ENV_VAR, "2")
+    assert machine.run(5) == [2] * 5                     # fixed: no timing, threaded
+    monkeypatch.setenv(ENV_VAR, "1")
+    assert machine.run(5) == [1] * 5
+    threads.reset_choices()
+    assert threads.choice_counts() == {}
 
 
 def test_pick_kernel_sets_numba_threads(monkeypatch):

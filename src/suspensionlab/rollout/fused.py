@@ -209,7 +209,7 @@ def step(loop, plan: Plan, action: np.ndarray) -> tuple[np.ndarray, ...]:
     reward = np.empty(n)
     flags = np.empty((4, n), dtype=np.bool_)
     obs = np.empty((n, 6))
-    kernel = pick_kernel(n, _serial, _parallel, qc.PARALLEL_MIN_ENVS)
+    kernel = pick_kernel(n, _serial, _parallel, qc.PARALLEL_MIN_ENVS, work=loop.m)
     sensed = loop.sensed
     kernel(action, loop.road, start, loop.state, loop.x_r, loop.v_r, sensed["v_b"],
            sensed["v_w"], plan.P, plan.consts, plan.codes, t, next_state, setting, out, reward,

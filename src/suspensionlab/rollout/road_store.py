@@ -87,7 +87,8 @@ _interp_parallel = _make_interp(True)
 def _interp_rows(z, xp, cars, start, step, r0, out) -> None:
     """Interpolated road rows (see `_make_interp`), threaded by the `vehicle.threads` policy
     for many cars (the rows of a reset or a refill of 4096 ISO envs)."""
-    kernel = pick_kernel(cars.size, _interp_serial, _interp_parallel, PARALLEL_MIN_CARS)
+    kernel = pick_kernel(cars.size, _interp_serial, _interp_parallel, PARALLEL_MIN_CARS,
+                         work=out.shape[0])
     kernel(z, xp, cars, start, step, r0, out)
 
 

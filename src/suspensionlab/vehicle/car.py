@@ -382,7 +382,7 @@ def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray,
     n_int = internal_steps(dt, m)
     acc = np.empty((n, g.n_dof, m * n_int if dense else 0))
     serial, parallel, _ = _kernels(nc, g.n_dof, g.has_arb)
-    kernel = pick_kernel(n, serial, parallel, PARALLEL_MIN_ENVS)
+    kernel = pick_kernel(n, serial, parallel, PARALLEL_MIN_ENVS, work=m)
     kernel(state, np.ascontiguousarray(c_a, dtype=np.float64),
            np.ascontiguousarray(k_a, dtype=np.float64), x_r, v_r, use_v_r, g.T, g.inv_m_body,
            g.k_s, g.c_s, g.inv_m_w, g.k_t, g.c_t, g.k_arb, float(dt), n_int, out, acc)

@@ -384,7 +384,7 @@ def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, u: np.ndarray | No
     n_int = internal_steps(dt, m)
     acc = np.empty((n, g.n_dof, m * n_int if dense else 0))
     serial, parallel, _ = _kernels(nc, g.n_dof, g.has_arb)
-    kernel = pick_kernel(n, serial, parallel, PARALLEL_MIN_ENVS)
+    kernel = pick_kernel(n, serial, parallel, PARALLEL_MIN_ENVS, work=m)
     kernel(state, _setting(c_a, n, nc), _setting(k_a, n, nc), _force(u, n, nc), x_r, v_r,
            use_v_r, g.T, table.p, table.nl, g.k_arb, float(dt), n_int, out, acc)
     return (out, acc) if dense else out

@@ -559,11 +559,14 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
     u = NO_FORCE if u is None else np.ascontiguousarray(
         np.broadcast_to(np.asarray(u, dtype=np.float64), (n,)))
     if table.nl.shape[1] or u.shape[0]:
-        kernel = pick_kernel(n, _serial_general, _parallel_general, PARALLEL_MIN_ENVS)
+        kernel = pick_kernel(n, _serial_general, _parallel_general, PARALLEL_MIN_ENVS,
+                             work=x_r.shape[1])
     elif table.p.shape[0] == 1:
-        kernel = pick_kernel(n, _serial_blocked, _parallel_blocked, PARALLEL_MIN_ENVS)
+        kernel = pick_kernel(n, _serial_blocked, _parallel_blocked, PARALLEL_MIN_ENVS,
+                             work=x_r.shape[1])
     else:
-        kernel = pick_kernel(n, _serial_kernel, _parallel_kernel, PARALLEL_MIN_ENVS)
+        kernel = pick_kernel(n, _serial_kernel, _parallel_kernel, PARALLEL_MIN_ENVS,
+                             work=x_r.shape[1])
     kernel(state, k_a, c_a, u, x_r, v_r, table.p, table.nl, float(dt), out, a_b, a_dense)
     return (out, a_b, a_dense) if dense else (out, a_b)
 

@@ -1,31 +1,44 @@
-"""How many threads a batched physics kernel gets: batch size, a setting, the machine's load.
+"""How many threads a batched kernel gets: batch size, a setting, and timing of both kernels.
 
-numba's threaded kernels (OpenMP layer) split a batch over ``NUMBA_NUM_THREADS`` threads
-and wait at a barrier for the slowest. On a machine whose cores other processes also use,
-one of those threads waits for a core and the whole step waits for it: on 2 shared cores
-the threaded quarter-car kernel ran at 0.5–1.3 M car-steps/s where one thread ran at 4.3 M
-(issue 13). So the thread count is chosen per call, from
+numba's threaded kernels (OpenMP layer) split a batch over threads and wait at a barrier
+for the slowest. On a machine whose cores other processes also use, one of those threads
+waits for a core and the whole call waits for it: on 2 shared cores the threaded
+quarter-car kernel ran at 0.5–1.3 M car-steps/s where one thread ran at 4.3 M (issue 13).
+So the kernel is chosen per call, from
 
 1. the batch: fewer than ``min_parallel`` cars run the serial kernel (threads cost more
    than they give);
 2. ``SUSPENSIONLAB_NUM_THREADS``: an integer >= 1 fixes the count (1 = always the serial
-   kernel; a Ray trial sets 1), ``auto`` or unset = by load; capped at numba's
+   kernel; a Ray trial sets 1), ``auto`` or unset = by timing; capped at numba's
    ``NUMBA_NUM_THREADS``;
-3. the load: the cores other processes keep busy are estimated as the 1-minute load
-   average (`os.getloadavg`) minus this process's own CPU use over the last interval;
-   the kernel gets ``round(cores − others)`` threads, at least 1. Re-checked at most
-   every `RECHECK_S` seconds, so a step costs a clock read.
+3. timing (`AdaptiveChoice`): each call site (kernel, batch size to a power of 2, work per
+   car) times its calls, the serial kernel's and the threaded one's (all of numba's
+   threads), and runs the faster. The estimate of each is the median of its last
+   `WINDOW` calls [s]; the kernel in use is kept unless the other one is faster by more
+   than `MARGIN` (hysteresis). A site starts on the serial kernel, times it, then
+   *probes* the threaded one: up to `WINDOW` calls in a row, one if its first call is not
+   faster. Probes recur `PROBE_FIRST` calls after a switch, the interval doubling up to
+   `PROBE_MAX` while they confirm the choice and long enough that the probes of a much
+   slower kernel take at most `PROBE_COST` of the time; and at once when the kernel in use
+   becomes slower than the other's last estimate: a CPU hog that starts beside a threaded
+   run moves it to the serial kernel after `WINDOW` − 1 slow calls. The first call of
+   each kernel in the process is not counted (numba compiles or loads it then).
 
-A loaded machine therefore gets the serial kernel, which is never slower than one thread
-of the threaded one (benchmarks/bench_env.py, BENCHMARKS.md).
+Unlike the load average (which an earlier version read), the timing sees a new load at
+once and measures what matters: whether the threads make this call faster on this machine
+now. A busy machine therefore runs the serial kernel, which is never slower than one thread
+of the threaded one (benchmarks/bench_env.py, BENCHMARKS.md). Only two counts are compared,
+one thread and all of numba's (on a machine with many cores and a partial load, a count in
+between may be faster; not explored).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import time
+from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numba
 
@@ -33,10 +46,23 @@ from ..common.validation import InputError
 
 ENV_VAR = "SUSPENSIONLAB_NUM_THREADS"
 """Environment variable: an integer >= 1 fixes the kernel's thread count; ``auto`` (or
-unset) picks it from the machine's load."""
+unset) picks it by timing."""
 
-RECHECK_S = 3.0
-"""Seconds between two load checks [s]."""
+WINDOW = 3
+"""Calls whose median is a kernel's time estimate (and the calls of one probe)."""
+MARGIN = 0.1
+"""Hysteresis: the other kernel replaces the one in use when faster by more than this
+fraction."""
+PROBE_FIRST = 20
+"""Calls between two probes of the other kernel after a switch."""
+PROBE_MAX = 1000
+"""Longest interval between probes [calls] (the interval doubles while probes confirm)."""
+PROBE_COST = 0.02
+"""Largest share of the time the probes of a slower kernel may take: the interval after a
+probe is at least its call's duration over the kept one's, divided by this."""
+
+clock: Callable[[], float] = time.perf_counter
+"""The timer of the calls [s] (a test replaces it)."""
 
 
 def parse_setting(value: str | None) -> int | None:
@@ -63,60 +89,153 @@ def max_threads() -> int:
     return int(numba.config.NUMBA_NUM_THREADS)
 
 
-def threads_for_load(load: float, own: float, cores: int, cap: int) -> int:
-    """Threads to use when the 1-minute load is `load` of which `own` is this process's
-    [runnable threads]: the cores the others leave, rounded, in [1, cap]."""
-    others = max(0.0, load - own)
-    return max(1, min(cap, int(cores - others + 0.5)))
+class AdaptiveChoice:
+    """The serial or the threaded kernel for one call site, by timing both (module docstring).
+
+    `choose` gives the thread count for the next call (1 = serial), `record` takes that
+    call's duration [s] (or any measure proportional to it). Deterministic given the
+    durations (no clock of its own).
+
+    Parameters
+    ----------
+    threads : int
+        The threaded kernel's count (>= 2).
+    """
+
+    def __init__(self, threads: int) -> None:
+        self.arms = (1, int(threads))
+        self.times = {k: deque(maxlen=WINDOW) for k in self.arms}
+        """The last `WINDOW` durations of each kernel [s]."""
+        self.current = 1
+        """The kernel in use (its thread count); first the serial one, then the faster."""
+        self.probe_left = 0
+        """Calls of the other kernel left in the running probe."""
+        self.interval = WINDOW
+        """Calls of the kernel in use until the next probe (first: time it, then probe)."""
+        self.since_probe = 0
+        self.counts = {k: 0 for k in self.arms}
+        """Calls run on each kernel (for reports)."""
+
+    def estimate(self, k: int) -> float:
+        """Median of kernel k's last durations [s] (inf before any)."""
+        t = sorted(self.times[k])                     # a few values: no numpy call per step
+        if not t:
+            return float("inf")
+        m = len(t) // 2
+        return t[m] if len(t) % 2 else 0.5 * (t[m - 1] + t[m])
+
+    def _other(self) -> int:
+        return self.arms[0] if self.current == self.arms[1] else self.arms[1]
+
+    def choose(self) -> int:
+        """Thread count of the next call."""
+        return self._other() if self.probe_left else self.current
+
+    def record(self, k: int, seconds: float, warm_up: bool = False) -> None:
+        """The call on kernel k took `seconds` [s] (not counted if `warm_up`: the kernel's
+        first call in the process): update the estimates and the choice."""
+        self.counts[k] += 1
+        if warm_up:
+            return
+        self.times[k].append(seconds)
+        if self.probe_left:
+            if k == self._other():
+                self.probe_left -= 1
+                if seconds >= self.estimate(self.current):
+                    self.probe_left = 0               # not faster at all: stop here
+                if not self.probe_left:
+                    self._decide()
+            return
+        if k != self.current:
+            return
+        self.since_probe += 1
+        if (self.estimate(self.current) * (1 - MARGIN) > self.estimate(self._other())
+                or self.since_probe >= self.interval):
+            # the kernel in use got slower than the other's estimate, or it is time: re-time
+            self.times[self._other()].clear()
+            self.probe_left = WINDOW
+            self.since_probe = 0
+
+    def _decide(self) -> None:
+        """After a probe: switch if the other kernel is faster by more than `MARGIN`; else
+        probe half as often, and so that probes take at most `PROBE_COST` of the time (up
+        to every `PROBE_MAX` calls)."""
+        other = self._other()
+        mine, theirs = self.estimate(self.current), self.estimate(other)
+        if theirs < (1 - MARGIN) * mine:
+            self.current = other
+            self.interval = PROBE_FIRST
+        else:
+            cost = theirs / mine if mine > 0 else 1.0     # a probe call in calls in use
+            self.interval = min(max(2 * self.interval, PROBE_FIRST,
+                                    math.ceil(cost / PROBE_COST)), PROBE_MAX)
 
 
-@dataclass
-class _LoadProbe:
-    """The last load check: when [s, monotonic], this process's CPU time then [s], and the
-    thread count it gave; before the first check, the module's import."""
-
-    wall: float
-    cpu: float
-    threads: int = 0
+_sites: dict[tuple, AdaptiveChoice] = {}
 
 
-_probe = _LoadProbe(time.monotonic(), time.process_time())
+def _site(parallel: Callable, n: int, work: int, threads: int) -> AdaptiveChoice:
+    """The `AdaptiveChoice` of a kernel at a batch size and work per car (each to a power of
+    2), on `threads` threads."""
+    key = (parallel, int(n).bit_length(), int(work).bit_length(), threads)
+    site = _sites.get(key)
+    if site is None:
+        site = _sites[key] = AdaptiveChoice(threads)
+    return site
 
 
-def _by_load(now: float, cap: int) -> int:
-    """Threads by load (`threads_for_load`), re-checked at most every `RECHECK_S`."""
-    p = _probe
-    if p.threads and now - p.wall < RECHECK_S:
-        return p.threads
-    cpu = time.process_time()
-    own = (cpu - p.cpu) / (now - p.wall) if now - p.wall > 0.5 else 0.0
-    try:
-        load = os.getloadavg()[0]
-    except OSError:                                # no load average: trust the cores
-        load = 0.0
-    p.threads = threads_for_load(load, own, os.cpu_count() or 1, cap)
-    p.wall, p.cpu = now, cpu
-    return p.threads
+_warm: set = set()
+"""Kernels called once in this process (their first call compiles or loads them)."""
 
 
-def kernel_threads(n: int, min_parallel: int) -> int:
-    """Threads for a batch of `n` cars (1 = run the serial kernel)."""
+def reset_choices() -> None:
+    """Forget every site's timings (the next calls time both kernels afresh)."""
+    _sites.clear()
+
+
+def choice_counts() -> dict[int, int]:
+    """Calls run by the timing policy so far, per thread count, summed over sites."""
+    out: dict[int, int] = {}
+    for site in _sites.values():
+        for k, c in site.counts.items():
+            out[k] = out.get(k, 0) + c
+    return out
+
+
+def _timed(kernel: Callable, site: AdaptiveChoice, k: int, units: int) -> Callable:
+    """`kernel`, its duration per unit of work (car × work) reported to `site` as a call on
+    k threads."""
+    def run(*args):
+        first = kernel not in _warm
+        t0 = clock()
+        result = kernel(*args)
+        site.record(k, (clock() - t0) / units, warm_up=first)
+        _warm.add(kernel)
+        return result
+    return run
+
+
+def pick_kernel(n: int, serial: Callable, parallel: Callable, min_parallel: int,
+                work: int = 1) -> Callable:
+    """The kernel to run a batch of `n` with: `serial`, or `parallel` with its thread count
+    set (`numba.set_num_threads`, per calling thread); by `ENV_VAR` or, unset, by timing
+    (the `AdaptiveChoice` of the site: `parallel`, `n` and `work` to a power of 2; the
+    durations are per car and unit of `work`, e.g. the sub-steps per car). Call the
+    returned kernel once."""
     if n < min_parallel:
-        return 1
+        return serial
     cap = max_threads()
     fixed = parse_setting(os.environ.get(ENV_VAR))
-    if fixed is not None:
-        return min(fixed, cap)
-    if cap == 1:
-        return 1
-    return _by_load(time.monotonic(), cap)
-
-
-def pick_kernel(n: int, serial: Callable, parallel: Callable, min_parallel: int) -> Callable:
-    """The kernel to run a batch of `n` with: `serial`, or `parallel` with its thread count
-    set (`numba.set_num_threads`, per calling thread) by `kernel_threads`."""
-    threads = kernel_threads(n, min_parallel)
+    if fixed is not None or cap == 1:
+        threads = 1 if fixed is None else min(fixed, cap)
+        if threads == 1:
+            return serial
+        numba.set_num_threads(threads)
+        return parallel
+    site = _site(parallel, n, work, cap)
+    threads = site.choose()
+    units = max(1, int(n) * int(work))
     if threads == 1:
-        return serial
+        return _timed(serial, site, 1, units)
     numba.set_num_threads(threads)
-    return parallel
+    return _timed(parallel, site, threads, units)
