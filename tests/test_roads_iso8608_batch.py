@@ -75,3 +75,57 @@ def test_episode_roads_are_the_roads_drawn_one_by_one(overrides):
         assert roads[i].name == ref.name
         np.testing.assert_array_equal(roads[i].distance, ref.distance)
         np.testing.assert_array_equal(roads[i].height, ref.height)
+
+
+def _reference_heights(lines, phases):
+    """The construction before the one-pass spectrum: numpy phasors, then the FFT."""
+    n_int, k, a = lines.n_int, lines.k, lines.amplitude
+    c, s = iso8608._unit_phasors(phases)
+    spectrum = np.zeros((phases.shape[0], n_int // 2 + 1), dtype=np.complex128)
+    spectrum.real[:, k[0]:k[-1] + 1] = 0.5 * n_int * a * c
+    spectrum.imag[:, k[0]:k[-1] + 1] = 0.5 * n_int * a * s
+    if n_int % 2 == 0 and k[-1] == n_int // 2:
+        spectrum[:, -1] = n_int * a[-1] * c[:, -1]
+    z = np.fft.irfft(spectrum, n=n_int, axis=1)
+    return np.concatenate([z, z[:, :1]], axis=1)
+
+
+@pytest.mark.parametrize("road_class, length, dx, band", CASES)
+def test_one_pass_spectrum_and_threads_give_the_reference_heights(road_class, length, dx,
+                                                                  band, monkeypatch):
+    monkeypatch.setattr(iso8608, "BATCH_ROWS", 4)         # several batches per thread
+    lines = IsoLines(road_class, length, dx, band)
+    rngs = _rngs(3, 11)
+    phases = np.stack([lines.draw_phases(r) for r in rngs])
+    ref = _reference_heights(lines, phases)
+    np.testing.assert_array_equal(lines.heights(phases), ref)
+    out = np.empty_like(ref)
+    iso8608._fft_rows_threaded(phases, lines.k, lines.amplitude, lines.n_int, out)
+    np.testing.assert_array_equal(out, ref)
+    many = lines.draw_many(_rngs(3, 11))                  # one array, the same draws
+    np.testing.assert_array_equal(many, phases)
+
+
+def test_a_shared_generator_serves_its_envs_in_order():
+    """One Generator for all envs (the trainer's road stream): each env's spec, speed and
+    road in turn, as drawn one by one."""
+    config = EnvConfig()
+    roads, speeds = draw_episodes(config, [np.random.default_rng(4)] * 5)
+    rng = np.random.default_rng(4)
+    for i in range(5):
+        spec = config.roads[int(rng.integers(len(config.roads)))]
+        assert speeds[i] == config.speed_range[0]
+        ref = road_from_spec(spec, rng, length=max(speeds[i] * config.episode_time,
+                                                   MIN_ROAD_LENGTH))
+        np.testing.assert_array_equal(roads[i].height, ref.height)
+
+
+def test_vector_env_generators_are_gymnasiums():
+    from gymnasium.utils import seeding
+
+    from suspensionlab.envs.vector_env import _np_random
+    for seed in (0, 7, 2**40):
+        a, b = _np_random(seed), seeding.np_random(seed)[0]
+        assert a.bit_generator.state == b.bit_generator.state
+    with pytest.raises(Exception, match="greater or equal to zero"):
+        _np_random(-1)

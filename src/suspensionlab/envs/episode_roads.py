@@ -104,7 +104,11 @@ def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
     lo, hi = config.speed_range
     out_speed = np.empty(k_envs)
     paper: dict[str, list[tuple[int, np.ndarray]]] = {}
-    iso: dict[tuple[str | float, float], tuple[IsoLines, list[tuple[int, np.ndarray]]]] = {}
+    iso: dict[tuple[str | float, float], tuple[IsoLines, list[int], list[np.ndarray]]] = {}
+    # Each env's ISO phases are its Generator's last draw here: with one Generator per env
+    # they are drawn after the loop, per group into one array (IsoLines.draw_many); a
+    # Generator serving several envs draws them in the loop, in the envs' order.
+    shared = len({id(r) for r in rngs}) < k_envs
     kinds: dict[str, tuple[str | None, str | float | None]] = {}
     for i, rng in enumerate(rngs):
         spec = None
@@ -127,9 +131,11 @@ def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
         elif iso_class is not None:
             group = (iso_class, length)
             if group not in iso:
-                iso[group] = (iso_lines(iso_class, length), [])
-            lines, items = iso[group]
-            items.append((i, lines.draw_phases(rng)))
+                iso[group] = (iso_lines(iso_class, length), [], [])
+            lines, envs, drawn = iso[group]
+            envs.append(i)
+            if shared:
+                drawn.append(lines.draw_phases(rng))
         else:
             roads[i] = road_from_spec(spec, rng, length=length)
     grids = []
@@ -139,10 +145,9 @@ def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
             heights = paper_iso_heights(key, np.stack([ph for _, ph in items]))
             grids.append(GridRoads([i for i, _ in items], heights, float(x[1] - x[0]),
                                    f"paper:{key}"))
-    for lines, items in iso.values():
-        phases = np.stack([ph for _, ph in items])
-        grids.append(GridRoads([i for i, _ in items], lines.heights(phases),
-                               lines.dx, lines.name))
+    for lines, envs, drawn in iso.values():
+        phases = np.stack(drawn) if shared else lines.draw_many([rngs[i] for i in envs])
+        grids.append(GridRoads(envs, lines.heights(phases), lines.dx, lines.name))
     lengths = [(r.name, r.length, i) for i, r in enumerate(roads) if r is not None]
     lengths += [(g.name, g.length, i) for g in grids for i in g.envs]
     for name, length, i in lengths:

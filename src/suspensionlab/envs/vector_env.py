@@ -18,6 +18,14 @@ from .core import EnvBatch
 from .quarter_car_env import check_options, check_speed, spaces
 
 
+def _np_random(seed: int | None) -> np.random.Generator:
+    """gymnasium's ``seeding.np_random(seed)[0]`` (PCG64 of ``SeedSequence(seed)``; the same
+    Generator), built directly for an int seed: half the time for 4096 envs."""
+    if seed is None or not isinstance(seed, int) or seed < 0:
+        return seeding.np_random(seed)[0]             # its checks and errors
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
+
+
 def _put(info: dict[str, Any], key: str, values: Any, mask: np.ndarray) -> None:
     """Gymnasium's vector info layout: values per env and the mask ``_key`` of valid ones."""
     info[key] = values
@@ -102,7 +110,7 @@ class QuarterCarVectorEnv(VectorEnv):
         idx = np.flatnonzero(mask)
         for i in idx:
             if seeds[i] is not None or self._rngs[i] is None:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
+                self._rngs[i] = _np_random(seeds[i])
         obs, info = self._reset_envs(idx, self._per_env(road, "road", idx),
                                      self._per_env(speed, "speed", idx))
         self._started = True

@@ -22,11 +22,14 @@ A_i² / (2·|β_i|) = G_d(n_i) to O((Δn/n)²):
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from typing import Literal
 
+import numba
 import numpy as np
 
 from ..common.validation import InputError, require, require_positive
+from ..vehicle.threads import max_threads, pick_kernel
 from .profile import RoadProfile
 
 N0 = 0.1
@@ -220,7 +223,8 @@ def _unit_phasors(phases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     float64 ones, which dominated a reset of 4096 ISO envs) and scaled back to modulus 1 in
     float64: the line's amplitude is exact and its phase within `PHASE_ERROR` of φ (the
     float32 rounding of φ), so a road's heights differ from the float64 construction by at
-    most PHASE_ERROR·Σ A_k and its variance is unchanged.
+    most PHASE_ERROR·Σ A_k and its variance is unchanged. `_fft_heights` does the same in
+    one pass (`_fill_spectrum`), to the bit.
     """
     p = phases.astype(np.float32)
     c, s = np.cos(p).astype(np.float64), np.sin(p).astype(np.float64)
@@ -228,30 +232,82 @@ def _unit_phasors(phases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return c / r, s / r
 
 
+@numba.njit(cache=True, nogil=True)
+def _fill_spectrum(c, s, scale, k0, nyquist, spectrum):  # pragma: no cover - compiled
+    """spectrum[j, k0 + i] = scale_i·e^{iφ} from the float32 cos φ, sin φ (j, i), scaled
+    back to modulus 1 in float64 as `_unit_phasors` (the same operations, the same bits);
+    the last line, if `nyquist` > 0, the real nyquist·cos φ (N·A of the Nyquist line)."""
+    rows, lines = c.shape
+    for j in range(rows):
+        for i in range(lines):
+            cf = np.float64(c[j, i])
+            sf = np.float64(s[j, i])
+            r = np.sqrt(cf * cf + sf * sf)
+            spectrum[j, k0 + i] = complex(scale[i] * (cf / r), scale[i] * (sf / r))
+        if nyquist > 0.0:
+            cf = np.float64(c[j, lines - 1])
+            sf = np.float64(s[j, lines - 1])
+            r = np.sqrt(cf * cf + sf * sf)
+            spectrum[j, k0 + lines - 1] = complex(nyquist * (cf / r), 0.0)
+
+
+def _fft_rows(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray, n_int: int,
+              out: np.ndarray) -> None:
+    """`_fft_heights` of some rows on the calling thread, `BATCH_ROWS` at a time."""
+    scale = 0.5 * n_int * amplitude
+    k0, k1 = int(k[0]), int(k[-1]) + 1
+    nyquist = float(n_int * amplitude[-1]) if n_int % 2 == 0 and k1 - 1 == n_int // 2 else 0.0
+    spectrum = np.empty((min(BATCH_ROWS, phases.shape[0]), n_int // 2 + 1),
+                        dtype=np.complex128)
+    spectrum[:, :k0] = 0.0
+    spectrum[:, k1:] = 0.0
+    for s in range(0, phases.shape[0], BATCH_ROWS):
+        p = phases[s:s + BATCH_ROWS].astype(np.float32)
+        spec = spectrum[:p.shape[0]]
+        _fill_spectrum(np.cos(p), np.sin(p), scale, k0, nyquist, spec)
+        rows = out[s:s + p.shape[0]]
+        np.fft.irfft(spec, n=n_int, axis=1, out=rows[:, :n_int])
+        rows[:, n_int] = rows[:, 0]
+
+
+_pool: dict[int, ThreadPoolExecutor] = {}
+"""The thread pool of `_fft_rows_threaded`, by size (made on first use)."""
+
+
+def _fft_rows_threaded(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray, n_int: int,
+                       out: np.ndarray) -> None:
+    """`_fft_rows` with the rows split over `max_threads` Python threads (numpy's sine,
+    cosine and FFT and `_fill_spectrum` release the GIL); the same numbers."""
+    threads = max_threads()
+    pool = _pool.get(threads)
+    if pool is None:
+        pool = _pool[threads] = ThreadPoolExecutor(threads, thread_name_prefix="iso-fft")
+    edges = np.linspace(0, phases.shape[0], threads + 1).astype(int)
+    jobs = [pool.submit(_fft_rows, phases[a:b], k, amplitude, n_int, out[a:b])
+            for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
+    for job in jobs:
+        job.result()
+
+
+PARALLEL_MIN_ROADS = 512
+"""Roads from which `_fft_heights` may split them over threads (`vehicle.threads` policy)."""
+
+
 def _fft_heights(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray, n_int: int,
                  out: np.ndarray) -> None:
     """Heights of roads with line phases (K, lines) on the Fourier lines k (consecutive) with
     amplitudes A_k, into out (K, N + 1) [m]: the one construction of the ``fft`` roads.
 
-    Line k carries ½·N·A_k·e^{iφ_k} of the one-sided spectrum (e^{iφ} by `_unit_phasors`),
+    Line k carries ½·N·A_k·e^{iφ_k} of the one-sided spectrum (e^{iφ} as `_unit_phasors`),
     a Nyquist line N/2 the real N·A·cos φ (cos(πj + φ) = cos φ·(−1)^j); one inverse real
     FFT per `BATCH_ROWS` roads, written in place; the last sample repeats the first (the
-    road is periodic over its length).
+    road is periodic over its length). From `PARALLEL_MIN_ROADS` roads on, the rows go to
+    threads when the `vehicle.threads` policy finds that faster (each row's numbers are the
+    same either way).
     """
-    scale = 0.5 * n_int * amplitude
-    k0, k1 = int(k[0]), int(k[-1]) + 1
-    nyquist = n_int % 2 == 0 and k1 - 1 == n_int // 2
-    for s in range(0, phases.shape[0], BATCH_ROWS):
-        ph = phases[s:s + BATCH_ROWS]
-        c, sn = _unit_phasors(ph)
-        spectrum = np.zeros((ph.shape[0], n_int // 2 + 1), dtype=np.complex128)
-        spectrum.real[:, k0:k1] = scale * c
-        spectrum.imag[:, k0:k1] = scale * sn
-        if nyquist:
-            spectrum[:, -1] = n_int * amplitude[-1] * c[:, -1]
-        rows = out[s:s + ph.shape[0]]
-        np.fft.irfft(spectrum, n=n_int, axis=1, out=rows[:, :n_int])
-        rows[:, n_int] = rows[:, 0]
+    run = pick_kernel(phases.shape[0], _fft_rows, _fft_rows_threaded, PARALLEL_MIN_ROADS,
+                      work=n_int)
+    run(phases, k, amplitude, n_int, out)
 
 
 BATCH_ROWS = 256
@@ -308,6 +364,21 @@ class IsoLines:
         require(isinstance(rng, np.random.Generator), "rng", type(rng).__name__,
                 "a numpy.random.Generator")
         return rng.uniform(0.0, 2 * np.pi, self.k.size)
+
+    def draw_many(self, rngs) -> np.ndarray:
+        """``np.stack([self.draw_phases(rng) for rng in rngs])`` in one array, shape
+        (K, n_lines): each row one ``rng.random(out=row)``, then all scaled by 2π at once
+        (numpy's ``uniform(0, 2π)`` is 0 + 2π·``random()``: the same draws, the same numbers
+        to the bit, without a array per road). Each Generator must appear once (a shared
+        one would serve its roads in this order, not interleaved with its other draws)."""
+        rngs = list(rngs)
+        out = np.empty((len(rngs), self.k.size))
+        for row, rng in zip(out, rngs, strict=True):
+            require(isinstance(rng, np.random.Generator), "rng", type(rng).__name__,
+                    "a numpy.random.Generator")
+            rng.random(out=row)
+        np.multiply(out, 2 * np.pi, out=out)
+        return out
 
     def heights(self, phases: np.ndarray) -> np.ndarray:
         """Heights of K roads at `distance`, shape (K, N + 1) [m], from phases (K, n_lines)."""
