@@ -232,18 +232,26 @@ def _unit_phasors(phases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return c / r, s / r
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _fill_spectrum(c, s, scale, k0, nyquist, spectrum):  # pragma: no cover - compiled
     """spectrum[j, k0 + i] = scale_i·e^{iφ} from the float32 cos φ, sin φ (j, i), scaled
     back to modulus 1 in float64 as `_unit_phasors` (the same operations, the same bits);
-    the last line, if `nyquist` > 0, the real nyquist·cos φ (N·A of the Nyquist line)."""
+    the last line, if `nyquist` > 0, the real nyquist·cos φ (N·A of the Nyquist line).
+
+    Per row the real and imaginary parts go to a planar buffer first (that loop
+    vectorises: numpy's error model, r > 0 always), then into the complex row.
+    """
     rows, lines = c.shape
+    buf = np.empty((2, lines))
     for j in range(rows):
         for i in range(lines):
             cf = np.float64(c[j, i])
             sf = np.float64(s[j, i])
             r = np.sqrt(cf * cf + sf * sf)
-            spectrum[j, k0 + i] = complex(scale[i] * (cf / r), scale[i] * (sf / r))
+            buf[0, i] = scale[i] * (cf / r)
+            buf[1, i] = scale[i] * (sf / r)
+        for i in range(lines):
+            spectrum[j, k0 + i] = complex(buf[0, i], buf[1, i])
         if nyquist > 0.0:
             cf = np.float64(c[j, lines - 1])
             sf = np.float64(s[j, lines - 1])
