@@ -38,6 +38,14 @@ def test_plan_quick_and_full_and_the_ddpg_runs_found(tmp_path):
     assert {p.family for p in full} == {"skyhook-stiffness", "LQR", "preview LQR", "MPC",
                                        "causal DDPG", "road-aware optimum"}
     assert sorted({p.horizon for p in full if p.family == "preview LQR"}) == list(fr.HORIZONS)
+    mpc = {p.id: (p.horizon, p.param) for p in full if p.family == "MPC"}
+    assert mpc == {"mpc_h0.1": (0.1, "H=10"), "mpc_h0.25": (0.25, "H=25"),
+                   "mpc_h0.5": (0.5, "H=50"), "mpc_h1": (1.0, "H=100"),
+                   "mpc_h0_H50": (0.0, "H=50")}        # the last: horizon without preview
+    assert [p.param for p in full if p.family == "road-aware optimum"] == [
+        "W=0", "W=0.25", "W=0.5", "W=0.75", "W=1"]
+    (shipped,) = [p for p in full if p.family == "causal DDPG"]
+    assert shipped.param == "pretrained"                  # its own group, not w_a=0.01's
     assert len(quick) < len(full)
     assert len({p.id for p in full}) == len(full)
     run = tmp_path / fr.ddpg_run_id(0.25, 0.01, 3)
@@ -49,6 +57,41 @@ def test_plan_quick_and_full_and_the_ddpg_runs_found(tmp_path):
     assert (p.family, p.horizon, p.param, p.seed) == ("preview DDPG", 0.25, "w_a=0.01", 3)
     assert fr.train_config(0.25, 0.01, 3).observation == "preview:25"
     assert fr.train_config(0.0, 0.05, 1).observation == "paper"
+
+
+def test_train_grid_trains_the_missing_runs_causal_weights_and_preview_weights(tmp_path,
+                                                                              monkeypatch):
+    import suspensionlab.agents.ddpg.trainer as trainer
+
+    made = []
+
+    class Fake:
+        def __init__(self, config, run_dir, **_):
+            self.config, self.run_dir = config, run_dir
+
+        @classmethod
+        def resume(cls, run_dir, **_):
+            made.append(("resume", run_dir.name))
+            return cls(None, run_dir)
+
+        def train(self):
+            if self.config is not None:
+                made.append((self.config.observation, self.config.w_a, self.config.seed))
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            (self.run_dir / "summary.json").write_text("{}")
+
+    monkeypatch.setattr(trainer, "Trainer", Fake)
+    done = tmp_path / fr.ddpg_run_id(0.0, 0.1, 1)
+    done.mkdir()
+    (done / "summary.json").write_text("{}")
+    half = tmp_path / fr.ddpg_run_id(0.1, 0.01, 0)
+    half.mkdir()
+    (half / "config.json").write_text("{}")
+    names = fr.train_grid(tmp_path, (0.0, 0.1), (0, 1), (0.01, 0.1), preview_w_as=(0.01,))
+    assert names == ["ddpg_h0_wa0.01_s0", "ddpg_h0_wa0.01_s1", "ddpg_h0_wa0.1_s0",
+                     "ddpg_h0.1_wa0.01_s0", "ddpg_h0.1_wa0.01_s1"]
+    assert made == [("paper", 0.01, 0), ("paper", 0.01, 1), ("paper", 0.1, 0),
+                    ("resume", "ddpg_h0.1_wa0.01_s0"), ("preview:10", 0.01, 1)]
 
 
 def test_run_is_resumable_and_its_table_picks_the_best(tmp_path):
@@ -69,6 +112,12 @@ def test_run_is_resumable_and_its_table_picks_the_best(tmp_path):
     assert a["causal_seed_sampled"] == sampled != a["causal_true_time"]
     assert "iso_E mean_abs_v_b" in fr.format_table_ii(doc)
     assert "| iso_E mean \\|ẋ_b\\| | -43.58 |" in fr.table_ii_markdown(doc)
+    md = fr.groups_markdown(doc, ("iso_E",)).splitlines()
+    v = doc["points"][0]["scenarios"]["iso_E"]
+    assert md[2] == (f"| LQR | 0 | q_v=300 | — | {v['mean_abs_v_b']['change_pct']:+.2f} | "
+                     f"{v['mean_abs_a_b']['change_pct']:+.2f} | {v['wk_rms_a_b']['value']:.3f} | "
+                     f"{v['rms_deflection']['value'] * 1000:.1f} |")
+    assert md[-1].startswith("| passive |") and len(md) == 5
 
 
 def test_cli_writes_json_table_and_figure(tmp_path, monkeypatch, capsys):
@@ -83,7 +132,10 @@ def test_cli_writes_json_table_and_figure(tmp_path, monkeypatch, capsys):
     doc = json.loads((out / "frontier.json").read_text())
     assert [p["point"]["id"] for p in doc["points"]] == ["lqr_qv300", "preview-lqr_h0.1"]
     _check_documented(doc, _doc_keys("Frontier JSON"))
-    assert (out / "frontier.png").stat().st_size > 10_000
+    for name in ("frontier.png", "frontier_hump.png", "frontier_multihump.png",
+                 "frontier_iso_E.png"):
+        assert (out / name).stat().st_size > 10_000
+    assert "| LQR | 0 | q_v=300 |" in (out / "frontier.md").read_text()
     assert "best causal" in (out / "table_ii.md").read_text()
     assert "Table II cells" in capsys.readouterr().out
     assert main(["frontier", "--k", "0", "--out", str(out)]) == 2
@@ -100,6 +152,22 @@ def test_summaries_are_median_min_max_over_seeds():
     assert g["n"] == 3 and g["seeds"] == [0, 1, 2]
     assert s["value"] == {"median": 2.0, "min": 1.0, "max": 5.0}
     assert s["change_pct"]["median"] == -2.0
+    assert "-2.00 (-5.00 … -1.00)" in fr.groups_markdown(
+        {"groups": [g], "passive": {"hump": {"wk_rms_a_b": 1.0, "rms_deflection": 0.01}}},
+        ("hump",))
+
+
+def test_groups_are_ordered_by_family_horizon_and_weight_value():
+    groups = [{"family": f, "horizon": h, "param": w} for f, h, w in (
+        ("road-aware optimum", None, "W=1"), ("LQR", 0.0, "q_v=2000"), ("MPC", 0.5, "H=50"),
+        ("LQR", 0.0, "q_v=300"), ("MPC", 0.0, "H=50"), ("causal DDPG", 0.0, "pretrained"),
+        ("causal DDPG", 0.0, "w_a=0.1"), ("skyhook-stiffness", 0.0, ""))]
+    order = [(g["family"], g["horizon"], g["param"]) for g in fr.sorted_groups(
+        {"groups": groups})]
+    assert order == [("skyhook-stiffness", 0.0, ""), ("LQR", 0.0, "q_v=300"),
+                     ("LQR", 0.0, "q_v=2000"), ("causal DDPG", 0.0, "w_a=0.1"),
+                     ("causal DDPG", 0.0, "pretrained"), ("MPC", 0.0, "H=50"),
+                     ("MPC", 0.5, "H=50"), ("road-aware optimum", None, "W=1")]
 
 
 def test_build_makes_each_family():
@@ -112,6 +180,8 @@ def test_build_makes_each_family():
     assert isinstance(ctrl, PreviewLQR) and ctrl.observation == "state-preview:25"
     m = fr.build(fr.Point("m", "MPC", 0.05, ""))
     assert isinstance(m, MPC) and m.horizon == 10
+    m = fr.build(fr.Point("m", "MPC", 0.0, "H=50"))
+    assert (m.horizon, m.lqr.n_preview, m.observation) == (50, 0, "state")
     with pytest.raises(ValueError):
         fr.build(fr.Point("x", "unknown", 0.0, ""))
     assert np.isclose(fr.n_preview(1.0), 100)

@@ -17,18 +17,21 @@ from ..common.validation import require
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="results/frontier",
-                   help="output folder: frontier.json, frontier.txt, table_ii.md, frontier.png "
-                        "and the per-point cache points/ (default results/frontier)")
+                   help="output folder: frontier.json, frontier.txt, frontier.md, table_ii.md, "
+                        "frontier.png, frontier_<scenario>.png and the per-point cache "
+                        "points/ (default results/frontier)")
     p.add_argument("--k", type=int, default=None,
                    help="roads per scenario (default 50, the seed's; --quick: 2)")
     p.add_argument("--quick", action="store_true",
                    help="the fast subset: horizons 0, 0.25, 0.5 s, two LQR weights, MPC at "
-                        "0.25 s, the optimum at W = 0.5 and 1, K = 2 (about a minute)")
+                        "0.25 s, the optimum at W = 0.5 and 1, K = 2 (about a minute; "
+                        "--train: seed 0, w_a 0.01)")
     p.add_argument("--train-dir", default=None,
                    help="folder of DDPG runs ddpg_h<H>_wa<W>_s<SEED>/ (default <out>/train)")
     p.add_argument("--train", action="store_true",
-                   help="first train the missing DDPG runs of the grid (horizons × seeds "
-                        "0, 1, 2 × w_a 0.01; ~75 CPU-s each on a quiet machine)")
+                   help="first train the missing DDPG runs of the grid: seeds 0-4; causal at "
+                        "w_a 0.01, 0.03, 0.1 (~75 CPU-s each on a quiet machine), preview at "
+                        "0.1, 0.25, 0.5, 1 s with w_a 0.01 (100-260 CPU-s each)")
     p.add_argument("--no-oracle", action="store_true", help="leave out the road-aware optimum")
     p.add_argument("--only", default=None, metavar="IDS",
                    help="comma-separated point ids to run (e.g. mpc_h0.5,oracle_W1); the "
@@ -52,8 +55,12 @@ def run(args: argparse.Namespace) -> int:
     progress = not args.no_progress
     start = time.perf_counter()
     if args.train:
-        horizons = fr.QUICK_HORIZONS if args.quick else fr.HORIZONS
-        fr.train_grid(train_dir, horizons, fr.DDPG_SEEDS, fr.DDPG_W_A, progress)
+        if args.quick:
+            fr.train_grid(train_dir, fr.QUICK_HORIZONS, fr.QUICK_DDPG_SEEDS,
+                          fr.PREVIEW_DDPG_W_A, progress)
+        else:
+            fr.train_grid(train_dir, fr.HORIZONS, fr.DDPG_SEEDS, fr.DDPG_W_A, progress,
+                          preview_w_as=fr.PREVIEW_DDPG_W_A)
     points = fr.select(fr.plan(args.quick, train_dir, oracle=not args.no_oracle),
                        args.only, args.exclude)
     doc = fr.run(points, k, out, None if args.no_oracle else args.oracle_cache, progress)
@@ -64,11 +71,14 @@ def run(args: argparse.Namespace) -> int:
 
     atomic_write_bytes(out / "frontier.txt", (text + "\n").encode())
     atomic_write_bytes(out / "table_ii.md", (fr.table_ii_markdown(doc) + "\n").encode())
+    atomic_write_bytes(out / "frontier.md", (fr.groups_markdown(doc) + "\n").encode())
     from ..evaluation.plots import frontier_figure
 
     frontier_figure(doc, out / "frontier.png")
-    print(f"\nwritten to {out}/ (frontier.json, frontier.txt, table_ii.md, frontier.png) in "
-          f"{time.perf_counter() - start:.1f} s")
+    for sc in fr.SCENARIOS:
+        frontier_figure(doc, out / f"frontier_{sc}.png", scenarios=(sc,))
+    print(f"\nwritten to {out}/ (frontier.json, frontier.txt, frontier.md, table_ii.md, "
+          f"frontier.png and one per scenario) in {time.perf_counter() - start:.1f} s")
     return 0
 
 

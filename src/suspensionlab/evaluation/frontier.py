@@ -11,10 +11,15 @@ family              points                                                  prev
 skyhook-stiffness   the tuned law                                           0
 LQR                 `ClippedLQR`, q_v swept (`LQR_Q_V`), the rest tuned     0
 preview LQR         `PreviewLQR`, tuned weights, N = horizon/dt samples     `HORIZONS`
-MPC                 `MPC`, H = max(N, 10) steps, N = horizon/dt             `HORIZONS` > 0
-causal DDPG         policy files (fast preset; w_a swept), and `pretrained`  0
-preview DDPG        policy files (fast-preview at ``preview:N``)            > 0
-road-aware optimum  `agents.oracle`, objective weight W swept (mix:W)       the whole road
+MPC                 `MPC`, H = max(N, 10) steps, N = horizon/dt; and        `HORIZONS` > 0
+                    H = `MPC_CONTROL_H` with no preview (the control that
+                    separates the longer horizon from the preview)          0
+causal DDPG         policy files (fast preset; w_a swept, `DDPG_W_A`), and  0
+                    the shipped `pretrained` (its own group)
+preview DDPG        policy files (fast-preview at ``preview:N``, w_a =      > 0
+                    `PREVIEW_DDPG_W_A`)
+road-aware optimum  `agents.oracle`, objective weight W swept (mix:W,       the whole road
+                    `ORACLE_WEIGHTS`)
 ==================  ======================================================  ===============
 
 DDPG points come from trained runs, one folder per point named
@@ -57,18 +62,31 @@ QUICK_HORIZONS = (0.0, 0.25, 0.5)
 """The quick subset's horizons [s]."""
 LQR_Q_V = (100.0, 300.0, 734.7, 2000.0, 6000.0)
 """LQR weights of ẋ_b² swept [1/s²] (734.7 is the tuned one, `controllers.tuned`)."""
-ORACLE_WEIGHTS = (0.0, 0.5, 1.0)
+ORACLE_WEIGHTS = (0.0, 0.25, 0.5, 0.75, 1.0)
 """Road-aware optimum objective weights W of mix:W (W = 1: mean |ẋ_b| only, objective
 "v_b"; 0: mean |ẍ_b| only, "a_b"; `agents.oracle.parse_objective`)."""
-DDPG_W_A = (0.01,)
-"""Reward weights w_a of |ẍ_b| of the DDPG grid (`--train`)."""
-DDPG_SEEDS = (0, 1, 2)
+QUICK_ORACLE_WEIGHTS = (0.5, 1.0)
+"""The quick subset's W."""
+MPC_CONTROL_H = 50
+"""Horizon H [steps] of the MPC point with no preview (0.5 s at dt = 0.01 s: the MPC at
+0.5 s of preview without the preview)."""
+DDPG_W_A = (0.01, 0.03, 0.1)
+"""Reward weights w_a of |ẍ_b| of the causal DDPG grid (`--train`; 0.01 is the fast
+preset's)."""
+PREVIEW_DDPG_W_A = (0.01,)
+"""Reward weights w_a of the preview DDPG grid (`--train`)."""
+DDPG_SEEDS = (0, 1, 2, 3, 4)
 """Seeds of the DDPG grid (`--train`)."""
+QUICK_DDPG_SEEDS = (0,)
+"""Seeds of ``--quick --train`` (w_a = 0.01 only)."""
 SCENARIOS = ("hump", "multihump", "iso_E")
 """The paper protocol's scenarios."""
 METRICS = ("mean_abs_v_b", "q3_abs_v_b", "mean_abs_a_b", "q3_abs_a_b", "sampled_mean_abs_a_b",
            "sampled_q3_abs_a_b", "wk_rms_a_b", "rms_deflection")
 """Metrics kept per point and scenario."""
+FAMILIES = ("skyhook-stiffness", "LQR", "causal DDPG", "preview LQR", "MPC", "preview DDPG",
+            "road-aware optimum")
+"""The families, in the tables' order."""
 CAUSAL = ("skyhook-stiffness", "LQR", "causal DDPG", "preview LQR", "MPC", "preview DDPG")
 """Families with a causal member (those with horizon 0)."""
 TABLE_II_COLUMNS = ("mean_abs_v_b", "q3_abs_v_b", "mean_abs_a_b", "q3_abs_a_b")
@@ -124,10 +142,16 @@ def ddpg_points(train_dir: str | Path | None) -> list[Point]:
     return out
 
 
+def mpc_steps(horizon: float, dt: float = PAPER_DT) -> int:
+    """The MPC's horizon H [steps] at a preview horizon [s]: max(N, 10)."""
+    return max(n_preview(horizon, dt), 10)
+
+
 def plan(quick: bool = False, train_dir: str | Path | None = None, oracle: bool = True,
          pretrained: bool = True) -> list[Point]:
     """The points of a frontier run: the full grid, or the quick subset (`QUICK_HORIZONS`,
-    two LQR weights, MPC at 0.25 s, the oracle at W = 0.5 and 1)."""
+    two LQR weights, MPC at 0.25 s, the oracle at `QUICK_ORACLE_WEIGHTS`); the DDPG points
+    are the trained runs found in `train_dir` (`ddpg_points`)."""
     horizons = QUICK_HORIZONS if quick else HORIZONS
     points = [Point("skyhook-stiffness", "skyhook-stiffness", 0.0, "")]
     for q_v in ((300.0, 734.7) if quick else LQR_Q_V):
@@ -136,13 +160,16 @@ def plan(quick: bool = False, train_dir: str | Path | None = None, oracle: bool 
         points.append(Point(f"preview-lqr_h{h:g}", "preview LQR", h, ""))
     for h in ((0.25,) if quick else horizons):
         if h > 0:
-            points.append(Point(f"mpc_h{h:g}", "MPC", h, ""))
+            points.append(Point(f"mpc_h{h:g}", "MPC", h, f"H={mpc_steps(h)}"))
+    if not quick:
+        points.append(Point(f"mpc_h0_H{MPC_CONTROL_H}", "MPC", 0.0, f"H={MPC_CONTROL_H}"))
     if pretrained:
-        # the shipped policy is the fast preset, seed 2 (data/pretrained provenance)
-        points.append(Point("pretrained", "causal DDPG", 0.0, "w_a=0.01", 2, "pretrained"))
+        # The shipped policy is the fast preset, w_a = 0.01, seed 2 (data/pretrained
+        # provenance); its own group, so a trained seed 2 is not counted twice.
+        points.append(Point("pretrained", "causal DDPG", 0.0, "pretrained", 2, "pretrained"))
     points += ddpg_points(train_dir)
     if oracle:
-        for w in ((0.5, 1.0) if quick else ORACLE_WEIGHTS):
+        for w in (QUICK_ORACLE_WEIGHTS if quick else ORACLE_WEIGHTS):
             points.append(Point(f"oracle_W{w:g}", "road-aware optimum", math.inf, f"W={w:g}"))
     return points
 
@@ -186,7 +213,8 @@ def build(point: Point, dt: float = PAPER_DT):
     if point.family == "preview LQR":
         return PreviewLQR(n_preview=n, dt=dt, name=point.id)
     if point.family == "MPC":
-        return MPC(horizon=max(n, 10), n_preview=n, dt=dt, name=point.id)
+        steps = int(point.param.split("=")[1]) if point.param else mpc_steps(point.horizon, dt)
+        return MPC(horizon=steps, n_preview=n, dt=dt, name=point.id)
     raise InputError(f"frontier point {point.id!r}: unknown family {point.family!r}")
 
 
@@ -337,8 +365,7 @@ def format_frontier(doc: dict) -> str:
              "seeds (min … max); a_b in true time",
              f"{'family':<19} {'h [s]':>5} {'param':<11} {'n':>2}  " + "  ".join(
                  f"{sc + ' v_b / a_b':<27}" for sc in SCENARIOS)]
-    for g in sorted(doc["groups"], key=lambda g: (g["family"], g["horizon"] or 99,
-                                                   g["param"])):
+    for g in sorted_groups(doc):
         h = "all" if g["horizon"] is None else f"{g['horizon']:g}"
         cells = []
         for sc in SCENARIOS:
@@ -356,6 +383,62 @@ def format_frontier(doc: dict) -> str:
     return "\n".join(lines)
 
 
+def param_value(param: str) -> float | None:
+    """The number of a weight "name=value" (None for "" or a name such as "pretrained")."""
+    try:
+        return float(param.split("=", 1)[1])
+    except (IndexError, ValueError):
+        return None
+
+
+def sorted_groups(doc: dict) -> list[dict]:
+    """The groups by family (`FAMILIES` order), preview horizon (the whole road last) and
+    weight value."""
+    def key(g):
+        v = param_value(g["param"])
+        fam = FAMILIES.index(g["family"]) if g["family"] in FAMILIES else len(FAMILIES)
+        return (fam, g["family"], math.inf if g["horizon"] is None else g["horizon"],
+                math.inf if v is None else v, g["param"])
+
+    return sorted(doc["groups"], key=key)
+
+
+def groups_markdown(doc: dict, scenarios=SCENARIOS) -> str:
+    """The groups as a Markdown table (BENCHMARKS): per scenario the % change of mean
+    |ẋ_b| and true-time mean |ẍ_b|, Wk a_w [m/s²] and RMS deflection [mm], each the median
+    over seeds with (min … max) when there are several; passive's values last."""
+    def cell(s, m, kind, scale, fmt, n):
+        x = s[m][kind]
+        text = format(x["median"] * scale, fmt)
+        if n > 1:
+            text += f" ({format(x['min'] * scale, fmt)} … {format(x['max'] * scale, fmt)})"
+        return text
+
+    cols = []
+    for sc in scenarios:
+        cols += [f"{sc} Δ mean\\|ẋ_b\\| [%]", f"{sc} Δ mean\\|ẍ_b\\| [%]",
+                 f"{sc} a_w [m/s²]", f"{sc} RMS defl [mm]"]
+    lines = ["| family | preview [s] | weight | seeds | " + " | ".join(cols) + " |",
+             "|---|---|---|---|" + "---:|" * len(cols)]
+    for g in sorted_groups(doc):
+        h = "whole road" if g["horizon"] is None else f"{g['horizon']:g}"
+        seeds = ",".join(str(x) for x in g["seeds"]) if g["seeds"][0] is not None else "—"
+        row = [g["family"], h, g["param"] or "—", seeds]
+        for sc in scenarios:
+            s = g["scenarios"][sc]
+            row += [cell(s, "mean_abs_v_b", "change_pct", 1.0, "+.2f", g["n"]),
+                    cell(s, "mean_abs_a_b", "change_pct", 1.0, "+.2f", g["n"]),
+                    cell(s, "wk_rms_a_b", "value", 1.0, ".3f", g["n"]),
+                    cell(s, "rms_deflection", "value", 1000.0, ".1f", g["n"])]
+        lines.append("| " + " | ".join(row) + " |")
+    row = ["passive", "—", "—", "—"]
+    for sc in scenarios:
+        ref = doc["passive"][sc]
+        row += ["0", "0", f"{ref['wk_rms_a_b']:.3f}", f"{ref['rms_deflection'] * 1000:.1f}"]
+    lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def train_config(horizon: float, w_a: float, seed: int):
     """The DDPG config of a grid point: `FAST` (horizon 0) or `FAST_PREVIEW` at
     ``preview:N``, with that reward weight and seed; no wall-clock cap (the result then
@@ -368,13 +451,16 @@ def train_config(horizon: float, w_a: float, seed: int):
                   seed=seed, minutes=None)
 
 
-def train_grid(train_dir: str | Path, horizons, seeds, w_as, progress: bool = False) -> list:
-    """Train the grid's runs that have no summary yet (a run folder each, `ddpg_run_id`)."""
+def train_grid(train_dir: str | Path, horizons, seeds, w_as, progress: bool = False,
+               preview_w_as=None) -> list:
+    """Train the grid's runs that have no summary yet (a run folder each, `ddpg_run_id`):
+    horizon 0 at each of `w_as`, the preview horizons at each of `preview_w_as` (default
+    `w_as`), seeds innermost; an interrupted run is resumed."""
     from ..agents.ddpg.trainer import Trainer
 
     done = []
     for h in horizons:
-        for w in w_as:
+        for w in (w_as if h == 0 or preview_w_as is None else preview_w_as):
             for s in seeds:
                 run_dir = Path(train_dir) / ddpg_run_id(h, w, s)
                 if (run_dir / "summary.json").is_file():

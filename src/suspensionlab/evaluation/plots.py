@@ -131,10 +131,11 @@ def tradeoff_figure(comp, path: str | Path, names: Sequence[str]) -> Path:
 
 def frontier_figure(doc: dict, path: str | Path,
                     scenarios: Sequence[str] = ("hump", "iso_E")) -> Path:
-    """The comfort frontier (`evaluation.frontier.run`'s document): per scenario, the %
-    changes vs passive of mean |ẋ_b| against true-time mean |ẍ_b|, and Wk a_w against RMS
-    deflection (absolute; passive's in the title); a marker per (family, horizon, weight)
-    group at its median over seeds, bars from its min to max, the horizon in the colour."""
+    """The comfort frontier (`evaluation.frontier.run`'s document): per scenario (a row
+    each), the % changes vs passive of mean |ẋ_b| against true-time mean |ẍ_b|, and Wk
+    a_w against RMS deflection (absolute; passive's in the title); a marker per (family,
+    horizon, weight) group at its median over seeds, bars from its min to max, the
+    horizon in the colour, a thin line through a family's weight sweep at one horizon."""
     fams = {"skyhook-stiffness": "s", "LQR": "o", "causal DDPG": "D", "preview LQR": "^",
             "MPC": "v", "preview DDPG": "P", "road-aware optimum": "*"}
     horizons = sorted({g["horizon"] for g in doc["groups"] if g["horizon"] is not None})
@@ -145,8 +146,19 @@ def frontier_figure(doc: dict, path: str | Path,
             return "crimson"
         return cmap(horizons.index(h) / max(len(horizons) - 1, 1) * 0.9)
 
-    fig, axes = plt.subplots(len(scenarios), 2, figsize=(12, 4.6 * len(scenarios)),
-                             squeeze=False)
+    def weight(g):
+        try:
+            return float(g["param"].split("=", 1)[1])
+        except (IndexError, ValueError):
+            return None
+
+    sweeps: dict[tuple, list] = {}
+    for g in doc["groups"]:
+        if weight(g) is not None:
+            sweeps.setdefault((g["family"], g["horizon"]), []).append(g)
+    rows = len(scenarios)
+    height = 4.6 * rows + 0.8
+    fig, axes = plt.subplots(rows, 2, figsize=(12, height), squeeze=False)
     panels = (("mean_abs_a_b", "Δ mean $|\\ddot x_b|$ vs passive, true time [%]", 1.0,
                "mean_abs_v_b", "Δ mean $|\\dot x_b|$ vs passive [%]", "change_pct"),
               ("rms_deflection", "RMS deflection [mm]", 1000.0, "wk_rms_a_b",
@@ -156,6 +168,12 @@ def frontier_figure(doc: dict, path: str | Path,
         for j, (xm, xlabel, xs, ym, ylabel, kind) in enumerate(panels):
             ax = axes[i, j]
             ref = doc["passive"][sc]
+            for (_fam, h), members in sweeps.items():
+                if len(members) > 1:
+                    members = sorted(members, key=weight)
+                    ax.plot([m["scenarios"][sc][xm][kind]["median"] * xs for m in members],
+                            [m["scenarios"][sc][ym][kind]["median"] for m in members],
+                            "-", color=colour(h), lw=0.8, alpha=0.6)
             for g in doc["groups"]:
                 s = g["scenarios"][sc]
                 x, y = s[xm][kind], s[ym][kind]
@@ -170,7 +188,7 @@ def frontier_figure(doc: dict, path: str | Path,
                             yerr=[[y["median"] - y["min"]], [y["max"] - y["median"]]],
                             fmt=fams.get(g["family"], "o"), color=colour(g["horizon"]),
                             ms=12 if g["family"] == "road-aware optimum" else 7, capsize=2,
-                            label=label)
+                            label=label, mfc="none" if g["param"] == "pretrained" else None)
             ax.set_xlabel(xlabel)
             ax.set_ylabel(ylabel)
             title = ("velocity vs acceleration" if j == 0 else
@@ -178,10 +196,13 @@ def frontier_figure(doc: dict, path: str | Path,
                      f"{ref[xm] * xs:.1f} mm)")
             ax.set_title(f"{sc}: {title}", fontsize=10)
             ax.grid(alpha=0.3)
-    fig.legend(loc="lower center", ncol=4, fontsize=7, bbox_to_anchor=(0.5, -0.02))
+    fig.legend(loc="lower center", ncol=4, fontsize=7)
     fig.suptitle(f"Comfort frontier, paper protocol, K = {doc['k']} (lower left is better; "
-                 "colour: preview horizon)")
-    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
+                 "colour: preview horizon; lines: a weight swept; open: shipped policy)",
+                 fontsize=10)
+    legend_rows = -(-len(seen) // 4)
+    fig.tight_layout(rect=(0, (0.35 + 0.17 * legend_rows) / height, 1,
+                           1 - 0.35 / height))
     return save_figure(fig, path)
 
 
