@@ -177,18 +177,19 @@ def frontier_figure(doc: dict, path: str | Path,
             for g in doc["groups"]:
                 s = g["scenarios"][sc]
                 x, y = s[xm][kind], s[ym][kind]
-                key = (g["family"], g["horizon"])
+                shipped = g["param"] == "pretrained"
+                key = (g["family"], g["horizon"], shipped)
                 label = None
                 if key not in seen and (i, j) == (0, 0):
                     h = "whole road" if g["horizon"] is None else f"{g['horizon']:g} s"
-                    label = f"{g['family']} ({h})"
+                    label = f"{g['family']}{', shipped' if shipped else ''} ({h})"
                     seen.add(key)
                 ax.errorbar(x["median"] * xs, y["median"],
                             xerr=[[(x["median"] - x["min"]) * xs], [(x["max"] - x["median"]) * xs]],
                             yerr=[[y["median"] - y["min"]], [y["max"] - y["median"]]],
                             fmt=fams.get(g["family"], "o"), color=colour(g["horizon"]),
                             ms=12 if g["family"] == "road-aware optimum" else 7, capsize=2,
-                            label=label, mfc="none" if g["param"] == "pretrained" else None)
+                            label=label, mfc="none" if shipped else None)
             ax.set_xlabel(xlabel)
             ax.set_ylabel(ylabel)
             title = ("velocity vs acceleration" if j == 0 else
