@@ -13,14 +13,19 @@ from pathlib import Path
 from ..common.validation import InputError, require
 from . import literal
 
-PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full", "fast-preview", "fast-robust")
+PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full", "fast-preview", "fast-robust",
+                "apg-preview")
+APG_PRESETS = ("apg-preview",)
+"""Presets of the APG trainer (`agents.apg`); the others are DDPG's."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--preset", choices=PRESET_NAMES, default=None,
                    help="paper: the seed's Table I (700 episodes, 1 env); fast: tuned for "
                         "wall-clock; fast-half, fast-full: fast on the half or full car; "
-                        "fast-preview: fast with 0.5 s of road preview (default paper)")
+                        "fast-preview: fast with 0.5 s of road preview; apg-preview: the "
+                        "1 s preview actor trained by analytic policy gradient through the "
+                        "car (agents.apg; --set takes APGConfig fields) (default paper)")
     p.add_argument("--seed", type=int, default=None, help="run seed (default 0)")
     p.add_argument("--out", default=None, help="run folder to create, e.g. runs/NAME")
     p.add_argument("--resume", default=None, metavar="RUN",
@@ -79,6 +84,30 @@ def _config(args: argparse.Namespace):
     return config
 
 
+def is_apg(args: argparse.Namespace) -> bool:
+    """True if the run is the APG trainer's: an APG preset, or resuming an APG run folder."""
+    from ..agents.apg.trainer import CONFIG_FILE
+
+    if args.resume is not None:
+        return (Path(args.resume) / CONFIG_FILE).is_file()
+    return args.preset in APG_PRESETS
+
+
+def parse_apg_set(items: list[str]) -> dict:
+    """``--set FIELD=VALUE`` items → {field: value} of `APGConfig`; `InputError` if unknown."""
+    from ..agents.apg.config import APGConfig
+
+    names = {f.name for f in dataclasses.fields(APGConfig)}
+    out: dict = {}
+    for item in items:
+        key, sep, text = str(item).partition("=")
+        key, text = key.strip(), text.strip()
+        require(bool(sep) and key in names, "--set", item,
+                f"FIELD=VALUE with FIELD one of {', '.join(sorted(names))} (APG)")
+        out[key] = literal(text)
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     import time
 
@@ -108,6 +137,8 @@ def run(args: argparse.Namespace) -> int:
         with lock:              # claimed before anything is read or written: one writer
             if lock.stale_notice():
                 print(f"NOTICE: {lock.stale_notice()}", file=sys.stderr)
+            if is_apg(args):
+                return _run_apg(args, run_dir)
             return _run_locked(args, run_dir, t_start)
     except InputError:
         if created and run_dir.is_dir() and not any(run_dir.iterdir()):
@@ -162,6 +193,54 @@ def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
         ev = info["evaluation"]
         print(f"exported to {args.export}: paper ISO E, {ev['roads']} evaluation roads: mean "
               f"|ẋ_b| {ev['velocity_pct']:+.2f} %, mean |ẍ_b| {ev['acceleration_pct']:+.2f} %")
+    return 0
+
+
+def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
+    """The APG trainer (`agents.apg`): a new run of an APG preset, or a resumed one."""
+    from ..agents.apg.config import preset
+    from ..agents.apg.trainer import CHECKPOINT_FILE, CONFIG_FILE, APGTrainer
+
+    bad = [f"--{k}" for k in ("episodes", "envs", "steps") if getattr(args, k) is not None]
+    require(not bad, " ".join(bad), "given", "omitted for the APG trainer (use --set "
+            "iterations=N, --set roads=N, --set steps=N)")
+    progress = not args.no_progress
+    if args.resume is not None:
+        trainer = APGTrainer.resume(run_dir, minutes=args.minutes, progress=progress)
+        if trainer.resume_notice:
+            print(f"NOTICE: {trainer.resume_notice}", file=sys.stderr)
+        print(f"resuming {run_dir} at iteration {trainer.iteration} of "
+              f"{trainer.config.iterations}")
+    else:
+        held = [n for n in (CONFIG_FILE, CHECKPOINT_FILE) if (run_dir / n).exists()]
+        if held:
+            raise InputError(f"--out = {str(run_dir)!r}: holds a run already ({held[0]}); "
+                             f"resume it with --resume {run_dir} or choose another folder")
+        overrides = parse_apg_set(args.set)
+        for flag in ("seed", "minutes"):
+            if getattr(args, flag) is not None:
+                overrides[flag] = getattr(args, flag)
+        trainer = APGTrainer(preset(args.preset, **overrides), run_dir, progress=progress)
+    result = trainer.train()
+    ch = result.best_change
+    print(f"{result.iterations} iterations in {result.wall_s:.1f} s ({result.cpu_s:.1f} CPU-s), "
+          f"stopped by {result.stopped_by}")
+    print(f"best actor: iteration {result.best_iteration}, validation on "
+          f"{trainer.config.validation_roads} roads: mean |ẋ_b| "
+          f"{ch.get('mean_abs_v_b', float('nan')):+.2f} %, mean |ẍ_b| "
+          f"{ch.get('mean_abs_a_b', float('nan')):+.2f} % (true time) vs passive")
+    print(f"run folder: {run_dir} (best_policy.safetensors, checkpoint.pt, log.csv)")
+    if args.export is not None:
+        from ..agents.apg.export import write_pretrained_preview
+        from ..agents.ddpg.export import command_line
+        from ..evaluation.runner import paper_table
+
+        info = write_pretrained_preview(trainer, result, args.export,
+                                        paper_table(result.policy), command_line(args),
+                                        check=paper_table(result.policy, k=2))
+        iso = info["evaluation"]["scenarios"]["iso_E"]
+        print(f"exported to {args.export}: paper ISO E, {info['evaluation']['roads']} roads: "
+              + ", ".join(f"{k} {v:+.2f} %" for k, v in iso.items()))
     return 0
 
 

@@ -31,6 +31,11 @@ FORMAT = "suspensionlab-mlp-policy"
 PRETRAINED_DIR = Path(__file__).resolve().parent.parent / "data" / "pretrained"
 PRETRAINED_NAME = "pretrained"
 """`load_policy("pretrained")` loads PRETRAINED_DIR / "pretrained.safetensors"."""
+PRETRAINED_PREVIEW_NAME = "pretrained-preview"
+"""`load_policy("pretrained-preview")` loads PRETRAINED_DIR / "pretrained-preview.safetensors":
+the shipped road-preview policy (its provenance in "pretrained-preview.json")."""
+SHIPPED_NAMES = (PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME)
+"""Names of the shipped policies."""
 AUTHORS_KEYS = ("hidden1.weight", "hidden1.bias", "hidden2.weight", "hidden2.bias",
                 "output.weight", "output.bias")
 
@@ -246,12 +251,13 @@ def load_authors_actor(path: str | Path) -> MLPPolicy:
 
 
 def load_policy(spec: str | Path) -> MLPPolicy:
-    """Load a policy by name or path: "pretrained", a .safetensors file, or the authors' .pt."""
-    if str(spec) == PRETRAINED_NAME:
-        path = PRETRAINED_DIR / f"{PRETRAINED_NAME}.safetensors"
+    """Load a policy by name or path: "pretrained", "pretrained-preview", a .safetensors file,
+    or the authors' .pt."""
+    if str(spec) in SHIPPED_NAMES:
+        path = PRETRAINED_DIR / f"{spec}.safetensors"
         if not path.is_file():
-            raise FileNotFoundError(f"no pretrained policy is shipped yet ({path})")
-        return load_policy_file(path, name=PRETRAINED_NAME)
+            raise FileNotFoundError(f"no {spec} policy is shipped yet ({path})")
+        return load_policy_file(path, name=str(spec))
     path = Path(spec)
     if path.suffix.lower() in (".pt", ".pth"):
         return load_authors_actor(path)

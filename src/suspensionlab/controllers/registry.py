@@ -17,6 +17,7 @@ preview-lqr         `PreviewLQR`, 50 samples ahead (0.5 s at dt 0.01)  state-pre
 mpc                 `MPC`, OSQP, H = 50 steps, 50 samples ahead        state-preview:50
 modal-skyhook       `ModalSkyhook`: heave/pitch/roll sky-hook (cars)   state
 pretrained          the shipped policy (`policy.load_policy`)          its own
+pretrained-preview  the shipped road-preview policy (1 s ahead)        its own
 PATH                a .safetensors policy file or the authors' .pt     its own
 ==================  =================================================  ===========
 
@@ -43,7 +44,7 @@ from .lqr import ClippedLQR
 from .modal_skyhook import ModalSkyhook
 from .mpc import MPC
 from .per_corner import PerCorner
-from .policy import PRETRAINED_NAME, load_policy
+from .policy import PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME, SHIPPED_NAMES, load_policy
 from .preview_lqr import PreviewLQR
 from .skyhook import Skyhook, SkyhookOnOff, SkyhookStiffness
 
@@ -72,7 +73,7 @@ PREVIEW_NAMES: tuple[str, ...] = tuple(_PREVIEW)
 CAR_NAMES: tuple[str, ...] = ("modal-skyhook",)
 """Laws of a car's body modes, for the half and full car only (`modal_skyhook`)."""
 CONTROLLER_NAMES: tuple[str, ...] = (*CLASSIC_NAMES, *PREVIEW_NAMES, *CAR_NAMES,
-                                     PRETRAINED_NAME)
+                                     PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME)
 """Every name `make_controller` accepts besides a policy file path."""
 POLICY_SUFFIXES = (".safetensors", ".pt", ".pth")
 """File suffixes read as policy files."""
@@ -101,7 +102,7 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
     InputError
         For an unknown name.
     FileNotFoundError
-        For a missing policy file (or "pretrained" when none is shipped).
+        For a missing policy file (or a shipped name when none is shipped).
     """
     spec = str(name_or_path).strip()
     key = spec.lower()
@@ -135,8 +136,8 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
             raise InputError(f"controller = {spec!r}: the preview laws act on the quarter car "
                              f"only, not on {getattr(vehicle, 'name', 'this vehicle')!r}")
         return _PREVIEW[key](params, force_max=force_max)
-    if key == PRETRAINED_NAME or Path(spec).suffix.lower() in POLICY_SUFFIXES:
-        return load_policy(PRETRAINED_NAME if key == PRETRAINED_NAME else spec)
+    if key in SHIPPED_NAMES or Path(spec).suffix.lower() in POLICY_SUFFIXES:
+        return load_policy(key if key in SHIPPED_NAMES else spec)
     if Path(spec).is_file():
         return load_policy(spec)
     raise InputError(f"controller = {spec!r}: must be one of {', '.join(CONTROLLER_NAMES)} "

@@ -229,3 +229,21 @@ def paper_iso_e(controller: Controller, k: int = 50, vehicle: VehicleModel | Non
             "passive_mean_abs_v_b": r.passive_metrics["mean_abs_v_b"],
             "passive_mean_abs_a_b": r.passive_metrics["mean_abs_a_b"],
             "protocol": PAPER_ISO_E_PROTOCOL}
+
+
+TABLE_II_CELLS = ("mean_abs_v_b", "q3_abs_v_b", "mean_abs_a_b", "q3_abs_a_b",
+                  "sampled_mean_abs_a_b", "sampled_q3_abs_a_b")
+"""The seed's Table II metrics, accelerations true time and seed-sampled (`metrics`)."""
+
+
+def paper_table(controller: Controller, k: int = 50, vehicle: VehicleModel | None = None
+                ) -> dict:
+    """The seed's Table II cells of a controller: the % change vs passive of every
+    `TABLE_II_CELLS` metric on each paper scenario (K runs each), and K.
+
+    Returns {"roads": K, "protocol": "paper", "scenarios": {scenario: {metric: % change}}}.
+    """
+    res = evaluate(controller, "paper", k, vehicle=vehicle)
+    return {"roads": k, "protocol": "paper",
+            "scenarios": {r.scenario.name: {m: float(r.change[m]) for m in TABLE_II_CELLS}
+                          for r in res.results}}

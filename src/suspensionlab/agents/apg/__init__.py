@@ -1,0 +1,40 @@
+"""APG: a policy trained by analytic policy gradient through the differentiable quarter car.
+
+No critic and no exploration noise: the closed loop of the paper protocol (the seed's
+quarter car and actuator, 0.01 s steps, RK4) is differentiated exactly with respect to the
+actor's weights (backpropagation through time), and the actor takes Adam steps on the
+true-time comfort objective over fresh seeded roads. Made for road-preview actors, whose
+dozens of inputs a critic learns slowly.
+
+=================  ==========================================================
+module             job
+=================  ==========================================================
+``config``         `APGConfig` and the named preset ``apg-preview``
+``closed_loop``    the closed loop in torch (autograd reference), `CarMatrices`
+``adjoint``        the same closed loop in numpy and its hand-written adjoint
+``policy_net``     the actor (fixed input map, ReLU MLP, tanh) and its export
+``trainer``        iterations, validation, checkpoints, resume
+``export``         the shipped ``pretrained-preview`` file and its JSON
+=================  ==========================================================
+
+Names are imported lazily so that the CLI does not import torch.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "APGConfig": "config", "PRESETS": "config", "preset": "config",
+    "CarMatrices": "closed_loop", "episode": "closed_loop", "run": "adjoint",
+    "PreviewActor": "policy_net", "input_map": "policy_net", "APGTrainer": "trainer",
+    "TrainResult": "trainer", "write_pretrained_preview": "export",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,106 @@
+"""Ship an APG actor as ``pretrained-preview``: the policy file and the JSON of how it was made.
+
+The agent does no evaluation of its own: the command layer measures the policy on the
+paper protocol (`evaluation.runner.paper_table`) and hands the numbers in.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import json
+import os
+import platform
+from pathlib import Path
+
+from ...common.files import atomic_write_bytes
+from ...controllers.policy import PRETRAINED_PREVIEW_NAME
+from ...roads.paper import PAPER_DT, SEED_TABLE_II
+from ...rollout import observations
+from .config import PRESETS, APGConfig
+from .trainer import TRAINER, APGTrainer, TrainResult
+
+
+def training_command(trainer: APGTrainer) -> str:
+    """The `suspensionlab train` command that makes the trainer's run from scratch: its
+    preset and seed, and ``--set`` for every field that differs from the preset's."""
+    c = trainer.config
+    base = PRESETS.get(c.preset, APGConfig())
+    parts = ["suspensionlab", "train", "--preset", c.preset, "--seed", str(c.seed)]
+    for f in dataclasses.fields(c):
+        value = getattr(c, f.name)
+        if f.name not in ("preset", "seed") and value != getattr(base, f.name):
+            shown = json.dumps(list(value)) if isinstance(value, tuple) else str(value)
+            parts += ["--set", f"{f.name}={shown}"]
+    if trainer.run_dir is not None:
+        parts += ["--out", str(trainer.run_dir)]
+    return " ".join(parts)
+
+
+def write_pretrained_preview(trainer: APGTrainer, result: TrainResult, out_dir: str | Path,
+                             evaluation: dict, command: str | None = None,
+                             check: dict | None = None,
+                             name: str = PRETRAINED_PREVIEW_NAME) -> dict:
+    """Write ``out_dir/<name>.safetensors`` (the best actor) and ``<name>.json``.
+
+    Parameters
+    ----------
+    trainer : APGTrainer
+        The finished trainer.
+    result : TrainResult
+        What `APGTrainer.train` returned.
+    out_dir : path
+        Usually ``src/suspensionlab/data/pretrained``.
+    evaluation : dict
+        The policy's Table II cells (`evaluation.runner.paper_table`).
+    command : str, optional
+        The command that exported it, recorded verbatim (with ``train_command``, the one
+        that trains the run from scratch).
+    check : dict, optional
+        The same cells at a small K (`paper_table` with k = 2), for a quick reproduction.
+
+    Returns
+    -------
+    dict
+        The JSON's content.
+    """
+    import torch
+
+    out_dir = Path(out_dir)
+    c = trainer.config
+    n_ahead = observations.preview_length(c.observation)
+    info = {
+        "name": name,
+        "command": command,
+        "train_command": training_command(trainer),
+        "trainer": TRAINER,
+        "preset": c.preset,
+        "seed": c.seed,
+        "observation": c.observation,
+        "preview_samples": n_ahead,
+        "preview_horizon_s": round(n_ahead * PAPER_DT, 6),
+        "preview": "error-free, one control step apart (PreviewModel())",
+        "loss": (f"{c.w_v}·mean|ẋ_b|/P + {c.w_a}·mean|ẍ_b| true time/P + "
+                 f"{c.w_sampled}·mean|ẍ_b| sampled/P over {c.roads} fresh paper class-"
+                 f"{c.road_class} roads per iteration"),
+        "iterations": result.iterations,
+        "stopped_by": result.stopped_by,
+        "train_wall_clock_s": round(result.wall_s, 2),
+        "train_cpu_s": round(result.cpu_s, 2),
+        "best_iteration": result.best_iteration,
+        "validation": {"roads": c.validation_roads, "seeds": "roads.seeds.validation_seeds",
+                       "select_on": c.select_on, "score": result.best_score,
+                       "change_pct": result.best_change},
+        "evaluation": evaluation,
+        "check": check,
+        "seed_table_ii": SEED_TABLE_II,
+        "config": json.loads(c.to_json()),
+        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
+                    "torch": torch.__version__, "torch_threads": c.torch_threads,
+                    "load_average_1_5_15_min": [round(v, 2) for v in os.getloadavg()]},
+        "date": datetime.date.today().isoformat(),
+    }
+    meta = {**trainer.metadata(), "command": command or ""}
+    result.policy.save(out_dir / f"{name}.safetensors", meta)
+    atomic_write_bytes(out_dir / f"{name}.json", (json.dumps(info, indent=2) + "\n").encode())
+    return info

@@ -1,0 +1,449 @@
+"""The APG trainer: gradient steps on fresh seeded roads, validation, checkpoints, resume.
+
+Each iteration draws `APGConfig.roads` training roads of the authors' generator from
+``default_rng([seed, ROAD_STREAM, iteration, i])`` (a function of the iteration alone, so a
+resumed run sees the roads the uninterrupted one would), runs them passive and with the
+actor (`closed_loop.episode`, the paper protocol's 1000 steps from rest), and takes one
+Adam step on
+
+    loss = w_v·Σ|ẋ_b|/Σ|ẋ_b|_passive + w_a·Σ|ẍ_b|/Σ|ẍ_b|_passive
+           + w_sampled·Σ|ẍ_b sampled|/Σ|ẍ_b sampled|_passive
+
+(pooled over the batch, accelerations in true time), the gradient clipped to
+`grad_clip`, the learning rate decayed along a cosine from `lr` to `lr_final`. Every
+`validate_every` iterations the actor is measured on the fixed validation roads
+(`roads.seeds.validation_seeds`, disjoint from training and evaluation) and the best one
+is kept (`select_on`). Checkpoints (`ddpg.checkpoint`: checksummed, atomic, the previous
+one kept) hold the actor, Adam's state, the best actor and the log; a resumed run
+continues exactly as the uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ...common.files import atomic_write_bytes
+from ...common.lock import RunLock
+from ...common.numbers import percent_change
+from ...common.validation import InputError, require
+from ...controllers.policy import MLPPolicy
+from ...roads.paper import (
+    MULTIHUMP_STARTS,
+    PAPER_DT,
+    SEED_TABLE_II,
+    paper_hump_road,
+    paper_iso_road,
+)
+from ...roads.seeds import validation_seeds
+from ...rollout.simulate import road_inputs
+from ...vehicle.params import PAPER
+from ..ddpg import checkpoint as ckpt
+from . import adjoint
+from .closed_loop import CarMatrices
+from .config import APGConfig
+from .policy_net import PreviewActor
+
+CONFIG_FILE = "apg.json"
+CHECKPOINT_FILE = "checkpoint.pt"
+BEST_FILE = "best_policy.safetensors"
+LOG_FILE = "log.csv"
+ROAD_STREAM = 7
+"""Entropy word that separates the training roads' stream from any other."""
+TRAINER = "suspensionlab.agents.apg"
+"""The ``trainer`` key of the checkpoints and the policy file's metadata."""
+CELLS = ("mean_abs_v_b", "q3_abs_v_b", "mean_abs_a_b", "q3_abs_a_b",
+         "sampled_mean_abs_a_b", "sampled_q3_abs_a_b")
+"""The validation metrics (% change vs passive), named as `evaluation.metrics`."""
+
+
+HUMP_CELLS = (("hump", "q3_abs_v_b"), ("hump", "q3_abs_a_b"), ("hump", "sampled_q3_abs_a_b"),
+              ("multihump", "q3_abs_a_b"), ("multihump", "sampled_q3_abs_a_b"))
+"""The hump and multi-hump cells of Table II within reach of this actuator (BENCHMARKS.md:
+the others are beyond even the road-aware optimum), in the "cells" score when the humps
+are trained on (`APGConfig.hump_weight` > 0)."""
+
+
+def _claim(cell: str, scenario: str = "iso_E") -> float:
+    """The seed's Table II value of a cell (seed-sampled cells: the same claim)."""
+    return SEED_TABLE_II[scenario][cell.removeprefix("sampled_")]
+
+
+def training_roads(config: APGConfig, iteration: int) -> list:
+    """The roads of one iteration (a function of the seed and the iteration alone)."""
+    return [paper_iso_road(config.road_class, np.random.default_rng(
+        [config.seed, ROAD_STREAM, iteration, i])) for i in range(config.roads)]
+
+
+def heights_of(roads: list, steps: int, n_ahead: int) -> torch.Tensor:
+    """Road heights at the control instants, (n, steps + n_ahead + 1), as the closed loop
+    reads them (`rollout.simulate.road_inputs` at the paper's 1 m/s and dt)."""
+    return torch.from_numpy(road_inputs(roads, 1.0, PAPER_DT, steps, 1, preview=n_ahead))
+
+
+def values(ep: adjoint.Pass) -> dict[str, float]:
+    """The validation metrics' absolute values of a pass (pooled over its roads)."""
+    v, a, s = np.abs(ep.v_b), np.abs(ep.a_b), np.abs(ep.a_b_sampled)
+    return {"mean_abs_v_b": float(v.mean()), "q3_abs_v_b": float(np.percentile(v, 75)),
+            "mean_abs_a_b": float(a.mean()), "q3_abs_a_b": float(np.percentile(a, 75)),
+            "sampled_mean_abs_a_b": float(s.mean()),
+            "sampled_q3_abs_a_b": float(np.percentile(s, 75))}
+
+
+def cells_score(change: dict[str, float], humps: bool = False) -> float:
+    """The worst ratio of a reduction to the seed's over the ISO E cells (keys `CELLS`)
+    and, with `humps`, the reachable hump cells (keys "hump_<cell>"): >= 1, all met."""
+    ratios = [change[c] / _claim(c) for c in CELLS]
+    if humps:       # a cell with a passive value of 0 (a short episode) is 0 % or NaN
+        ratios += [change[f"{sc}_{c}"] / _claim(c, sc) for sc, c in HUMP_CELLS
+                   if math.isfinite(change[f"{sc}_{c}"])]
+    return min(ratios)
+
+
+@dataclass
+class TrainResult:
+    """What `APGTrainer.train` returns."""
+
+    policy: MLPPolicy
+    """The best actor as a numpy policy."""
+    iterations: int
+    wall_s: float
+    """Cumulative wall-clock over resumes [s]."""
+    cpu_s: float
+    """Cumulative process CPU time over resumes [s]."""
+    stopped_by: str
+    """"iterations" (all done), "minutes" (the time budget) or "until" (`train`'s)."""
+    best_iteration: int
+    best_score: float
+    best_change: dict
+    """The best actor's validation % changes vs passive (`CELLS`)."""
+    rows: list
+
+
+class APGTrainer:
+    """Train a preview actor by backpropagation through the closed loop.
+
+    Parameters
+    ----------
+    config : APGConfig
+    run_dir : path, optional
+        Where config, checkpoints, the log and the best policy go (None: nothing written).
+    progress : bool
+        Print one line per validation.
+    """
+
+    clock = staticmethod(time.perf_counter)
+
+    def __init__(self, config: APGConfig, run_dir: str | Path | None = None,
+                 progress: bool = True) -> None:
+        self.config = config
+        self.run_dir = None if run_dir is None else Path(run_dir)
+        self.progress = progress
+        torch.set_num_threads(config.torch_threads)
+        self.car = CarMatrices.of(PAPER, PAPER_DT)
+        self.n_ahead = observations_preview(config.observation)
+        self.actor = PreviewActor(config.observation, config.hidden, config.scales,
+                                  torch.Generator().manual_seed(config.seed), config.init_gain)
+        if config.init_from is not None:
+            self.actor.load_state_dict(best_actor_of(Path(config.init_from), config))
+        self.optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.lr)
+        self.iteration = 0
+        self.wall_s = 0.0
+        self.cpu_s = 0.0
+        self.best_score = -math.inf
+        self.best_iteration = 0
+        self.best_change: dict = {}
+        self.best_actor: dict | None = None
+        self.rows: list[dict] = []
+        self.resume_notice: str | None = None
+        self.humps = heights_of([paper_hump_road(), paper_hump_road(MULTIHUMP_STARTS)],
+                                config.steps, self.n_ahead)
+        """The paper's hump and multi-hump roads (validated always, trained on with
+        `APGConfig.hump_weight`)."""
+        roads = [paper_iso_road("E", np.random.default_rng(s))
+                 for s in validation_seeds(config.validation_roads)]
+        self.validation = heights_of(roads, config.steps, self.n_ahead)
+        self.validation_passive = values(self.passive(self.validation))
+        hp = self.passive(self.humps)
+        self.humps_passive = {sc: values(adjoint.Pass(0.0, hp.v_b[i:i + 1], hp.a_b[i:i + 1],
+                                                      hp.a_b_sampled[i:i + 1]))
+                              for i, sc in enumerate(("hump", "multihump"))}
+
+    # ----------------------------------------------------------------- resume
+    @classmethod
+    def resume(cls, run_dir: str | Path, iterations: int | None = None,
+               minutes: float | None = None, progress: bool = True) -> APGTrainer:
+        """A trainer that continues the run in `run_dir` from its last checkpoint;
+        `iterations` and `minutes` may extend it, every other setting is the saved one's."""
+        run_dir = Path(run_dir)
+        config = load_config(run_dir)
+        changes = {k: v for k, v in (("iterations", iterations), ("minutes", minutes))
+                   if v is not None}
+        config = dataclasses.replace(config, **changes)
+        with RunLock(run_dir, create=False, field="--resume"):
+            for stale in run_dir.glob("*.tmp"):
+                stale.unlink(missing_ok=True)
+            found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE)
+        trainer = cls(config, run_dir, progress=progress)
+        if found is not None:
+            state, used, rejected = found
+            trainer.load_state(state)
+            if rejected:
+                trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
+                                         f"checkpoint {used} (iteration {trainer.iteration})")
+        return trainer
+
+    def state(self) -> dict:
+        """Everything a checkpoint holds."""
+        return {"trainer": TRAINER, "config": self.config.to_json(),
+                "iteration": self.iteration, "wall_s": self.wall_s, "cpu_s": self.cpu_s,
+                "actor": self.actor.state_dict(), "optimizer": self.optimizer.state_dict(),
+                "best": {"score": self.best_score, "iteration": self.best_iteration,
+                         "change": json.dumps(self.best_change), "actor": self.best_actor},
+                "rows": json.dumps(self.rows)}
+
+    def load_state(self, state: dict) -> None:
+        """Restore from a verified checkpoint of a run with the same settings."""
+        require(state.get("trainer") == TRAINER, "checkpoint trainer", state.get("trainer"),
+                f"{TRAINER!r} (this is not an APG run's checkpoint)")
+        saved = APGConfig.from_dict(json.loads(state["config"]))
+        mine = dataclasses.replace(self.config, iterations=saved.iterations,
+                                   minutes=saved.minutes)
+        require(saved == mine, "checkpoint config", "differs from this run's config",
+                "the config the checkpoint was written with (only iterations and minutes "
+                "may change on resume)")
+        self.iteration = int(state["iteration"])
+        self.wall_s = float(state["wall_s"])
+        self.cpu_s = float(state["cpu_s"])
+        self.actor.load_state_dict(state["actor"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        best = state["best"]
+        self.best_score = float(best["score"])
+        self.best_iteration = int(best["iteration"])
+        self.best_change = json.loads(best["change"])
+        self.best_actor = best["actor"]
+        self.rows = json.loads(state["rows"])
+
+    # ------------------------------------------------------------------ train
+    def lr_at(self, iteration: int) -> float:
+        """Learning rate of iteration `iteration` (0-based): cosine from lr to lr_final."""
+        c = self.config
+        frac = iteration / max(1, c.iterations - 1)
+        return c.lr_final + 0.5 * (c.lr - c.lr_final) * (1.0 + math.cos(math.pi * min(frac, 1)))
+
+    def layers(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The actor's (W, b) per layer after the input map, as float64 numpy arrays."""
+        return [(lin.weight.detach().numpy(), lin.bias.detach().numpy())
+                for lin in self.actor.linears()]
+
+    def run(self, heights: torch.Tensor, passive: adjoint.Pass | None = None,
+            grad: bool = True, groups: list[tuple[slice, float]] | None = None
+            ) -> adjoint.Pass:
+        """The actor's pass over `heights` (`adjoint.run`); with `passive` (the passive pass
+        on the same roads) the loss is the trainer's, normalised by passive's sums over each
+        group of roads (`groups`: (rows, weight) pairs; default all rows, weight 1)."""
+        c = self.config
+        n = heights.shape[0]
+        w = [np.ones(n), np.zeros(n), np.zeros(n)]
+        if passive is not None:
+            for rows, weight in groups or [(slice(None), 1.0)]:
+                for i, (c_w, x) in enumerate(((c.w_v, passive.v_b), (c.w_a, passive.a_b),
+                                              (c.w_sampled, passive.a_b_sampled))):
+                    w[i][rows] = weight * c_w / np.abs(x[rows]).sum()
+        return adjoint.run(self.layers(), self.actor.T.numpy(), heights.numpy(),
+                           c.observation, self.car, c.steps, *w, grad=grad)
+
+    def passive(self, heights: torch.Tensor) -> adjoint.Pass:
+        """The passive suspension's pass over `heights`."""
+        c = self.config
+        return adjoint.run(None, None, heights.numpy(), c.observation, self.car, c.steps,
+                           grad=False)
+
+    def step(self) -> dict:
+        """One iteration: the roads, the gradient, the Adam step. Returns its log row."""
+        c = self.config
+        heights = heights_of(training_roads(c, self.iteration), c.steps, self.n_ahead)
+        groups = [(slice(0, c.roads), 1.0)]
+        if c.hump_weight > 0:
+            heights = torch.cat([heights, self.humps])
+            groups += [(slice(c.roads, c.roads + 1), c.hump_weight),
+                       (slice(c.roads + 1, c.roads + 2), c.hump_weight)]
+        res = self.run(heights, self.passive(heights), groups=groups)
+        self.optimizer.zero_grad()
+        for lin, (gw, gb) in zip(self.actor.linears(), res.grads, strict=True):
+            lin.weight.grad = torch.from_numpy(gw)
+            lin.bias.grad = torch.from_numpy(gb)
+        loss = res.loss
+        norm = torch.nn.utils.clip_grad_norm_(self.actor.parameters(), c.grad_clip)
+        lr = self.lr_at(self.iteration)
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+        self.optimizer.step()
+        self.iteration += 1
+        return {"iteration": self.iteration, "loss": float(loss), "grad_norm": float(norm),
+                "lr": lr}
+
+    def validate(self) -> dict[str, float]:
+        """% change vs passive of the current actor on the validation roads (`CELLS`)."""
+        got = values(self.run(self.validation, grad=False))
+        base = self.validation_passive
+        out = {k: percent_change(got[k], base[k]) for k in CELLS}
+        hump = self.run(self.humps, grad=False)
+        for i, sc in enumerate(("hump", "multihump")):
+            part = adjoint.Pass(0.0, hump.v_b[i:i + 1], hump.a_b[i:i + 1],
+                                hump.a_b_sampled[i:i + 1])
+            got, base = values(part), self.humps_passive[sc]
+            out.update({f"{sc}_{k}": percent_change(got[k], base[k]) for k in CELLS})
+        return out
+
+    def score(self, change: dict[str, float]) -> float:
+        """The selection score of validation changes (higher is better)."""
+        c = self.config
+        if c.select_on == "cells":
+            return cells_score(change, humps=c.hump_weight > 0)
+        return -(c.w_v * change["mean_abs_v_b"] + c.w_a * change["mean_abs_a_b"]
+                 + c.w_sampled * change["sampled_mean_abs_a_b"])
+
+    def train(self, until: int | None = None) -> TrainResult:
+        """Iterate until `config.iterations` are done or the time budget is spent (or, with
+        `until`, stop after that iteration, checkpointed, as an interrupted run would)."""
+        if self.run_dir is None:
+            return self._train(until)
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        with RunLock(self.run_dir):
+            if not (self.run_dir / CONFIG_FILE).exists():
+                atomic_write_bytes(self.run_dir / CONFIG_FILE,
+                                   (self.config.to_json() + "\n").encode())
+            return self._train(until)
+
+    def _train(self, until: int | None = None) -> TrainResult:
+        c = self.config
+        wall0, cpu0 = self.wall_s, self.cpu_s
+        t0, p0 = self.clock(), time.process_time()
+        stopped_by = "iterations"
+        end = c.iterations if until is None else min(until, c.iterations)
+        if self.iteration == 0 and not self.rows:
+            self._validate({"iteration": 0, "loss": math.nan, "grad_norm": math.nan,
+                            "lr": c.lr})
+        while self.iteration < end:
+            row = self.step()
+            self.wall_s = wall0 + self.clock() - t0
+            self.cpu_s = cpu0 + time.process_time() - p0
+            over = c.minutes is not None and self.wall_s >= 60.0 * c.minutes
+            last = self.iteration >= c.iterations or over
+            if self.iteration >= end and not last:
+                self._checkpoint()
+                stopped_by = "until"
+                break
+            if self.iteration % c.validate_every == 0 or last:
+                self._validate(row)
+            else:
+                self.rows.append({**row, "wall_s": round(self.wall_s, 3)})
+            if self.iteration % c.checkpoint_every == 0 or last:
+                self._checkpoint()
+            if over and self.iteration < c.iterations:
+                stopped_by = "minutes"
+                break
+        return TrainResult(self.best_policy(), self.iteration, self.wall_s, self.cpu_s,
+                           stopped_by, self.best_iteration, self.best_score,
+                           dict(self.best_change), list(self.rows))
+
+    def _validate(self, row: dict) -> None:
+        change = self.validate()
+        score = self.score(change)
+        if score > self.best_score:
+            self.best_score, self.best_iteration = score, self.iteration
+            self.best_change = change
+            self.best_actor = {k: v.clone() for k, v in self.actor.state_dict().items()}
+            if self.run_dir is not None:
+                self.best_policy().save(self.run_dir / BEST_FILE, self.metadata())
+        self.rows.append({**row, "wall_s": round(self.wall_s, 3), "score": score,
+                          **{f"val_{k}": v for k, v in change.items()}})
+        if self.progress:
+            cells = " ".join(f"{k} {v:+.2f}" for k, v in change.items()
+                             if k in CELLS or k.startswith("hump_q3"))
+            print(f"iteration {self.iteration}/{self.config.iterations}: validation {cells} "
+                  f"(% vs passive), score {score:.4f}; best {self.best_iteration} "
+                  f"({self.wall_s:.0f} s)", flush=True)
+
+    def _checkpoint(self) -> None:
+        if self.run_dir is None:
+            return
+        ckpt.save_checkpoint(self.run_dir / CHECKPOINT_FILE, self.state())
+        names = sorted({k for r in self.rows for k in r}, key=lambda k: (k != "iteration", k))
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=names)
+        writer.writeheader()
+        writer.writerows(self.rows)
+        atomic_write_bytes(self.run_dir / LOG_FILE, buf.getvalue().encode())
+
+    def policy(self, name: str = "apg") -> MLPPolicy:
+        """The current actor as a numpy policy."""
+        return self.actor.to_policy(name)
+
+    def best_policy(self, name: str = "apg") -> MLPPolicy:
+        """The best validated actor (the current one before any validation)."""
+        if self.best_actor is None:
+            return self.policy(name)
+        current = {k: v.clone() for k, v in self.actor.state_dict().items()}
+        self.actor.load_state_dict(self.best_actor)
+        try:
+            return self.policy(name)
+        finally:
+            self.actor.load_state_dict(current)
+
+    def metadata(self) -> dict[str, str]:
+        """The policy file's metadata: which trainer, config and iteration made it."""
+        c = self.config
+        return {"trainer": TRAINER, "preset": c.preset, "seed": str(c.seed),
+                "iteration": str(self.best_iteration), "config": c.to_json()}
+
+
+def best_actor_of(run_dir: Path, config: APGConfig) -> dict:
+    """The best actor's state_dict of an APG run folder, for `APGConfig.init_from`;
+    `InputError` unless it is one with the same observation and widths."""
+    where = f"init_from = {str(run_dir)!r}"
+    require(run_dir.is_dir(), "init_from", str(run_dir), "an existing APG run folder")
+    found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, set_aside=False)
+    if found is None:
+        raise InputError(f"{where}: no {CHECKPOINT_FILE} there")
+    state = found[0]
+    require(state.get("trainer") == TRAINER, "init_from", str(run_dir), "an APG run folder")
+    saved = APGConfig.from_dict(json.loads(state["config"]))
+    same = (saved.observation, saved.hidden, saved.scales) == (
+        config.observation, config.hidden, config.scales)
+    if not same:
+        raise InputError(f"{where}: its actor reads {saved.observation} with widths "
+                         f"{list(saved.hidden)} and scales {list(saved.scales)}; this run's "
+                         f"{config.observation}, {list(config.hidden)}, {list(config.scales)}")
+    best = state["best"]["actor"]
+    return best if best is not None else state["actor"]
+
+
+def observations_preview(observation: str) -> int:
+    """Samples ahead an observation set reads."""
+    from ...rollout import observations
+
+    return observations.preview_length(observation)
+
+
+def load_config(run_dir: Path) -> APGConfig:
+    """The config of an APG run folder; `FileNotFoundError` if it is not one."""
+    path = Path(run_dir) / CONFIG_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} there (not an APG run "
+                                "folder)")
+    try:
+        data = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a valid run config ({exc})") from exc
+    return APGConfig.from_dict(data, source=str(path))

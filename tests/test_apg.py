@@ -1,0 +1,172 @@
+"""The APG trainer: its differentiable closed loop against the simulator, its adjoint against
+autograd, the config's checks, resume, the CLI."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from suspensionlab.agents.apg.adjoint import run
+from suspensionlab.agents.apg.closed_loop import CarMatrices, episode
+from suspensionlab.agents.apg.config import APGConfig, preset
+from suspensionlab.agents.apg.policy_net import PreviewActor
+from suspensionlab.agents.apg.trainer import (
+    BEST_FILE,
+    CONFIG_FILE,
+    APGTrainer,
+    heights_of,
+    training_roads,
+)
+from suspensionlab.cli import main
+from suspensionlab.common.validation import InputError
+from suspensionlab.controllers.policy import load_policy_file
+from suspensionlab.roads.paper import paper_iso_road
+from suspensionlab.rollout.simulate import simulate
+from suspensionlab.vehicle.params import PAPER
+
+CAR = CarMatrices.of(PAPER, 0.01)
+OBS = "state-preview:20"
+
+
+def _actor(seed=1, gain=3.0, obs=OBS):
+    """An actor far from passive (large output weights): the actions switch and saturate."""
+    return PreviewActor(obs, (16, 16), APGConfig().scales, torch.Generator().manual_seed(seed),
+                        init_gain=gain)
+
+
+@pytest.mark.parametrize("obs", [OBS, "state"])
+def test_closed_loop_equals_the_simulator(obs):
+    """Same actor, same roads: the torch closed loop's ẋ_b, true-time and seed-sampled ẍ_b
+    equal `simulate`'s (the numba kernel, the policy file's numpy MLP) sample by sample."""
+    actor = _actor(obs=obs)
+    roads = [paper_iso_road("E", np.random.default_rng(s)) for s in (5, 6)]
+    steps = 300
+    rec = simulate(None, roads, actor.to_policy(), steps=steps)
+    n_ahead = int(obs.split(":")[1]) if ":" in obs else 0
+    with torch.no_grad():
+        ep = episode(actor, heights_of(roads, steps, n_ahead), obs, CAR, steps,
+                     float32_obs=True)
+    assert np.abs(rec.c_a).max() > 500 and np.abs(rec.k_a).max() > 2000   # it acts
+    # RK4 as one matrix per step vs stage by stage: rounding only (measured ~1e-10 m/s²).
+    np.testing.assert_allclose(ep.v_b.numpy(), rec.v_b, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ep.a_b.numpy(), rec.a_b_dense, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(ep.a_b_sampled.numpy(), rec.a_b, rtol=0, atol=1e-7)
+    mean = lambda a: float(np.abs(a).mean())  # noqa: E731
+    assert mean(ep.a_b.numpy()) == pytest.approx(mean(rec.a_b_dense), rel=1e-9)
+
+
+def test_adjoint_equals_autograd():
+    """The hand-written adjoint's gradient is autograd's through the torch closed loop."""
+    actor = _actor(seed=2)
+    roads = training_roads(APGConfig(roads=2, seed=3), 0)
+    steps = 120
+    H = heights_of(roads, steps, 20)
+    ep = episode(actor, H, OBS, CAR, steps)
+    loss = (0.7 * ep.v_b.abs().sum() + 0.2 * ep.a_b.abs().sum()
+            + 0.1 * ep.a_b_sampled.abs().sum())
+    loss.backward()
+    layers = [(m.weight.detach().numpy(), m.bias.detach().numpy()) for m in actor.linears()]
+    res = run(layers, actor.T.numpy(), H.numpy(), OBS, CAR, steps, 0.7, 0.2, 0.1)
+    assert res.loss == pytest.approx(float(loss.detach()), rel=1e-12)
+    for (gw, gb), m in zip(res.grads, actor.linears(), strict=True):
+        assert np.abs(m.weight.grad.numpy()).max() > 0
+        np.testing.assert_allclose(gw, m.weight.grad.numpy(), rtol=1e-9,
+                                   atol=1e-11 * np.abs(m.weight.grad.numpy()).max())
+        np.testing.assert_allclose(gb, m.bias.grad.numpy(), rtol=1e-9,
+                                   atol=1e-11 * np.abs(m.bias.grad.numpy()).max())
+
+
+def test_adjoint_gradient_is_the_derivative():
+    """A central difference of the loss along one weight agrees with the adjoint."""
+    actor = _actor(seed=4, gain=0.5)
+    H = heights_of(training_roads(APGConfig(roads=2), 1), 80, 20).numpy()
+    layers = [(m.weight.detach().numpy().copy(), m.bias.detach().numpy().copy())
+              for m in actor.linears()]
+    T = actor.T.numpy()
+    g = run(layers, T, H, OBS, CAR, 80, 1.0, 0.1).grads[0][0][3, 7]
+    eps = 1e-6
+    vals = []
+    for sgn in (1, -1):
+        lay = [(w.copy(), b.copy()) for w, b in layers]
+        lay[0][0][3, 7] += sgn * eps
+        vals.append(run(lay, T, H, OBS, CAR, 80, 1.0, 0.1, grad=False).loss)
+    assert g == pytest.approx((vals[0] - vals[1]) / (2 * eps), rel=1e-4)
+
+
+@pytest.mark.parametrize("bad", [{"roads": 0}, {"iterations": -1}, {"lr": 0.0},
+                                 {"lr_final": 1.0}, {"observation": "preview:10"},
+                                 {"observation": "nope"}, {"hidden": []}, {"scales": [1, 2]},
+                                 {"w_v": 0.0, "w_a": 0.0}, {"select_on": "best"},
+                                 {"road_class": "Z"}, {"seed": -1}, {"minutes": 0},
+                                 {"roads": 10**9}])
+def test_config_rejects_bad_values(bad):
+    with pytest.raises(InputError):
+        preset("apg-preview", **bad)
+
+
+TINY = dict(steps=40, roads=2, iterations=4, validation_roads=2, validate_every=2,
+            checkpoint_every=2, observation=OBS, hidden=(8,))
+
+
+def test_resume_continues_as_the_uninterrupted_run(tmp_path):
+    straight = APGTrainer(preset("apg-preview", **TINY), tmp_path / "a", progress=False)
+    full = straight.train()
+    half = APGTrainer(preset("apg-preview", **TINY), tmp_path / "b", progress=False)
+    assert half.train(until=3).stopped_by == "until"          # between two checkpoints
+    resumed = APGTrainer.resume(tmp_path / "b", progress=False)
+    assert resumed.iteration == 3
+    again = resumed.train()
+    for a, b in zip(straight.actor.parameters(), resumed.actor.parameters(), strict=True):
+        assert torch.equal(a, b)
+    assert again.best_iteration == full.best_iteration
+    np.testing.assert_array_equal(again.policy.weights[0], full.policy.weights[0])
+    saved = load_policy_file(tmp_path / "a" / BEST_FILE)
+    np.testing.assert_allclose(saved.weights[0], full.policy.weights[0], rtol=1e-6, atol=1e-7)
+    assert saved.observation == OBS
+
+
+def test_cli_trains_exports_and_rejects_bad_input(tmp_path, capsys):
+    run_dir, out = tmp_path / "run", tmp_path / "ship"
+    sets = [f"--set={k}={json.dumps(v) if not isinstance(v, str) else v}"
+            for k, v in {**TINY, "hidden": [8], "iterations": 2}.items()]
+    assert main(["train", "--preset", "apg-preview", "--out", str(run_dir), *sets,
+                 "--no-progress", "--export", str(out)]) == 0
+    info = json.loads((out / "pretrained-preview.json").read_text())
+    assert info["preview_samples"] == 20 and info["preview_horizon_s"] == pytest.approx(0.2)
+    assert info["command"].startswith("suspensionlab train --preset apg-preview")
+    assert set(info["evaluation"]["scenarios"]) == {"hump", "multihump", "iso_E"}
+    assert (run_dir / CONFIG_FILE).is_file()
+    for argv in (["--preset", "apg-preview", "--out", str(tmp_path / "x"), "--set", "roads=0"],
+                 ["--preset", "apg-preview", "--out", str(tmp_path / "y"), "--episodes", "3"],
+                 ["--preset", "apg-preview", "--out", str(tmp_path / "z"), "--set", "gamma=1"],
+                 ["--preset", "apg-preview", "--out", str(run_dir)]):
+        assert main(["train", *argv, "--no-progress"]) == 2, argv
+    assert not (tmp_path / "x").exists()
+
+
+def test_humps_and_warm_start(tmp_path):
+    """hump_weight adds the paper's humps to each iteration's loss (and their cells to the
+    score); init_from starts from another run's best actor, and refuses a different one."""
+    tiny = {**TINY, "steps": 160}              # the hump is crossed from t = 1 to 1.5 s
+    first = APGTrainer(preset("apg-preview", **{**tiny, "iterations": 2}), tmp_path / "a",
+                       progress=False)
+    res = first.train()
+    assert {"hump_q3_abs_v_b", "multihump_q3_abs_a_b"} <= set(res.best_change)
+    warm = APGTrainer(preset("apg-preview", **{**tiny, "iterations": 2, "hump_weight": 0.5,
+                                               "init_from": str(tmp_path / "a")}),
+                      tmp_path / "b", progress=False)
+    np.testing.assert_array_equal(warm.policy().weights[0], res.policy.weights[0])
+    out = warm.train()
+    assert out.best_score == min(
+        [out.best_change[k] / v for k, v in
+         {"mean_abs_v_b": -43.58, "q3_abs_v_b": -45.06, "mean_abs_a_b": -17.22,
+          "q3_abs_a_b": -18.62, "sampled_mean_abs_a_b": -17.22,
+          "sampled_q3_abs_a_b": -18.62, "hump_q3_abs_v_b": -60.76,
+          "hump_q3_abs_a_b": -69.82, "hump_sampled_q3_abs_a_b": -69.82,
+          "multihump_q3_abs_a_b": -45.08, "multihump_sampled_q3_abs_a_b": -45.08}.items()])
+    with pytest.raises(InputError, match="widths"):
+        APGTrainer(preset("apg-preview", **{**tiny, "hidden": (4,),
+                                            "init_from": str(tmp_path / "a")}))
+    with pytest.raises(InputError):
+        APGTrainer(preset("apg-preview", **{**TINY, "init_from": str(tmp_path / "none")}))
