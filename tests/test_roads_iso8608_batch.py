@@ -129,3 +129,26 @@ def test_vector_env_generators_are_gymnasiums():
         assert a.bit_generator.state == b.bit_generator.state
     with pytest.raises(Exception, match="greater or equal to zero"):
         _np_random(-1)
+
+
+def test_threaded_heights_in_a_forked_child(monkeypatch):
+    """The FFT's thread pool is per process: a child forked after the parent used it makes
+    its own instead of waiting on threads it does not have."""
+    import multiprocessing as mp
+
+    if "fork" not in mp.get_all_start_methods():
+        pytest.skip("no fork on this platform")
+    lines = IsoLines("C", 20.0)
+    phases = lines.draw_many(_rngs(2, 3))
+    out = np.empty((3, lines.n_int + 1))
+    iso8608._fft_rows_threaded(phases, lines.k, lines.amplitude, lines.n_int, out)
+    with mp.get_context("fork").Pool(1) as pool:
+        child = pool.apply_async(_child_heights, (phases,)).get(timeout=60)
+    np.testing.assert_array_equal(child, out)
+
+
+def _child_heights(phases):
+    lines = IsoLines("C", 20.0)
+    out = np.empty((phases.shape[0], lines.n_int + 1))
+    iso8608._fft_rows_threaded(phases, lines.k, lines.amplitude, lines.n_int, out)
+    return out

@@ -22,6 +22,7 @@ A_i² / (2·|β_i|) = G_d(n_i) to O((Δn/n)²):
 from __future__ import annotations
 
 import math
+import os
 from concurrent.futures import ThreadPoolExecutor
 from typing import Literal
 
@@ -278,8 +279,9 @@ def _fft_rows(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray, n_int: i
         rows[:, n_int] = rows[:, 0]
 
 
-_pool: dict[int, ThreadPoolExecutor] = {}
-"""The thread pool of `_fft_rows_threaded`, by size (made on first use)."""
+_pool: dict[tuple[int, int], ThreadPoolExecutor] = {}
+"""The thread pools of `_fft_rows_threaded`, by (process id, size), made on first use (a
+forked child has none of its parent's threads, so it makes its own)."""
 
 
 def _fft_rows_threaded(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray, n_int: int,
@@ -287,9 +289,10 @@ def _fft_rows_threaded(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray,
     """`_fft_rows` with the rows split over `max_threads` Python threads (numpy's sine,
     cosine and FFT and `_fill_spectrum` release the GIL); the same numbers."""
     threads = max_threads()
-    pool = _pool.get(threads)
+    key = (os.getpid(), threads)
+    pool = _pool.get(key)
     if pool is None:
-        pool = _pool[threads] = ThreadPoolExecutor(threads, thread_name_prefix="iso-fft")
+        pool = _pool[key] = ThreadPoolExecutor(threads, thread_name_prefix="iso-fft")
     edges = np.linspace(0, phases.shape[0], threads + 1).astype(int)
     jobs = [pool.submit(_fft_rows, phases[a:b], k, amplitude, n_int, out[a:b])
             for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
