@@ -250,9 +250,9 @@ def test_bad_budget_and_curve_fields_name_the_field(data, match):
 
 def test_algorithm_sweep_files_are_valid():
     stems = sorted(p.stem for p in (REPO / "examples" / "algorithms").glob("*.toml"))
-    table = [s for s in stems if not s.endswith("_search")]
-    assert table == ["ddpg_fast", "sb3_ddpg", "sb3_ppo", "sb3_sac", "sb3_sac_searched",
-                     "sb3_td3"]
+    table = [s for s in stems if "_search" not in s or s.endswith("_searched")]
+    assert table == ["ddpg_fast", "sb3_ddpg", "sb3_ppo", "sb3_ppo_searched", "sb3_sac",
+                     "sb3_sac_searched", "sb3_td3"]
     for name in table:                         # the table's rows: 5 seeds, one setting
         spec = load_spec(REPO / "examples" / "algorithms" / f"{name}.toml")
         ts = trials(spec)
@@ -261,8 +261,9 @@ def test_algorithm_sweep_files_are_valid():
         assert spec.clock == "cpu" and spec.budget_s == 50.0
         assert spec.protocol == "paper" and spec.k == 50 and spec.tracks_curve
         assert spec.thresholds == {"beat_passive_30": -30.0, "beat_authors": -36.12}
-    assert [s for s in stems if s.endswith("_search")] == ["sb3_ppo_search", "sb3_sac_search"]
-    for name in ("sb3_ppo_search", "sb3_sac_search"):   # the searches: one seed a setting
+    searches = [s for s in stems if s not in table]
+    assert searches == ["sb3_ppo_search", "sb3_ppo_search2", "sb3_sac_search"]
+    for name in searches:                      # the searches: one seed a setting
         spec = load_spec(REPO / "examples" / "algorithms" / f"{name}.toml")
         ts = trials(spec)
         assert 4 <= len(ts) <= 8 and len({t["group"] for t in ts}) == len(ts)
