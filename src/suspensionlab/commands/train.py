@@ -45,16 +45,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def parse_set(items: list[str]) -> dict:
+def parse_set(items: list[str], config_class=None) -> dict:
     """``--set FIELD=VALUE`` items → {field: value}; `InputError` for an unknown field.
 
     VALUE is read as a Python literal (``256``, ``1e-3``, ``[32, 32]``, ``None``) and
     otherwise kept as text; ``true``/``false`` (any case) are booleans. Types and ranges
-    are checked by `DDPGConfig`.
+    are checked by the config class (`DDPGConfig` unless `config_class` is given, e.g.
+    `APGConfig`).
     """
-    from ..agents.ddpg.presets import DDPGConfig
+    if config_class is None:
+        from ..agents.ddpg.presets import DDPGConfig as config_class
 
-    names = {f.name for f in dataclasses.fields(DDPGConfig)}
+    names = {f.name for f in dataclasses.fields(config_class)}
     out: dict = {}
     for item in items:
         key, sep, text = str(item).partition("=")
@@ -91,21 +93,6 @@ def is_apg(args: argparse.Namespace) -> bool:
     if args.resume is not None:
         return (Path(args.resume) / CONFIG_FILE).is_file()
     return args.preset in APG_PRESETS
-
-
-def parse_apg_set(items: list[str]) -> dict:
-    """``--set FIELD=VALUE`` items → {field: value} of `APGConfig`; `InputError` if unknown."""
-    from ..agents.apg.config import APGConfig
-
-    names = {f.name for f in dataclasses.fields(APGConfig)}
-    out: dict = {}
-    for item in items:
-        key, sep, text = str(item).partition("=")
-        key, text = key.strip(), text.strip()
-        require(bool(sep) and key in names, "--set", item,
-                f"FIELD=VALUE with FIELD one of {', '.join(sorted(names))} (APG)")
-        out[key] = literal(text)
-    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -216,7 +203,9 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
         if held:
             raise InputError(f"--out = {str(run_dir)!r}: holds a run already ({held[0]}); "
                              f"resume it with --resume {run_dir} or choose another folder")
-        overrides = parse_apg_set(args.set)
+        from ..agents.apg.config import APGConfig
+
+        overrides = parse_set(args.set, APGConfig)
         for flag in ("seed", "minutes"):
             if getattr(args, flag) is not None:
                 overrides[flag] = getattr(args, flag)
@@ -231,13 +220,16 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
           f"{ch.get('mean_abs_a_b', float('nan')):+.2f} % (true time) vs passive")
     print(f"run folder: {run_dir} (best_policy.safetensors, checkpoint.pt, log.csv)")
     if args.export is not None:
-        from ..agents.apg.export import write_pretrained_preview
+        from ..agents.apg.export import save_policy_file, write_pretrained_preview
         from ..agents.ddpg.export import command_line
+        from ..controllers.policy import PRETRAINED_PREVIEW_NAME, load_policy_file
         from ..evaluation.runner import paper_table
 
-        info = write_pretrained_preview(trainer, result, args.export,
-                                        paper_table(result.policy), command_line(args),
-                                        check=paper_table(result.policy, k=2))
+        command = command_line(args)
+        shipped = load_policy_file(save_policy_file(trainer, result, args.export, command),
+                                   name=PRETRAINED_PREVIEW_NAME)      # float32, as shipped
+        info = write_pretrained_preview(trainer, result, args.export, paper_table(shipped),
+                                        command, check=paper_table(shipped, k=2))
         iso = info["evaluation"]["scenarios"]["iso_E"]
         print(f"exported to {args.export}: paper ISO E, {info['evaluation']['roads']} roads: "
               + ", ".join(f"{k} {v:+.2f} %" for k, v in iso.items()))

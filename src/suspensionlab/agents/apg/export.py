@@ -17,14 +17,19 @@ from ...common.files import atomic_write_bytes
 from ...controllers.policy import PRETRAINED_PREVIEW_NAME
 from ...roads.paper import PAPER_DT, SEED_TABLE_II
 from ...rollout import observations
+from ..ddpg import checkpoint as ckpt
 from .config import PRESETS, APGConfig
-from .trainer import TRAINER, APGTrainer, TrainResult
+from .trainer import CHECKPOINT_FILE, TRAINER, APGTrainer, TrainResult, load_config
 
 
 def training_command(trainer: APGTrainer) -> str:
     """The `suspensionlab train` command that makes the trainer's run from scratch: its
     preset and seed, and ``--set`` for every field that differs from the preset's."""
-    c = trainer.config
+    return command_of(trainer.config, trainer.run_dir)
+
+
+def command_of(c: APGConfig, run_dir: Path | None) -> str:
+    """`training_command` of a config and run folder."""
     base = PRESETS.get(c.preset, APGConfig())
     parts = ["suspensionlab", "train", "--preset", c.preset, "--seed", str(c.seed)]
     for f in dataclasses.fields(c):
@@ -32,16 +37,35 @@ def training_command(trainer: APGTrainer) -> str:
         if f.name not in ("preset", "seed") and value != getattr(base, f.name):
             shown = json.dumps(list(value)) if isinstance(value, tuple) else str(value)
             parts += ["--set", f"{f.name}={shown}"]
-    if trainer.run_dir is not None:
-        parts += ["--out", str(trainer.run_dir)]
+    if run_dir is not None:
+        parts += ["--out", str(run_dir)]
     return " ".join(parts)
+
+
+def warm_start_chain(config: APGConfig) -> dict | None:
+    """The runs a warm-started config starts from (`APGConfig.init_from`), newest first:
+    each one's folder, training command, iterations run (of its config's), best iteration,
+    CPU and wall-clock, and its own warm start. None without a warm start."""
+    if config.init_from is None:
+        return None
+    run_dir = Path(config.init_from)
+    state = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, set_aside=False)[0]
+    saved = load_config(run_dir)
+    return {"run": str(run_dir),
+            "train_command": command_of(saved, run_dir),
+            "iterations_run": int(state["iteration"]), "iterations": saved.iterations,
+            "best_iteration": int(state["best"]["iteration"]),
+            "best_score": float(state["best"]["score"]),
+            "cpu_s": round(float(state["cpu_s"]), 2), "wall_s": round(float(state["wall_s"]), 2),
+            "warm_start": warm_start_chain(saved)}
 
 
 def write_pretrained_preview(trainer: APGTrainer, result: TrainResult, out_dir: str | Path,
                              evaluation: dict, command: str | None = None,
                              check: dict | None = None,
                              name: str = PRETRAINED_PREVIEW_NAME) -> dict:
-    """Write ``out_dir/<name>.safetensors`` (the best actor) and ``<name>.json``.
+    """Write ``out_dir/<name>.json``, the provenance of the policy file `save_policy_file`
+    wrote there.
 
     Parameters
     ----------
@@ -52,7 +76,8 @@ def write_pretrained_preview(trainer: APGTrainer, result: TrainResult, out_dir: 
     out_dir : path
         Usually ``src/suspensionlab/data/pretrained``.
     evaluation : dict
-        The policy's Table II cells (`evaluation.runner.paper_table`).
+        The policy file's Table II cells (`evaluation.runner.paper_table` of the file
+        `save_policy_file` wrote, read back).
     command : str, optional
         The command that exported it, recorded verbatim (with ``train_command``, the one
         that trains the run from scratch).
@@ -73,6 +98,7 @@ def write_pretrained_preview(trainer: APGTrainer, result: TrainResult, out_dir: 
         "name": name,
         "command": command,
         "train_command": training_command(trainer),
+        "warm_start": warm_start_chain(c),
         "trainer": TRAINER,
         "preset": c.preset,
         "seed": c.seed,
@@ -100,7 +126,13 @@ def write_pretrained_preview(trainer: APGTrainer, result: TrainResult, out_dir: 
                     "load_average_1_5_15_min": [round(v, 2) for v in os.getloadavg()]},
         "date": datetime.date.today().isoformat(),
     }
-    meta = {**trainer.metadata(), "command": command or ""}
-    result.policy.save(out_dir / f"{name}.safetensors", meta)
     atomic_write_bytes(out_dir / f"{name}.json", (json.dumps(info, indent=2) + "\n").encode())
     return info
+
+
+def save_policy_file(trainer: APGTrainer, result: TrainResult, out_dir: str | Path,
+                     command: str | None = None, name: str = PRETRAINED_PREVIEW_NAME) -> Path:
+    """Write ``out_dir/<name>.safetensors`` (the best actor, float32, with the trainer's
+    metadata); evaluate the file it returns, not the float64 actor, for the JSON."""
+    meta = {**trainer.metadata(), "command": command or ""}
+    return result.policy.save(Path(out_dir) / f"{name}.safetensors", meta)
