@@ -170,3 +170,25 @@ def test_humps_and_warm_start(tmp_path):
                                             "init_from": str(tmp_path / "a")}))
     with pytest.raises(InputError):
         APGTrainer(preset("apg-preview", **{**TINY, "init_from": str(tmp_path / "none")}))
+
+
+def test_cli_until_stops_a_run_that_resume_finishes_as_the_straight_run(tmp_path):
+    """--until N stops after iteration N, checkpointed (the schedule still spans
+    `iterations`): the shipped policy's stages were stopped so (BENCHMARKS.md)."""
+    sets = [f"--set={k}={json.dumps(v) if not isinstance(v, str) else v}"
+            for k, v in {**TINY, "hidden": [8]}.items()]
+    straight, cut = tmp_path / "straight", tmp_path / "cut"
+    assert main(["train", "--preset", "apg-preview", "--out", str(straight), *sets,
+                 "--no-progress"]) == 0
+    assert main(["train", "--preset", "apg-preview", "--out", str(cut), *sets, "--until", "3",
+                 "--no-progress"]) == 0
+    assert APGTrainer.resume(cut, progress=False).iteration == 3
+    assert main(["train", "--resume", str(cut), "--until", "2", "--no-progress"]) == 2
+    assert main(["train", "--resume", str(cut), "--no-progress"]) == 0
+    a, b = load_policy_file(straight / BEST_FILE), load_policy_file(cut / BEST_FILE)
+    for wa, wb in zip(a.weights, b.weights, strict=True):
+        np.testing.assert_array_equal(wa, wb)
+    assert main(["train", "--preset", "fast", "--out", str(tmp_path / "d"), "--until", "3",
+                 "--no-progress"]) == 2
+    assert main(["train", "--preset", "apg-preview", "--out", str(tmp_path / "e"), *sets,
+                 "--until", "0", "--no-progress"]) == 2

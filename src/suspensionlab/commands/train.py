@@ -37,6 +37,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="wall-clock budget [min], counted over resumes: stop after the episode "
                         "that ends past it (the fast preset: 5)")
     p.add_argument("--steps", type=int, default=None, help="steps per episode (default 1000)")
+    p.add_argument("--until", type=int, default=None, metavar="ITERATION",
+                   help="APG runs: stop after this iteration, checkpointed, as an interrupted "
+                        "run would (the learning-rate schedule still spans --set iterations; "
+                        "--resume continues it)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any DDPGConfig field, e.g. --set batch_size=256 (repeatable)")
     p.add_argument("--export", default=None, metavar="DIR",
@@ -109,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
         fixed = [f"--{k}" for k in ("preset", "seed", "envs", "steps")
                  if getattr(args, k) is not None] + (["--set"] if args.set else [])
         require(not fixed, "--resume", " ".join(fixed),
-                "combined only with --episodes, --minutes, --export (the run's config is fixed)")
+                "combined only with --episodes, --minutes, --until, --export (the run's "
+                "config is fixed)")
         require(run_dir.is_dir(), "--resume", str(run_dir), "an existing run folder")
     else:
         require(args.out is not None, "--out", None, "a run folder (or use --resume RUN)")
@@ -126,6 +131,8 @@ def run(args: argparse.Namespace) -> int:
                 print(f"NOTICE: {lock.stale_notice()}", file=sys.stderr)
             if is_apg(args):
                 return _run_apg(args, run_dir)
+            require(args.until is None, "--until", args.until,
+                    "omitted for the DDPG trainer (use --episodes or --minutes)")
             return _run_locked(args, run_dir, t_start)
     except InputError:
         if created and run_dir.is_dir() and not any(run_dir.iterdir()):
@@ -189,6 +196,9 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
     from ..agents.apg.trainer import CHECKPOINT_FILE, CONFIG_FILE, APGTrainer
 
     bad = [f"--{k}" for k in ("episodes", "envs", "steps") if getattr(args, k) is not None]
+    until = args.until
+    require(until is None or (isinstance(until, int) and until >= 1), "--until", until,
+            "an iteration >= 1")
     require(not bad, " ".join(bad), "given", "omitted for the APG trainer (use --set "
             "iterations=N, --set roads=N, --set steps=N)")
     progress = not args.no_progress
@@ -210,7 +220,9 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
             if getattr(args, flag) is not None:
                 overrides[flag] = getattr(args, flag)
         trainer = APGTrainer(preset(args.preset, **overrides), run_dir, progress=progress)
-    result = trainer.train()
+    require(until is None or until > trainer.iteration, "--until", until,
+            f"an iteration after the run's current one ({trainer.iteration})")
+    result = trainer.train(until=until)
     ch = result.best_change
     print(f"{result.iterations} iterations in {result.wall_s:.1f} s ({result.cpu_s:.1f} CPU-s), "
           f"stopped by {result.stopped_by}")
