@@ -25,12 +25,14 @@ class Machine:
         self.t = 0.0
         self.cost = {1: serial, 2: threaded}
         self.first = {1: 100.0, 2: 100.0}      # the first call in the process compiles
+        self.pattern = {}                      # k: an iterator of call times (else cost[k])
 
     def clock(self):
         return self.t
 
     def _call(self, k):
-        self.t += self.first.pop(k, 0.0) + self.cost[k]
+        cost = next(self.pattern[k]) if k in self.pattern else self.cost[k]
+        self.t += self.first.pop(k, 0.0) + cost
         return k
 
     def serial(self):
@@ -108,13 +110,22 @@ def test_a_new_hog_moves_to_serial_within_a_few_calls_and_back_after_it(machine)
     machine.cost[2] = 3.0                                # a hog: threads 3x slower than 1
     ran = machine.run(100)
     switch = ran.index(1)
-    assert switch <= WINDOW - 1                          # the median sees it at once
+    assert switch <= WINDOW - 1                          # the mean sees it at once
     assert ran[switch:switch + 2 * WINDOW] == [1] * (2 * WINDOW)
     assert ran[switch:].count(2) <= 2 * WINDOW           # only probes of the threads
     machine.cost[2] = 0.5                                # the hog ends
     ran = machine.run(PROBE_MAX + 2 * WINDOW)
     back = len(ran) - ran[::-1].index(1)                 # after the last serial call
     assert ran[back:] == [2] * (len(ran) - back) and len(ran) - back > PROBE_FIRST
+
+
+def test_a_hog_that_stalls_one_threaded_call_in_three_moves_to_serial(machine):
+    """Beside a hog most threaded calls stay fast and one in a few waits a scheduler slice:
+    the mean (2.0 per call here, against 1.0 serial) decides, not the median (0.5)."""
+    assert machine.run(200)[-1] == 2                     # threaded
+    machine.pattern[2] = iter([0.5, 0.5, 5.0] * 200)
+    ran = machine.run(60)
+    assert ran[-40:].count(1) >= 40 - 2 * WINDOW         # serial, but for probes
 
 
 def test_hysteresis_keeps_the_kernel_within_the_margin(machine):

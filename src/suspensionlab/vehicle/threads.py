@@ -13,7 +13,7 @@ So the kernel is chosen per call, from
    ``NUMBA_NUM_THREADS``;
 3. timing (`AdaptiveChoice`): each call site (kernel, batch size to a power of 2, work per
    car) times its calls, the serial kernel's and the threaded one's (all of numba's
-   threads), and runs the faster. The estimate of each is the median of its last
+   threads), and runs the faster. The estimate of each is the mean of its last
    `WINDOW` calls [s]; the kernel in use is kept unless the other one is faster by more
    than `MARGIN` (hysteresis). A site starts on the serial kernel, times it, then
    *probes* the threaded one: up to `WINDOW` calls in a row, one if its first call is not
@@ -49,7 +49,7 @@ ENV_VAR = "SUSPENSIONLAB_NUM_THREADS"
 unset) picks it by timing."""
 
 WINDOW = 3
-"""Calls whose median is a kernel's time estimate (and the calls of one probe)."""
+"""Calls whose mean is a kernel's time estimate (and the calls of one probe)."""
 MARGIN = 0.1
 """Hysteresis: the other kernel replaces the one in use when faster by more than this
 fraction."""
@@ -117,12 +117,12 @@ class AdaptiveChoice:
         """Calls run on each kernel (for reports)."""
 
     def estimate(self, k: int) -> float:
-        """Median of kernel k's last durations [s] (inf before any)."""
-        t = sorted(self.times[k])                     # a few values: no numpy call per step
-        if not t:
-            return float("inf")
-        m = len(t) // 2
-        return t[m] if len(t) % 2 else 0.5 * (t[m - 1] + t[m])
+        """Mean of kernel k's last durations [s] (inf before any). The mean, not the
+        median: beside a CPU hog a threaded call is mostly fast and now and then waits a
+        scheduler slice for its shared core, and the throughput is the mean (the median
+        of such calls kept a threaded run at 0.70 of one thread, BENCHMARKS.md)."""
+        t = self.times[k]
+        return sum(t) / len(t) if t else float("inf")
 
     def _other(self) -> int:
         return self.arms[0] if self.current == self.arms[1] else self.arms[1]
