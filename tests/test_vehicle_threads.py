@@ -128,6 +128,16 @@ def test_a_hog_that_stalls_one_threaded_call_in_three_moves_to_serial(machine):
     assert ran[-40:].count(1) >= 40 - 2 * WINDOW         # serial, but for probes
 
 
+def test_a_noisy_serial_kernel_beside_a_hog_probes_the_threads_rarely(machine):
+    """Beside a hog the serial calls stall now and then too: that is no reason to re-time
+    the threads (which the hog slows more), so probes stay within `PROBE_COST`'s budget."""
+    machine.run(200)                                     # threaded
+    machine.pattern[1] = iter([1.0, 1.0, 1.0, 6.0] * 1000)
+    machine.pattern[2] = iter([0.5, 0.5, 5.0] * 1000)
+    ran = machine.run(3000)
+    assert ran[-2000:].count(2) <= 0.02 * 2000           # 0.54 when a slow serial call probed
+
+
 def test_hysteresis_keeps_the_kernel_within_the_margin(machine):
     machine.cost = {1: 1.0, 2: 0.95}                     # threads 5 % faster: keep serial
     machine.run(20)

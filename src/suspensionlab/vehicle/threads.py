@@ -19,9 +19,10 @@ So the kernel is chosen per call, from
    *probes* the threaded one: up to `WINDOW` calls in a row, one if its first call is not
    faster. Probes recur `PROBE_FIRST` calls after a switch, the interval doubling up to
    `PROBE_MAX` while they confirm the choice and long enough that the probes of a much
-   slower kernel take at most `PROBE_COST` of the time; and at once when the kernel in use
-   becomes slower than the other's last estimate: a CPU hog that starts beside a threaded
-   run moves it to the serial kernel after `WINDOW` − 1 slow calls. The first call of
+   slower kernel take at most `PROBE_COST` of the time; and, on the threaded kernel, at
+   once when it becomes slower than the serial one's last estimate: a CPU hog that starts
+   beside a threaded run moves it to the serial kernel after `WINDOW` − 1 slow calls (a
+   slower serial kernel does not probe the threads early: a load slows them more). The first call of
    each kernel in the process is not counted (numba compiles or loads it then).
 
 Unlike the load average (which an earlier version read), the timing sees a new load at
@@ -149,9 +150,13 @@ class AdaptiveChoice:
         if k != self.current:
             return
         self.since_probe += 1
-        if (self.estimate(self.current) * (1 - MARGIN) > self.estimate(self._other())
-                or self.since_probe >= self.interval):
-            # the kernel in use got slower than the other's estimate, or it is time: re-time
+        # Re-time the other kernel when it is time, or at once when the threaded kernel in
+        # use got slower than the serial one's estimate (a new hog). A slower serial kernel
+        # is no such sign (a load slows the threads more), and probing then cost 0.83 of
+        # one thread beside a hog (BENCHMARKS.md).
+        slower = (self.current != 1 and
+                  self.estimate(self.current) * (1 - MARGIN) > self.estimate(self._other()))
+        if slower or self.since_probe >= self.interval:
             self.times[self._other()].clear()
             self.probe_left = WINDOW
             self.since_probe = 0
