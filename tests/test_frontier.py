@@ -36,7 +36,7 @@ def test_plan_quick_and_full_and_the_ddpg_runs_found(tmp_path):
     quick = fr.plan(True, None)
     full = fr.plan(False, None)
     assert {p.family for p in full} == {"skyhook-stiffness", "LQR", "preview LQR", "MPC",
-                                       "causal DDPG", "road-aware optimum"}
+                                       "causal DDPG", "preview APG", "road-aware optimum"}
     assert sorted({p.horizon for p in full if p.family == "preview LQR"}) == list(fr.HORIZONS)
     mpc = {p.id: (p.horizon, p.param) for p in full if p.family == "MPC"}
     assert mpc == {"mpc_h0.1": (0.1, "H=10"), "mpc_h0.25": (0.25, "H=25"),
@@ -46,6 +46,8 @@ def test_plan_quick_and_full_and_the_ddpg_runs_found(tmp_path):
         "W=0", "W=0.25", "W=0.5", "W=0.75", "W=1"]
     (shipped,) = [p for p in full if p.family == "causal DDPG"]
     assert shipped.param == "pretrained"                  # its own group, not w_a=0.01's
+    (apg,) = [p for p in full if p.family == "preview APG"]
+    assert (apg.horizon, apg.source) == (1.0, "pretrained-preview")
     assert len(quick) < len(full)
     assert len({p.id for p in full}) == len(full)
     run = tmp_path / fr.ddpg_run_id(0.25, 0.01, 3)
@@ -182,6 +184,8 @@ def test_build_makes_each_family():
     assert isinstance(m, MPC) and m.horizon == 10
     m = fr.build(fr.Point("m", "MPC", 0.0, "H=50"))
     assert (m.horizon, m.lqr.n_preview, m.observation) == (50, 0, "state")
+    (apg,) = [p for p in fr.plan(True, None) if p.family == "preview APG"]
+    assert fr.build(apg).observation == "state-preview:100"     # 1 s at dt = 0.01 s
     with pytest.raises(ValueError):
         fr.build(fr.Point("x", "unknown", 0.0, ""))
     assert np.isclose(fr.n_preview(1.0), 100)

@@ -18,6 +18,8 @@ causal DDPG         policy files (fast preset; w_a swept, `DDPG_W_A`), and  0
                     the shipped `pretrained` (its own group)
 preview DDPG        policy files (fast-preview at ``preview:N``, w_a =      > 0
                     `PREVIEW_DDPG_W_A`)
+preview APG         the shipped `pretrained-preview` (analytic policy       1
+                    gradient, `agents.apg`)
 road-aware optimum  `agents.oracle`, objective weight W swept (mix:W,       the whole road
                     `ORACLE_WEIGHTS`)
 ==================  ======================================================  ===============
@@ -85,7 +87,7 @@ METRICS = ("mean_abs_v_b", "q3_abs_v_b", "mean_abs_a_b", "q3_abs_a_b", "sampled_
            "sampled_q3_abs_a_b", "wk_rms_a_b", "rms_deflection")
 """Metrics kept per point and scenario."""
 FAMILIES = ("skyhook-stiffness", "LQR", "causal DDPG", "preview LQR", "MPC", "preview DDPG",
-            "road-aware optimum")
+            "preview APG", "road-aware optimum")
 """The families, in the tables' order."""
 CAUSAL = ("skyhook-stiffness", "LQR", "causal DDPG", "preview LQR", "MPC", "preview DDPG")
 """Families with a causal member (those with horizon 0)."""
@@ -167,6 +169,9 @@ def plan(quick: bool = False, train_dir: str | Path | None = None, oracle: bool 
         # The shipped policy is the fast preset, w_a = 0.01, seed 2 (data/pretrained
         # provenance); its own group, so a trained seed 2 is not counted twice.
         points.append(Point("pretrained", "causal DDPG", 0.0, "pretrained", 2, "pretrained"))
+        # The shipped preview policy: 1 s of preview, seed 0 (its provenance JSON).
+        points.append(Point("pretrained-preview", "preview APG", 1.0, "pretrained", 0,
+                            "pretrained-preview"))
     points += ddpg_points(train_dir)
     if oracle:
         for w in (QUICK_ORACLE_WEIGHTS if quick else ORACLE_WEIGHTS):

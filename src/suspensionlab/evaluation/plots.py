@@ -137,7 +137,7 @@ def frontier_figure(doc: dict, path: str | Path,
     horizon, weight) group at its median over seeds, bars from its min to max, the
     horizon in the colour, a thin line through a family's weight sweep at one horizon."""
     fams = {"skyhook-stiffness": "s", "LQR": "o", "causal DDPG": "D", "preview LQR": "^",
-            "MPC": "v", "preview DDPG": "P", "road-aware optimum": "*"}
+            "MPC": "v", "preview DDPG": "P", "preview APG": "X", "road-aware optimum": "*"}
     horizons = sorted({g["horizon"] for g in doc["groups"] if g["horizon"] is not None})
     cmap = plt.get_cmap("viridis")
 
