@@ -1,13 +1,15 @@
 """The car kernels' dispatchers get the same uuid in every process (so numba's on-disk cache
-of the closures is found again, `vehicle.jit_cache`), and different kernels different ones."""
+of the closures is found again, `vehicle.jit_cache`), and different kernels different ones;
+inputs of any layout reach a kernel as one type (one compilation)."""
 
 import subprocess
 import sys
 
+import numpy as np
 from numba.core.dispatcher import Dispatcher
 
-from suspensionlab.vehicle import car
-from suspensionlab.vehicle.jit_cache import stable_uuids
+from suspensionlab.vehicle import PAPER, car, quarter_car
+from suspensionlab.vehicle.jit_cache import kernel_array, stable_uuids
 
 PROBE = ("from suspensionlab.vehicle import car; "
          "print(' '.join(k._uuid for k in car._kernels(4, 3, False)))")
@@ -33,3 +35,35 @@ def test_uuids_reach_the_callees_and_differ_by_shape():
     assert inner and all(d._uuid.startswith("suspensionlab-") for d in inner)
     assert {k._uuid for k in full}.isdisjoint(k._uuid for k in half)
     assert stable_uuids(full[0]) == (full[0],)          # idempotent: the uuid stays
+
+
+def test_kernel_array_is_one_type_and_copies_only_when_it_must():
+    a = np.arange(6.0)
+    assert kernel_array(a) is a                               # already the kernels' type
+    views = [np.arange(12.0)[::2], np.broadcast_to(a, (6,)), np.asfortranarray(
+        np.ones((6, 2)))[:, 1], np.arange(6, dtype=np.float32), 2.5]
+    for v in views:
+        k = kernel_array(v, (6,))
+        assert k.flags.c_contiguous and k.flags.writeable and k.dtype == np.float64
+        np.testing.assert_array_equal(k, np.broadcast_to(np.asarray(v, np.float64), (6,)))
+    ro = np.arange(3.0)
+    ro.setflags(write=False)
+    assert kernel_array(ro) is not ro and not np.shares_memory(kernel_array(ro), ro)
+
+
+def test_inputs_of_any_layout_run_the_one_compiled_kernel():
+    """A setting's strided column, a read-only (broadcast) array, an F-ordered road: the
+    quarter car's step kernel has no new signature after the first call."""
+    n, kernel = 4, quarter_car._serial_blocked
+    state = np.zeros((n, 4))
+    step = quarter_car.step
+    ref = step(state, np.full(n, 100.0), np.full(n, 50.0), np.full((n, 2), 0.01), PAPER, 0.01)
+    known = set(kernel.signatures)
+    setting = np.tile([50.0, 100.0], (n, 1))                  # columns c_a, k_a: strided
+    ro = np.broadcast_to(np.full(n, 100.0), (n,))
+    road = np.asfortranarray(np.full((n, 2), 0.01))
+    for k_a, c_a, x_r in ((setting[:, 1], setting[:, 0], road), (ro, 50.0, road[:, :2])):
+        got = step(state, k_a, c_a, x_r, PAPER, 0.01)
+        np.testing.assert_array_equal(got[0], ref[0])
+        np.testing.assert_array_equal(got[1], ref[1])
+    assert set(kernel.signatures) == known

@@ -109,7 +109,9 @@ def test_blocked_kernel_equals_the_per_car_kernel_to_the_bit(m, dense):
     rng = np.random.default_rng(3)
     n = 2 * qc.BLOCK + qc.BLOCK // 2
     state = rng.standard_normal((n, 4)) * 0.01
-    k_a, c_a = action_to_actuator(rng.uniform(-1, 1, (n, 2)))
+    # the kernels' input type (`jit_cache.kernel_array`): C-contiguous, so that the kernels
+    # called here are the ones `step` compiled, not a strided variant of their own
+    k_a, c_a = map(np.ascontiguousarray, action_to_actuator(rng.uniform(-1, 1, (n, 2))))
     x_r = rng.standard_normal((n, m)) * 0.01
     v_r = rng.standard_normal((n, m)) * 0.1
     ref = step(state, k_a, c_a, x_r, qc.rows([params] * n), DT, v_r=v_r, dense=dense)

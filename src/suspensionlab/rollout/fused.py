@@ -29,6 +29,7 @@ import numba
 import numpy as np
 
 from ..vehicle import quarter_car as qc
+from ..vehicle.jit_cache import kernel_array
 from ..vehicle.params import setting_of
 from ..vehicle.threads import pick_kernel
 from . import rewards
@@ -195,8 +196,7 @@ def step(loop, plan: Plan, action: np.ndarray) -> tuple[np.ndarray, ...]:
     `StepResult` fields and the two termination causes (bool (n,) each); the loop's state
     advanced as the general path advances it."""
     model, n = loop.model, loop.n
-    if action.dtype not in (np.float32, np.float64) or not action.flags.c_contiguous:
-        action = np.ascontiguousarray(action, dtype=np.float64)
+    action = kernel_array(action)        # float64: float32 actions convert exactly
     if not _actions_finite(action):
         model.actuator(action)                      # raises its ValueError
     start = loop._window_rows()
@@ -211,9 +211,9 @@ def step(loop, plan: Plan, action: np.ndarray) -> tuple[np.ndarray, ...]:
     obs = np.empty((n, 6))
     kernel = pick_kernel(n, _serial, _parallel, qc.PARALLEL_MIN_ENVS, work=loop.m)
     sensed = loop.sensed
-    kernel(action, loop.road, start, loop.state, loop.x_r, loop.v_r, sensed["v_b"],
-           sensed["v_w"], plan.P, plan.consts, plan.codes, t, next_state, setting, out, reward,
-           flags, obs)
+    kernel(action, loop.road, start, kernel_array(loop.state), kernel_array(loop.x_r),
+           kernel_array(loop.v_r), kernel_array(sensed["v_b"]), kernel_array(sensed["v_w"]),
+           plan.P, plan.consts, plan.codes, t, next_state, setting, out, reward, flags, obs)
     state = loop.state
     loop.state, loop.setting = next_state, setting
     loop.prev_v_r, loop.v_r = loop.v_r, out[7][:, None]

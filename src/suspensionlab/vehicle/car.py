@@ -42,7 +42,7 @@ from functools import cache
 import numba
 import numpy as np
 
-from .jit_cache import stable_uuids
+from .jit_cache import kernel_array, stable_uuids
 from .quarter_car import (
     PARALLEL_MIN_ENVS,
     internal_steps,
@@ -369,12 +369,12 @@ def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray,
     dt [s]; dense : also return the body's accelerations q̈ (n, D, q) at the middle of each
     of the q internal RK4 steps (true time, as the quarter car's `step`).
     """
-    state = np.ascontiguousarray(state, dtype=np.float64)
+    state = kernel_array(state)
     n, S = state.shape
     nc = g.n_corners
-    x_r = np.asarray(x_r, dtype=np.float64)
+    x_r = kernel_array(x_r)
     use_v_r = v_r is not None
-    v_r = np.asarray(v_r, dtype=np.float64) if use_v_r else x_r
+    v_r = kernel_array(v_r) if use_v_r else x_r
     if x_r.ndim != 3 or x_r.shape[:2] != (n, nc) or v_r.shape != x_r.shape:
         raise ValueError(f"x_r has shape {x_r.shape}: must be ({n}, {nc}, m)")
     out = np.empty_like(state)
@@ -383,8 +383,7 @@ def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray,
     acc = np.empty((n, g.n_dof, m * n_int if dense else 0))
     serial, parallel, _ = _kernels(nc, g.n_dof, g.has_arb)
     kernel = pick_kernel(n, serial, parallel, PARALLEL_MIN_ENVS, work=m)
-    kernel(state, np.ascontiguousarray(c_a, dtype=np.float64),
-           np.ascontiguousarray(k_a, dtype=np.float64), x_r, v_r, use_v_r, g.T, g.inv_m_body,
+    kernel(state, kernel_array(c_a), kernel_array(k_a), x_r, v_r, use_v_r, g.T, g.inv_m_body,
            g.k_s, g.c_s, g.inv_m_w, g.k_t, g.c_t, g.k_arb, float(dt), n_int, out, acc)
     return (out, acc) if dense else out
 
@@ -455,19 +454,16 @@ def signals(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.ndarray
     [m/s] and acceleration [m/s²]), body (D + 1, n): q̈ [m/s², rad/s²] and the seat's
     acceleration [m/s²].
     """
-    state = np.ascontiguousarray(state, dtype=np.float64)
+    state = kernel_array(state)
     n, nc, nd = state.shape[0], g.n_corners, g.n_dof
-    x_r = np.ascontiguousarray(np.broadcast_to(x_r, (n, nc)), dtype=np.float64)
+    x_r = kernel_array(x_r, (n, nc))
     use_v_r = v_r is not None
-    v_r = np.ascontiguousarray(np.broadcast_to(v_r, (n, nc)), dtype=np.float64) if use_v_r \
-        else x_r
+    v_r = kernel_array(v_r, (n, nc)) if use_v_r else x_r
     corner = np.empty((len(OUTPUT_ROWS), n, nc))
     body = np.empty((nd + 1, n))
     kernel = _kernels(nc, nd, g.has_arb)[2]
-    kernel(state, np.ascontiguousarray(c_a, dtype=np.float64),
-           np.ascontiguousarray(k_a, dtype=np.float64), x_r, v_r, use_v_r, g.T, g.inv_m_body,
-           g.k_s, g.c_s, g.inv_m_w, g.k_t, g.c_t, g.k_arb,
-           np.ascontiguousarray(seat, dtype=np.float64), corner, body)
+    kernel(state, kernel_array(c_a), kernel_array(k_a), x_r, v_r, use_v_r, g.T, g.inv_m_body,
+           g.k_s, g.c_s, g.inv_m_w, g.k_t, g.c_t, g.k_arb, kernel_array(seat), corner, body)
     return dict(zip(OUTPUT_ROWS, corner, strict=True)), body
 
 

@@ -29,7 +29,7 @@ import numba
 import numpy as np
 
 from .car import LANES, Geometry, make_equations
-from .jit_cache import stable_uuids
+from .jit_cache import kernel_array, stable_uuids
 from .quarter_car import (
     MAX_SPLITS,
     PARALLEL_MIN_ENVS,
@@ -361,7 +361,7 @@ def _table(table: Rows, n: int) -> Rows:
 def _force(u: np.ndarray | None, n: int, nc: int) -> np.ndarray:
     if u is None:
         return NO_FORCE
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(u, dtype=np.float64), (n, nc)))
+    return kernel_array(u, (n, nc))
 
 
 def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, u: np.ndarray | None,
@@ -370,12 +370,12 @@ def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, u: np.ndarray | No
     """`car.step` in the general form: parameters from `table` (`rows`), u (n, C) [N] a
     force actuator's force per corner (None: none; c_a = k_a = 0 with it), the nonlinear
     terms if the table has them. g gives the corner geometry T and the anti-roll bars."""
-    state = np.ascontiguousarray(state, dtype=np.float64)
+    state = kernel_array(state)
     n = state.shape[0]
     nc = g.n_corners
-    x_r = np.asarray(x_r, dtype=np.float64)
+    x_r = kernel_array(x_r)
     use_v_r = v_r is not None
-    v_r = np.asarray(v_r, dtype=np.float64) if use_v_r else x_r
+    v_r = kernel_array(v_r) if use_v_r else x_r
     if x_r.ndim != 3 or x_r.shape[:2] != (n, nc) or v_r.shape != x_r.shape:
         raise ValueError(f"x_r has shape {x_r.shape}: must be ({n}, {nc}, m)")
     table = _table(table, n)
@@ -391,7 +391,7 @@ def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, u: np.ndarray | No
 
 
 def _setting(x, n: int, nc: int) -> np.ndarray:
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=np.float64), (n, nc)))
+    return kernel_array(x, (n, nc))
 
 
 OUTPUT_ROWS = ("deflection", "suspension_force", "actuator_force", "actuator_power",
@@ -406,19 +406,18 @@ def signals(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, u: np.ndarray |
     the wheel is off the road: the tyre would have to pull) and "bump_stop" (1.0 while
     |d| > gap) per corner; F_a is u with the force actuator. The tyre force is the
     unilateral one (never below −W) with the unilateral tyre."""
-    state = np.ascontiguousarray(state, dtype=np.float64)
+    state = kernel_array(state)
     n, nc, nd = state.shape[0], g.n_corners, g.n_dof
-    x_r = np.ascontiguousarray(np.broadcast_to(x_r, (n, nc)), dtype=np.float64)
+    x_r = kernel_array(x_r, (n, nc))
     use_v_r = v_r is not None
-    v_r = np.ascontiguousarray(np.broadcast_to(v_r, (n, nc)), dtype=np.float64) if use_v_r \
-        else x_r
+    v_r = kernel_array(v_r, (n, nc)) if use_v_r else x_r
     table = _table(table, n)
     corner = np.empty((len(OUTPUT_ROWS), n, nc))
     body = np.empty((nd + 1, n))
     kernel = _kernels(nc, nd, g.has_arb)[2]
     kernel(state, _setting(c_a, n, nc), _setting(k_a, n, nc), _force(u, n, nc), x_r, v_r,
            use_v_r, g.T, table.p, table.nl, g.k_arb,
-           np.ascontiguousarray(seat, dtype=np.float64), corner, body)
+           kernel_array(seat), corner, body)
     return dict(zip(OUTPUT_ROWS, corner, strict=True)), body
 
 

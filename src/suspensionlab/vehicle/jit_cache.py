@@ -9,13 +9,33 @@ load 8, before the first step of every ``compare``/``evaluate``/``train`` run).
 `stable_uuids` gives such dispatchers a uuid derived from what they are (their bytecode,
 qualified name and closure contents, recursively), the same in every process. Numba still
 compares the whole pickled closure, so a changed kernel is never mistaken for a cached one.
+
+Numba also compiles a kernel once per argument type, and an array's type holds its layout
+('C', 'F' or 'A': a strided view) and whether it is read-only (`np.broadcast_to` views,
+frozen parameter tables). The callers' arrays came in every mix (a setting's column is a
+strided view unless n = 1, a broadcast (n,) array read-only, a car's road F-ordered), and
+each mix compiled the kernel again: 12–30 CPU-s for a quarter car's step kernel, as much
+for a car's. `kernel_array` gives every input the one type: C-contiguous, writable.
 """
 
 from __future__ import annotations
 
 import hashlib
 
+import numpy as np
 from numba.core.dispatcher import Dispatcher
+
+
+def kernel_array(a, shape: tuple[int, ...] | None = None, dtype=np.float64) -> np.ndarray:
+    """`a` as a kernel's input: C-contiguous, writable, of `dtype` (broadcast to `shape` if
+    given); `a` itself when it is one already, else a copy (the kernels never write their
+    inputs). One type per input, so each kernel compiles once (module docstring)."""
+    a = np.asarray(a, dtype=dtype)
+    if shape is not None and a.shape != shape:
+        a = np.broadcast_to(a, shape)
+    if not (a.flags.c_contiguous and a.flags.writeable and a.flags.aligned):
+        a = np.array(a, dtype=dtype, order="C")
+    return a
 
 
 def stable_uuids(*dispatchers):

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..common.validation import require
 from . import quarter_car
+from .jit_cache import kernel_array
 from .linear import state_space
 from .params import PAPER, QuarterCarParams, action_setting, actuator_to_action
 
@@ -247,16 +248,17 @@ class QuarterCar:
 
     def _rows(self, state, setting, x_r, v_r, rows=None) -> np.ndarray:
         table = quarter_car.rows(self.params) if rows is None else rows
-        state = np.ascontiguousarray(state, dtype=np.float64)
-        setting = np.ascontiguousarray(setting, dtype=np.float64)
-        x = np.ascontiguousarray(x_r[:, 0], dtype=np.float64)
-        v = x if v_r is None else np.ascontiguousarray(v_r[:, 0], dtype=np.float64)
+        state = kernel_array(state)
+        setting = np.asarray(setting, dtype=np.float64)
+        x = kernel_array(x_r[:, 0])
+        v = x if v_r is None else kernel_array(v_r[:, 0])
         out = np.empty((len(quarter_car.OUTPUT_ROWS), state.shape[0]))
         if self.force_max is None:
-            c_a, k_a, u = setting[:, 0], setting[:, 1], quarter_car.NO_FORCE
+            c_a, k_a = kernel_array(setting[:, 0]), kernel_array(setting[:, 1])
+            u = quarter_car.NO_FORCE
         else:
             c_a = k_a = np.zeros(state.shape[0])
-            u = np.ascontiguousarray(setting[:, 0])
+            u = kernel_array(setting[:, 0])
         quarter_car.outputs_kernel(state, c_a, k_a, u, x, v, v_r is not None, table.p, table.nl,
                                    out)
         return out

@@ -55,6 +55,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from .jit_cache import kernel_array
 from .nonlinear import suspension_extra, tyre_contact
 from .params import QuarterCarParams
 from .threads import pick_kernel
@@ -499,7 +500,7 @@ def _as_road(x: np.ndarray | float, n: int, name: str) -> np.ndarray:
         a = a.reshape(n, 1) if a.shape[0] == n else np.broadcast_to(a, (n, a.shape[0]))
     if a.shape[0] != n or a.ndim != 2 or a.shape[1] < 1:
         raise ValueError(f"{name} has shape {np.shape(x)}: must be (n,) or (n, m) with n = {n}")
-    return np.ascontiguousarray(a)
+    return kernel_array(a)
 
 
 def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
@@ -540,14 +541,14 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
         of each internal RK4 step (`midpoint_a_b`). Their mean is the midpoint rule of
         the step's time average; every sample stands for dt/q of time.
     """
-    state = np.ascontiguousarray(state, dtype=np.float64)
+    state = kernel_array(state)
     if state.ndim != 2 or state.shape[1] != 4:
         raise ValueError(f"state has shape {state.shape}: must be (n, 4)")
     if not (dt > 0 and math.isfinite(dt)):
         raise ValueError(f"dt = {dt!r}: must be a finite number > 0")
     n = state.shape[0]
-    k_a = np.ascontiguousarray(np.broadcast_to(np.asarray(k_a, dtype=np.float64), (n,)))
-    c_a = np.ascontiguousarray(np.broadcast_to(np.asarray(c_a, dtype=np.float64), (n,)))
+    k_a = kernel_array(k_a, (n,))
+    c_a = kernel_array(c_a, (n,))
     x_r = _as_road(x_r, n, "x_r")
     v_r = np.zeros_like(x_r) if v_r is None else _as_road(v_r, n, "v_r")
     if v_r.shape != x_r.shape:
@@ -556,8 +557,7 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
     a_b = np.empty(n)
     a_dense = np.empty((n, dense_points(dt, x_r.shape[1]) if dense else 0))
     table = _table(params, n)
-    u = NO_FORCE if u is None else np.ascontiguousarray(
-        np.broadcast_to(np.asarray(u, dtype=np.float64), (n,)))
+    u = NO_FORCE if u is None else kernel_array(u, (n,))
     if table.nl.shape[1] or u.shape[0]:
         kernel = pick_kernel(n, _serial_general, _parallel_general, PARALLEL_MIN_ENVS,
                              work=x_r.shape[1])
