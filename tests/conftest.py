@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
+import os
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -45,6 +48,49 @@ def pytest_collection_modifyitems(config, items):
             if name.startswith(prefixes):
                 item.add_marker(pytest.mark.xdist_group(group))
                 break
+
+
+def _compile_once_across_workers() -> None:
+    """Under pytest-xdist, one worker at a time compiles a cached kernel (a file lock per
+    kernel): a worker that needs a kernel another is compiling waits for it, then loads it
+    from numba's on-disk cache instead of compiling it too (both workers start on the same
+    quarter-car kernels, 10-15 CPU-s each). Results are unchanged; only who compiles."""
+    import fcntl
+
+    from numba.core import sigutils
+    from numba.core.caching import NullCache
+    from numba.core.dispatcher import Dispatcher
+
+    locks = Path(tempfile.gettempdir()) / ("suspensionlab-jit-" + hashlib.sha256(
+        str(REPO).encode()).hexdigest()[:12])
+    held: set[str] = set()
+    compile_ = Dispatcher.compile
+
+    def compile(self, sig):
+        args, _ = sigutils.normalize_signature(sig)
+        if isinstance(self._cache, NullCache) or tuple(args) in self.overloads:
+            return compile_(self, sig)
+        f = self.py_func
+        cells = [repr(c.cell_contents) for c in f.__closure__ or ()
+                 if isinstance(c.cell_contents, bool | int | float | str)]
+        key = hashlib.sha256(repr((f.__module__, f.__qualname__, f.__code__.co_firstlineno,
+                                   cells)).encode()).hexdigest()[:24]
+        if key in held:                              # this process holds it (recursion)
+            return compile_(self, sig)
+        locks.mkdir(exist_ok=True)
+        with open(locks / key, "w") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)           # released when fh closes
+            held.add(key)
+            try:
+                return compile_(self, sig)
+            finally:
+                held.discard(key)
+
+    Dispatcher.compile = compile
+
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    _compile_once_across_workers()
 
 
 @pytest.fixture
