@@ -9,7 +9,7 @@ import numpy as np
 from numba.core.dispatcher import Dispatcher
 
 from suspensionlab.vehicle import PAPER, car, quarter_car
-from suspensionlab.vehicle.jit_cache import kernel_array, stable_uuids
+from suspensionlab.vehicle.jit_cache import kernel_array, read_only, stable_uuids
 
 PROBE = ("from suspensionlab.vehicle import car; "
          "print(' '.join(k._uuid for k in car._kernels(4, 3, False)))")
@@ -67,3 +67,18 @@ def test_inputs_of_any_layout_run_the_one_compiled_kernel():
         np.testing.assert_array_equal(got[0], ref[0])
         np.testing.assert_array_equal(got[1], ref[1])
     assert set(kernel.signatures) == known
+
+
+def test_a_writable_parameter_table_runs_the_frozen_tables_kernel():
+    """The envs' spread writes its own parameter rows; `rows` freezes its: one kernel type."""
+    n, kernel = 3, quarter_car._serial_kernel
+    frozen = quarter_car.rows([PAPER] * n)
+    assert read_only(frozen.p) is frozen.p
+    mine = quarter_car.Rows(frozen.p.copy(), frozen.nl.copy())
+    assert mine.p.flags.writeable and not read_only(mine.p).flags.writeable
+    args = (np.zeros((n, 4)), 100.0, 50.0, np.full((n, 2), 0.01))
+    ref = quarter_car.step(*args, frozen, 0.01)
+    known = set(kernel.signatures)
+    got = quarter_car.step(*args, mine, 0.01)
+    np.testing.assert_array_equal(got[0], ref[0])
+    assert set(kernel.signatures) == known and mine.p.flags.writeable

@@ -29,7 +29,7 @@ import numba
 import numpy as np
 
 from .car import LANES, Geometry, make_equations
-from .jit_cache import kernel_array, stable_uuids
+from .jit_cache import kernel_array, read_only, stable_uuids
 from .quarter_car import (
     MAX_SPLITS,
     PARALLEL_MIN_ENVS,
@@ -386,7 +386,8 @@ def step(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, u: np.ndarray | No
     serial, parallel, _ = _kernels(nc, g.n_dof, g.has_arb)
     kernel = pick_kernel(n, serial, parallel, PARALLEL_MIN_ENVS, work=m)
     kernel(state, _setting(c_a, n, nc), _setting(k_a, n, nc), _force(u, n, nc), x_r, v_r,
-           use_v_r, g.T, table.p, table.nl, g.k_arb, float(dt), n_int, out, acc)
+           use_v_r, g.T, read_only(table.p), read_only(table.nl), g.k_arb, float(dt), n_int,
+           out, acc)
     return (out, acc) if dense else out
 
 
@@ -416,7 +417,7 @@ def signals(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, u: np.ndarray |
     body = np.empty((nd + 1, n))
     kernel = _kernels(nc, nd, g.has_arb)[2]
     kernel(state, _setting(c_a, n, nc), _setting(k_a, n, nc), _force(u, n, nc), x_r, v_r,
-           use_v_r, g.T, table.p, table.nl, g.k_arb,
+           use_v_r, g.T, read_only(table.p), read_only(table.nl), g.k_arb,
            kernel_array(seat), corner, body)
     return dict(zip(OUTPUT_ROWS, corner, strict=True)), body
 

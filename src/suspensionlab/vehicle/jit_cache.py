@@ -15,7 +15,9 @@ Numba also compiles a kernel once per argument type, and an array's type holds i
 frozen parameter tables). The callers' arrays came in every mix (a setting's column is a
 strided view unless n = 1, a broadcast (n,) array read-only, a car's road F-ordered), and
 each mix compiled the kernel again: 12–30 CPU-s for a quarter car's step kernel, as much
-for a car's. `kernel_array` gives every input the one type: C-contiguous, writable.
+for a car's. `kernel_array` gives every input the one type: C-contiguous, writable;
+`read_only` the parameter tables theirs (read-only: `rows` freezes its tables, the envs'
+parameter spread writes its own).
 """
 
 from __future__ import annotations
@@ -36,6 +38,15 @@ def kernel_array(a, shape: tuple[int, ...] | None = None, dtype=np.float64) -> n
     if not (a.flags.c_contiguous and a.flags.writeable and a.flags.aligned):
         a = np.array(a, dtype=dtype, order="C")
     return a
+
+
+def read_only(a: np.ndarray) -> np.ndarray:
+    """`a`, or a read-only view of it if it is writable (a parameter table's one type)."""
+    if not a.flags.writeable:
+        return a
+    v = a.view()
+    v.flags.writeable = False
+    return v
 
 
 def stable_uuids(*dispatchers):

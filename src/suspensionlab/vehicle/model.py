@@ -24,7 +24,7 @@ import numpy as np
 
 from ..common.validation import require
 from . import quarter_car
-from .jit_cache import kernel_array
+from .jit_cache import kernel_array, read_only
 from .linear import state_space
 from .params import PAPER, QuarterCarParams, action_setting, actuator_to_action
 
@@ -259,8 +259,8 @@ class QuarterCar:
         else:
             c_a = k_a = np.zeros(state.shape[0])
             u = kernel_array(setting[:, 0])
-        quarter_car.outputs_kernel(state, c_a, k_a, u, x, v, v_r is not None, table.p, table.nl,
-                                   out)
+        quarter_car.outputs_kernel(state, c_a, k_a, u, x, v, v_r is not None,
+                                   read_only(table.p), read_only(table.nl), out)
         return out
 
     def linear_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -55,7 +55,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .jit_cache import kernel_array
+from .jit_cache import kernel_array, read_only
 from .nonlinear import suspension_extra, tyre_contact
 from .params import QuarterCarParams
 from .threads import pick_kernel
@@ -567,7 +567,8 @@ def step(state: np.ndarray, k_a: np.ndarray, c_a: np.ndarray, x_r: np.ndarray,
     else:
         kernel = pick_kernel(n, _serial_kernel, _parallel_kernel, PARALLEL_MIN_ENVS,
                              work=x_r.shape[1])
-    kernel(state, k_a, c_a, u, x_r, v_r, table.p, table.nl, float(dt), out, a_b, a_dense)
+    kernel(state, k_a, c_a, u, x_r, v_r, read_only(table.p), read_only(table.nl), float(dt),
+           out, a_b, a_dense)
     return (out, a_b, a_dense) if dense else (out, a_b)
 
 
