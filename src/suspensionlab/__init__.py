@@ -15,7 +15,10 @@ import importlib
 from typing import Any
 
 from ._version import __version__  # noqa: F401  (public)
+from .common import kernel_cache
 from .envs.registration import register_envs
+
+kernel_cache.configure()       # before any kernel module imports numba (common/kernel_cache.py)
 
 register_envs()
 
