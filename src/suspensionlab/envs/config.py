@@ -86,8 +86,8 @@ class EnvConfig:
     steps before; 0 = none."""
 
     actuator_force_max: float | None = None
-    """The fully active force actuator u ∈ [−F_max, F_max] [N] at each corner (one action
-    per corner, u = F_max·a) instead of the seed's (k_a, c_a); None = the seed's."""
+    """The fully active force actuator u ∈ [−F_max, F_max], in N, at each corner (one
+    action per corner, u = F_max·a) instead of the seed's (k_a, c_a); None = the seed's."""
     spread: ParameterSpread | None = None
     """Parameter spread drawn per episode (domain randomisation, `vehicle.spread`): a
     `ParameterSpread`, names joined by "+" ("payload", "tyre", "damper-wear") or a mapping
