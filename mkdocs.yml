@@ -25,6 +25,15 @@ nav:
       - Robustness: guide/robustness.md
       - Reliability: guide/reliability.md
       - Export: guide/export.md
+  - Results:
+      - Overview: results/index.md
+      - Table II: results/table-ii.md
+      - The comfort frontier: results/frontier.md
+      - The preview policy: results/preview.md
+      - Half and full car: results/cars.md
+      - Robustness: results/robustness.md
+      - The algorithm table: results/algorithms.md
+      - Speed: results/speed.md
   - Reproducing the paper: paper.md
   - Examples: examples.md
   - Reference:
