@@ -1,4 +1,4 @@
-"""Print the accuracy figures quoted in the README (same inputs as the tests).
+"""Print the accuracy figures quoted in BENCHMARKS.md (same inputs as the tests).
 
 1. The batched step against solve_ivp (rtol 1e-10, atol 1e-12): 10 s at dt = 0.01 s of
    the seed's class-E road (seed 42) with random piecewise-constant actions.

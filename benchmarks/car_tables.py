@@ -1,4 +1,4 @@
-"""The half- and full-car standard-protocol tables of README and BENCHMARKS from a
+"""The half- and full-car standard-protocol tables of docs/results/cars.md and BENCHMARKS from a
 ``compare --json`` file, and the shipping rule of a learned car policy (issue 10 item 8).
 
     .venv/bin/python benchmarks/car_tables.py results/compare_half.json

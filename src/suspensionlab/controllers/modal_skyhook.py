@@ -41,7 +41,8 @@ class ModalSkyhook:
     vehicle : VehicleModel
         A half or full car (`vehicle.corner_car`).
     gains : sequence of float, optional
-        (c_z [N·s/m], c_θ [N·m·s/rad][, c_φ]); the seed's skyhook per unit mass if None.
+        (c_z [N·s/m], c_θ [N·m·s/rad] and, on the full car, c_φ); the seed's skyhook per
+        unit mass if None.
     """
 
     name = "modal-skyhook"

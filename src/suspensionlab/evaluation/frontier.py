@@ -483,7 +483,7 @@ def train_grid(train_dir: str | Path, horizons, seeds, w_as, progress: bool = Fa
 
 
 def table_ii_markdown(doc: dict) -> str:
-    """`table_ii` as a Markdown table (README, BENCHMARKS): true time / seed-sampled."""
+    """`table_ii` as a Markdown table (docs/results, BENCHMARKS): true time / seed-sampled."""
     def f(v):
         return "—" if v is None else f"{v:+.2f}"
 

@@ -1,6 +1,6 @@
 """Reporting an `EvaluationResult`: console tables, the JSON document, figures.
 
-The JSON keys are documented in README.md, section "Evaluation JSON"; the
+The JSON keys are documented in docs/formats.md, section "Evaluation JSON"; the
 tests check the document against that section.
 """
 
@@ -244,7 +244,7 @@ def _clean(v):
 
 
 def scenario_json(r: ScenarioResult, figure: str | None = None) -> dict:
-    """The JSON object of one scenario (keys in README "Evaluation JSON")."""
+    """The JSON object of one scenario (keys in docs/formats.md, "Evaluation JSON")."""
     sc = r.scenario
     c_settle, p_settle = _mean_settled(r.settling), _mean_settled(r.passive_settling)
     seed = SEED_TABLE_II.get(sc.name, {})
