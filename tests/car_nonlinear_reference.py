@@ -90,6 +90,9 @@ def reference(params, s0, x_r, dt: float, c_a=0.0, k_a=0.0, u=None, rtol: float 
                 frozen = tuple(tuple(x) for x in mode)
                 sol = solve_ivp(lambda _t, z, md=frozen, xr=xr: ref.rhs(z, md, xr), (t, t_end),
                                 y, method="DOP853", rtol=rtol, atol=atol, events=events)
+                # A failed reference says so, rather than a mismatch blamed on the model or
+                # a loop that restarts from where it stopped again and again.
+                assert sol.status >= 0, f"the reference failed at step {k}: {sol.message}"
                 y = sol.y[:, -1]
                 t = sol.t[-1]
                 if sol.status == 1:

@@ -78,6 +78,9 @@ def reference(p: QuarterCarParams, s0, x_r, dt: float, k_a=0.0, c_a=0.0,
                     return _rhs(z, mode, p, K, C, xr)
                 sol = solve_ivp(rhs, (t, t_end), y,
                                 method="DOP853", rtol=rtol, atol=atol, events=events)
+                # A failed reference says so, rather than a mismatch blamed on the model or
+                # a loop that restarts from where it stopped again and again.
+                assert sol.status >= 0, f"the reference failed at step {k}: {sol.message}"
                 y = sol.y[:, -1]
                 t = sol.t[-1]
                 if sol.status == 1:

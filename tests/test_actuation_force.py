@@ -1,9 +1,10 @@
 """The fully active force actuator u ∈ [−F_max, F_max]: bounds, power, the actuator
-dynamics on it, LQR on it against the unconstrained linear closed loop (solve_ivp)."""
+dynamics on it, LQR on it against the unconstrained linear closed loop (its exact
+zero-order-hold solution)."""
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from scipy.linalg import expm
 
 from suspensionlab.actuation import ActuatorModel
 from suspensionlab.common.validation import InputError
@@ -55,10 +56,11 @@ def test_delay_and_lag_act_on_the_force():
 
 def test_lqr_on_a_large_force_actuator_is_the_unconstrained_linear_closed_loop():
     """F_max = 1e9 N never clips: the loop is u_k = −K z(t_k) held over each 0.01 s step on
-    the linear model, 10 road sub-steps. Reference: solve_ivp (rtol 1e-10) of
-    ẋ = A x + B [x_r, u_k] over each road sub-step. Tolerance 1e-7 m, 1e-5 m/s, and 1e-5 of
-    the largest force on u (measured with the discrete gain: 7.3e-8 m in x_w, 4.3e-6 m/s
-    in ẋ_w, 5.5e-3 N of 4.7 kN)."""
+    the linear model, 10 road sub-steps. Reference: the exact solution of
+    ẋ = A x + B [x_r, u_k] over each road sub-step h with x_r and u_k held, the zero-order
+    hold expm([[A, B], [0, 0]]·h) = [[Φ, Γ], [0, I]] (a closed form: nothing to converge).
+    Tolerance 1e-7 m, 1e-5 m/s, and 1e-5 of the largest force on u (measured with the
+    discrete gain: 7.3e-8 m in x_w, 4.3e-6 m/s in ẋ_w, 5.5e-3 N of 4.7 kN)."""
     car = QuarterCar(force_max=1e9)
     law = make_controller("lqr", vehicle=car)
     dt, m, steps, speed = 0.01, 10, 150, 20.0
@@ -66,6 +68,8 @@ def test_lqr_on_a_large_force_actuator_is_the_unconstrained_linear_closed_loop()
     rec = simulate(car, road, law, dt=dt, steps=steps, speed=speed, substeps=m)
     x_sub = sample_roads([road], [speed], car, dt / m, steps * m + 2)[0, 0]
     A, B, _, _ = state_space(car.params)                  # x = [x_b, ẋ_b, x_w, ẋ_w]
+    E = expm(np.block([[A, B], [np.zeros((2, 6))]]) * (dt / m))
+    Phi, Gamma = E[:4, :4], E[:4, 4:]
     y = np.array([x_sub[0], 0.0, x_sub[0], 0.0])
     ref, ref_u = [], []
     for k in range(steps):
@@ -74,9 +78,7 @@ def test_lqr_on_a_large_force_actuator_is_the_unconstrained_linear_closed_loop()
         u = float(-(law.K @ z)[0])
         ref_u.append(u)
         for j in range(m):
-            xr = x_sub[k * m + j]
-            y = solve_ivp(lambda _t, x, xr=xr, u=u: A @ x + B @ np.array([xr, u]),
-                          (0, dt / m), y, rtol=1e-10, atol=1e-12).y[:, -1]
+            y = Phi @ y + Gamma @ np.array([x_sub[k * m + j], u])
     ref = np.array(ref)
     assert np.abs(rec.u).max() > 100.0                    # the LQR works
     np.testing.assert_allclose(rec.x_b[0], ref[:, 0], atol=1e-7)

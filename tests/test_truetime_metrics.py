@@ -50,6 +50,7 @@ def reference_mean_abs_a_b(x_r: np.ndarray, steps: int, fine: int = 400) -> floa
 
         sol = solve_ivp(f, (0.0, DT), y, method="DOP853", rtol=1e-12, atol=1e-14,
                         dense_output=True)
+        assert sol.success, f"the reference failed at step {k}: {sol.message}"
         a = derivatives(sol.sol(t).T, k_a[j], c_a[j], x_r[k], PAPER)[:, 2]
         total += np.abs(a).mean()
         y = sol.y[:, -1]

@@ -34,6 +34,7 @@ def _ivp_reference(model, state0, setting, x_r, dt):
     for k in range(setting.shape[0]):
         sol = solve_ivp(lambda _t, z, k=k: car.derivatives(z, c_a[k], k_a[k], x_r[k], g),
                         (0.0, dt), s, rtol=1e-10, atol=1e-12)
+        assert sol.success, f"the reference failed at step {k}: {sol.message}"
         s = sol.y[:, -1]
         out.append(s)
     return np.array(out)

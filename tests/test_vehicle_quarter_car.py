@@ -28,7 +28,9 @@ def _reference_rollout(x_r, k_a, c_a, params, dt):
         def f(_t, z, k=k):
             return derivatives(z, k_a[k], c_a[k], x_r[k], params)[0]
         accels.append(f(0.0, y)[2])
-        y = solve_ivp(f, (0.0, dt), y, method="RK45", rtol=1e-10, atol=1e-12).y[:, -1]
+        sol = solve_ivp(f, (0.0, dt), y, method="RK45", rtol=1e-10, atol=1e-12)
+        assert sol.success, f"the reference failed at step {k}: {sol.message}"
+        y = sol.y[:, -1]
         states.append(y)
     return np.array(states), np.array(accels)
 
@@ -72,7 +74,9 @@ def test_step_with_tyre_damping_and_road_velocity_matches_solve_ivp():
     for k in range(n):
         def f(_t, z, k=k):
             return derivatives(z, k_a[k], c_a[k], x_r[k], params, v_r[k])[0]
-        y = solve_ivp(f, (0, DT), y, rtol=1e-10, atol=1e-12).y[:, -1]
+        sol = solve_ivp(f, (0, DT), y, rtol=1e-10, atol=1e-12)
+        assert sol.success, f"the reference failed at step {k}: {sol.message}"
+        y = sol.y[:, -1]
         s, _ = step(s, k_a[k], c_a[k], x_r[k:k + 1], params, DT, v_r=v_r[k:k + 1])
     # A rough white-noise input (0.02 m jumps every step): 1e-7 m, 1e-5 m/s.
     np.testing.assert_allclose(s[0, :2], y[:2], atol=1e-7)
