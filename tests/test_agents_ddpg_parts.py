@@ -19,9 +19,9 @@ def test_network_shapes_are_the_seeds():
     lin = [m for m in critic.net if isinstance(m, torch.nn.Linear)]
     assert [(m.in_features, m.out_features) for m in lin] == [(8, 32), (32, 32), (32, 1)]
     assert isinstance(actor.net[-1], torch.nn.Tanh)
-    out = actor(torch.randn(5, 6) * 100)
+    out = actor(torch.randn(5, 6, generator=g) * 100)
     assert out.shape == (5, 2) and out.abs().max() <= 1
-    assert critic(torch.randn(5, 6), out).shape == (5,)
+    assert critic(torch.randn(5, 6, generator=g), out).shape == (5,)
 
 
 def test_init_comes_from_the_generator_only():

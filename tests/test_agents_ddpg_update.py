@@ -86,7 +86,8 @@ def test_update_soft_updates_both_targets_after_the_steps():
     agent = _agent(tau=0.01)
     old_t = [p.clone() for p in agent._target]
     g = torch.Generator().manual_seed(3)
-    batch = (torch.randn(4, 6, generator=g), torch.rand(4, 2, generator=g), torch.randn(4),
+    batch = (torch.randn(4, 6, generator=g), torch.rand(4, 2, generator=g),
+             torch.randn(4, generator=g),
              torch.randn(4, 6, generator=g), torch.zeros(4))
     agent.update(*batch)
     for t_old, t_new, online in zip(old_t, agent._target, agent._online, strict=True):

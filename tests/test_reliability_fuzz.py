@@ -1,7 +1,9 @@
 """Fuzz the input parsers: any input gives a result or an `InputError`, never another
 exception (road specs, CSV profiles, ``--set`` items, config.json contents).
 
-150 examples each by default; ``SUSPENSIONLAB_FUZZ_EXAMPLES=5000`` for a deeper run."""
+150 examples each by default, the same 150 on every run (derandomized: a failure in the
+suite is one anyone can repeat, never a draw of the day); ``SUSPENSIONLAB_FUZZ_EXAMPLES=5000``
+for a deeper run, which draws new examples each time."""
 
 import dataclasses
 import json
@@ -19,9 +21,9 @@ from suspensionlab.roads.measured import load_csv
 from suspensionlab.roads.presets import road_from_spec
 from suspensionlab.roads.profile import RoadProfile
 
-FUZZ = settings(max_examples=int(os.environ.get("SUSPENSIONLAB_FUZZ_EXAMPLES", "150")),
-                deadline=None,
-                suppress_health_check=[HealthCheck.too_slow])
+_DEEP = os.environ.get("SUSPENSIONLAB_FUZZ_EXAMPLES")
+FUZZ = settings(max_examples=int(_DEEP or "150"), derandomize=_DEEP is None,
+                deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 _numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
