@@ -103,19 +103,27 @@ def test_killed_run_resumes_to_valid_checkpoints(tmp_path):
             "batch_size=32", "--set", "learning_starts=32", "--set", "checkpoint_every=1",
             "--set", "validate_every=5", "--set", "validation_roads=2"]
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent / "src")}
-    proc = subprocess.Popen([sys.executable, "-m", "suspensionlab.cli", "train", *args],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    log = tmp_path / "stderr.txt"                     # a file: a full pipe would stall the run
+    with open(log, "wb") as err:
+        proc = subprocess.Popen([sys.executable, "-m", "suspensionlab.cli", "train", *args],
+                                stdout=subprocess.DEVNULL, stderr=err, env=env)
     ckpt = run / "checkpoint.pt"
-    deadline = time.time() + 60
+    # The kill waits for the event (episode 3 checkpointed), not for a time; the deadline only
+    # stops a hung run, so it is generous: a child on a cold numba cache compiles its kernels
+    # first (tens of CPU-s), on a loaded machine several times that in wall-clock.
+    deadline = time.monotonic() + 900
     try:
-        while time.time() < deadline and proc.poll() is None:
+        while proc.poll() is None:
             if ckpt.exists() and load_checkpoint(ckpt)["episode"] >= 3:
                 break
+            assert time.monotonic() < deadline, "no checkpoint of episode 3 in 900 s"
             time.sleep(0.05)
-        assert proc.poll() is None, proc.stderr.read().decode()
+        assert proc.poll() is None, log.read_text()[-3000:]
         proc.send_signal(signal.SIGKILL)              # no chance to clean up
     finally:
-        proc.wait(timeout=30)
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=60)
     assert proc.returncode == -signal.SIGKILL
     killed_at = load_checkpoint(ckpt)["episode"]      # whatever was last written is whole
     assert 3 <= killed_at < 40

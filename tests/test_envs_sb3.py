@@ -27,6 +27,7 @@ def test_td3_smoke_2000_steps_train_and_evaluate():
     model.learn(total_timesteps=2000)
     assert model.num_timesteps == 2000 and model.replay_buffer.size() == 2000
     eval_env = Monitor(gym.make("suspensionlab/QuarterCarPaper-v0", max_steps=200))
+    eval_env.reset(seed=1)                # evaluate_policy resets without a seed: these roads
     mean, std = evaluate_policy(model, eval_env, n_eval_episodes=2)
     # 200 steps of −0.1·|ẋ_b|: finite and negative, a bounded body velocity (< 1 m/s).
     assert np.isfinite(mean) and -20.0 < mean < 0.0 and np.isfinite(std)

@@ -148,10 +148,15 @@ def test_sb3_run_stops_on_its_cpu_budget_and_scales_observations(tmp_path):
     from suspensionlab.envs.sb3_vec_env import SB3VecEnv
 
     seen = []
-    out = train_sb3("td3", tmp_path, "paper", {"max_steps": 50}, timesteps=10**9, n_envs=2,
-                    seconds=1.0, clock="cpu", learning_starts=50, batch_size=16,
-                    noise_sigma=0.1, obs_scale=(10, 4, 3, 10, 4, 3),
-                    on_step=lambda n, t, p: seen.append((n, t)))
+    kw = dict(n_envs=2, learning_starts=50, batch_size=16, noise_sigma=0.1,
+              obs_scale=(10, 4, 3, 10, 4, 3))
+    # The same run once, untimed, so that what a process does once (numba compiling or
+    # loading the env's kernels, 10-30 CPU-s on a cold cache; torch's first update) is not
+    # charged to the budget below, which is about the run.
+    train_sb3("td3", tmp_path / "warm", "paper", {"max_steps": 50}, timesteps=60, **kw)
+    out = train_sb3("td3", tmp_path / "run", "paper", {"max_steps": 50}, timesteps=10**9,
+                    seconds=1.0, clock="cpu", on_step=lambda n, t, p: seen.append((n, t)),
+                    **kw)
     assert out["stopped_by"] == "seconds" and 1.0 <= out["cpu_s"] < 5.0
     assert seen[0][0] == 2 and all(b[0] - a[0] == 2 and b[1] >= a[1]
                                    for a, b in zip(seen, seen[1:], strict=False))

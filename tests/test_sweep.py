@@ -143,11 +143,20 @@ def test_sb3_trial_trains_evaluates_and_is_not_redone(tmp_path):
     assert (tmp_path / "t0000" / "result.json").stat().st_mtime_ns == stamp
 
 
-def _cli(*args):
+def _cli(log: Path, *args):
+    """The sweep command in its own session, its output to `log` (a file: a pipe nobody reads
+    while waiting would fill and stall the sweep)."""
     env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
-    return subprocess.Popen([sys.executable, "-m", "suspensionlab", "sweep", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=env, start_new_session=True)
+    with open(log, "w") as fh:
+        return subprocess.Popen([sys.executable, "-m", "suspensionlab", "sweep", *args],
+                                stdout=fh, stderr=subprocess.STDOUT, text=True, env=env,
+                                start_new_session=True)
+
+
+# The waits below are for events (a result file, the process's exit); their deadlines only stop
+# a hung sweep, so they are generous: Ray's start and trials that compile numba kernels on a
+# cold cache take minutes of wall-clock on a loaded 2-core machine.
+FIRST_TRIAL_S, RESUME_S = 900, 1800
 
 
 def test_tiny_sweep_on_ray_killed_and_resumed(tmp_path):
@@ -155,12 +164,13 @@ def test_tiny_sweep_on_ray_killed_and_resumed(tmp_path):
     finished; --resume runs only the others, and the results, figure and export appear."""
     pytest.importorskip("ray")
     out = tmp_path / "sw"
-    proc = _cli(str(_write(tmp_path, TINY)), "--out", str(out))
-    deadline = time.monotonic() + 120
+    log = tmp_path / "first.log"
+    proc = _cli(log, str(_write(tmp_path, TINY)), "--out", str(out))
+    deadline = time.monotonic() + FIRST_TRIAL_S
     try:
         while not list(out.glob("trials/*/result.json")):
-            assert proc.poll() is None, proc.communicate()[0][-2000:]
-            assert time.monotonic() < deadline, "no trial finished in 120 s"
+            assert proc.poll() is None, log.read_text()[-2000:]
+            assert time.monotonic() < deadline, f"no trial finished in {FIRST_TRIAL_S} s"
             time.sleep(0.2)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)         # the driver, Ray's processes, the trials
@@ -168,12 +178,14 @@ def test_tiny_sweep_on_ray_killed_and_resumed(tmp_path):
     before = {p.parent.name: p.read_bytes() for p in out.glob("trials/*/result.json")}
     assert 1 <= len(before) < 4 and not (out / "results.json").exists()
 
-    proc = _cli("--resume", str(out), "--export", str(tmp_path / "best"))
+    log = tmp_path / "resume.log"
+    proc = _cli(log, "--resume", str(out), "--export", str(tmp_path / "best"))
     try:
-        text = proc.communicate(timeout=180)[0]
+        proc.wait(timeout=RESUME_S)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+    text = log.read_text()
     assert proc.returncode == 0, text[-3000:]
     after = {p.parent.name: p.read_bytes() for p in out.glob("trials/*/result.json")}
     assert sorted(after) == ["t0000", "t0001", "t0002", "t0003"]
