@@ -24,7 +24,7 @@ the half-car issue names).
 
 `make_equations` is the one statement of these equations: the numba RK4 kernel,
 the outputs kernel and the numpy reference (`derivatives`, for solve_ivp) are
-built from it, and the linear model is read off it (it is affine in the state).
+built from it, and the linear model is read off it (`linear_equations`).
 
 Speed: the equations are built per shape (C, D), so the loops over corners and
 DOFs have constant trip counts and unroll, and they run on blocks of `LANES`
@@ -189,9 +189,9 @@ def make_equations(force, nc: int, nd: int, jit=None, arb: bool = True, general:
 
 
 @cache
-def _reference(nc: int, nd: int):
-    """`make_equations` in plain Python (numpy arrays)."""
-    return make_equations(suspension_force_term, nc, nd)
+def _reference(nc: int, nd: int, general: bool = False):
+    """`make_equations` in plain Python (numpy arrays); ``general``: its general form."""
+    return make_equations(suspension_force_term, nc, nd, general=general)
 
 
 @cache
@@ -405,30 +405,32 @@ def derivatives(state: np.ndarray, c_a: np.ndarray, k_a: np.ndarray, x_r: np.nda
     return out[:, 0]
 
 
-def linear_model(g: Geometry) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of the passive car read off `derivative`: ṡ = A s + B u, u = [x_r (C), f_a (C)].
+def linear_equations(g: Geometry):
+    """ṡ = f(s, K, C, f_r, u) of one car by `derivative`, every nonlinear term off.
 
-    f_a,c is an ideal force between body and wheel at corner c (positive pushes the body
-    up). `derivative` is affine in s, x_r and (through −K·d) in a force added at a corner,
-    so each column is a difference of two evaluations.
+    s (S,) the state; K, C, f_r, u (C,) per corner the total stiffness k_s + k_a [N/m] and
+    damping c_s + c_a [N·s/m], the road's force on the wheel k_t·x_r + c_t·ẋ_r [N] and an
+    ideal force on the body [N] (−u on the wheel). `derivative` runs as plain Python in
+    its general form, the one with the force actuator's input u (`vehicle.car_general`'s
+    kernels; with u = 0 it is the nominal form to the bit, tests/test_car_plant.py). The
+    function `vehicle.linear.read_linear` reads the linear model off.
     """
-    S, nc = 2 * (g.n_dof + g.n_corners), g.n_corners
-    zero_c = np.zeros(nc)
+    nc, nd = g.n_corners, g.n_dof
+    _, derivative = _reference(nc, nd, True)
+    inv_m_body, inv_m_w = g.inv_m_body[:, None], g.inv_m_w[:, None]
+    k_t, c_t = g.k_t[:, None], g.c_t[:, None]
 
-    def f(s, x_r):
-        return derivatives(s, zero_c, zero_c, x_r, g)
+    def col(x):
+        return np.asarray(x, dtype=np.float64).reshape(nc, 1)
 
-    f0 = f(np.zeros(S), zero_c)
-    A = np.stack([f(e, zero_c) - f0 for e in np.eye(S)], axis=1)
-    B = np.zeros((S, 2 * nc))
-    for c in range(nc):
-        B[:, c] = f(np.zeros(S), np.eye(nc)[c]) - f0
-    # A force f at corner c enters as F_c += f: on the body Tᵀ/M, on the wheel −1/m_w.
-    v0, u0 = g.n_dof + nc, 2 * g.n_dof + nc
-    for c in range(nc):
-        B[v0:v0 + g.n_dof, nc + c] = g.T[c] / g.m_body
-        B[u0 + c, nc + c] = -1.0 / g.m_w[c]
-    return A, B
+    def f(s, K, C, f_r, u):
+        out = np.empty((2 * (nc + nd), 1))
+        derivative(np.asarray(s, dtype=np.float64).reshape(-1, 1), col(K), col(C), col(f_r),
+                   g.T, inv_m_body, inv_m_w, k_t, c_t, g.k_arb, np.empty((3, nc, 1)), out,
+                   None, col(u), False)
+        return out[:, 0]
+
+    return f
 
 
 OUTPUT_ROWS = ("deflection", "suspension_force", "actuator_force", "actuator_power",

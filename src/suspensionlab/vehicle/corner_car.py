@@ -21,6 +21,7 @@ import numpy as np
 
 from ..common.validation import require
 from . import car, car_general, full_car, half_car
+from .linear import linear_plant
 from .params import action_setting, actuator_to_action
 
 
@@ -204,17 +205,9 @@ class CornerCar:
         return out
 
     def linear_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(A, B, C, D): ṡ = A s + B u, u = [x_r (C), f_a (C)]; y = [deflections (C), ẍ_b]."""
-        A, B = car.linear_model(self.geometry)
-        g = self.geometry
-        D, C = g.n_dof, g.n_corners
-        Cm = np.zeros((C + 1, self.n_states))
-        Cm[:C, :D] = g.T
-        Cm[:C, D:D + C] = -np.eye(C)
-        Cm[C] = A[D + C]                       # heave acceleration row
-        Dm = np.zeros((C + 1, 2 * C))
-        Dm[C] = B[D + C]
-        return A, B, Cm, Dm
+        """(A, B, C, D): ṡ = A s + B u, u = [x_r (C), f_a (C)]; y = [deflections (C), ẍ_b]
+        (`vehicle.linear.linear_plant`, read off the car's derivative)."""
+        return linear_plant(self).abcd()
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ import numpy as np
 from ..common.validation import require
 from . import quarter_car
 from .jit_cache import kernel_array, read_only
-from .linear import state_space
+from .linear import linear_plant
 from .params import PAPER, QuarterCarParams, action_setting, actuator_to_action
 
 
@@ -105,7 +105,11 @@ class VehicleModel(Protocol):
         ...
 
     def linear_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-        """(A, B, C, D) of the passive model with ideal actuator forces, or None."""
+        """(A, B, C, D) of the passive model with ideal actuator forces, or None.
+
+        In the state's order (`state_names`): ṡ = A s + B u, u = [x_r (C), f (C)], y = C s +
+        D u, y = [deflections (C), heave acceleration]; read off the model's derivative
+        (`vehicle.linear.linear_plant`, `LinearPlant.abcd`)."""
         ...
 
 
@@ -126,7 +130,7 @@ class QuarterCar:
 
     name = "quarter"
     n_states = 4
-    state_names = ("x_b", "x_w", "v_b", "v_w")
+    state_names = quarter_car.STATE_NAMES
     n_corners = 1
     corner_offsets = (0.0,)
     corner_tracks = (0,)
@@ -264,4 +268,4 @@ class QuarterCar:
         return out
 
     def linear_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        return state_space(self.params)
+        return linear_plant(self.params).abcd()

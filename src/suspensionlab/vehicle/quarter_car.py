@@ -119,6 +119,26 @@ def make_derivative(force, extra=suspension_extra, contact=tyre_contact):
 derivative = make_derivative(suspension_force_term)
 """The quarter car's equations of motion on floats, numpy arrays or torch tensors."""
 
+STATE_NAMES = ("x_b", "x_w", "v_b", "v_w")
+"""The state's components in the step's order (`derivative`'s arguments and results)."""
+
+
+def linear_equations(params: QuarterCarParams):
+    """ṡ = f(s, K, C, f_r, u) of one car by `derivative`, every nonlinear term off.
+
+    s (4,) the state; K, C, f_r, u (1,) the total stiffness k_b + k_a [N/m] and damping
+    c_b + c_a [N·s/m], the road's force on the wheel k_w·x_r + c_w·ẋ_r [N] and an ideal
+    force on the body [N] (−u on the wheel, the force actuator's input). The function
+    `vehicle.linear.read_linear` reads the linear model off.
+    """
+    p = params
+
+    def f(s, K, C, f_r, u):
+        return np.array(derivative(s[0], s[1], s[2], s[3], K[0], C[0], f_r[0], p.m_b, p.m_w,
+                                   p.k_w, p.c_w, None, u[0]), dtype=np.float64)
+
+    return f
+
 
 def make_rk4(f):
     """One classical RK4 step of length h for a derivative ``f(x_b, x_w, v_b, v_w, *args)``."""
