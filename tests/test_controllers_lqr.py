@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from suspensionlab.controllers import ClippedLQR, lqr_gain, relative_state_space
-from suspensionlab.vehicle.linear import state_space
-from suspensionlab.vehicle.params import PAPER
+from suspensionlab.vehicle.linear import linear_plant
+from suspensionlab.vehicle.params import PAPER, QuarterCarParams
 
 
 def test_double_integrator_closed_form():
@@ -37,11 +37,12 @@ def test_cross_term_matches_the_completed_square():
     np.testing.assert_allclose(K, K0 + Ri @ N.T, rtol=1e-10)
 
 
-def test_relative_state_space_is_the_seed_model_in_new_coordinates():
-    A, B, _, _ = state_space(PAPER)
+def test_relative_state_space_is_the_linear_model_in_new_coordinates():
+    lin = linear_plant(PAPER)                       # x = [x_b, x_w, ẋ_b, ẋ_w]
+    A, B_x_r = lin.A, lin.B_x_r[:, 0]
     A_z, B_z, E = relative_state_space(PAPER)
-    e = np.array([1.0, 0, 1, 0])
-    np.testing.assert_allclose(A @ e + B[:, 0], 0.0, atol=1e-9)      # rigid shift: no force
+    e = np.array([1.0, 1, 0, 0])
+    np.testing.assert_allclose(A @ e + B_x_r, 0.0, atol=1e-9)      # rigid shift: no force
     np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A_z)),
                                np.sort_complex(np.linalg.eigvals(A)), rtol=1e-9)
     # ḋ = ẋ_b − ẋ_w; d/dt(x_w − x_r) = ẋ_w − ẋ_r.
@@ -49,6 +50,10 @@ def test_relative_state_space_is_the_seed_model_in_new_coordinates():
     np.testing.assert_allclose(A_z[2], [0, 0, 0, 1])
     np.testing.assert_allclose(E[:, 0], [0, 0, -1, 0])
     np.testing.assert_allclose(B_z[:, 0], [0, 1 / PAPER.m_b, 0, -1 / PAPER.m_w])
+    # With tyre damping ẋ_r also pushes the wheel, c_w·ẋ_r.
+    p = QuarterCarParams(c_w=250.0)
+    np.testing.assert_allclose(relative_state_space(p)[2][:, 0], [0, 0, -1, p.c_w / p.m_w],
+                               rtol=1e-15)
 
 
 def test_clipped_lqr_gain_solves_its_riccati_equation_and_stabilises():

@@ -57,10 +57,8 @@ def test_van_loan_cost_is_the_continuous_integral():
 
 
 def law_row(law):
-    from suspensionlab.controllers.lqr import _M
-    from suspensionlab.vehicle.linear import state_space
-    _, _, C, _ = state_space(law.params)
-    return C[1] @ _M
+    from suspensionlab.controllers.lqr import relative_model
+    return relative_model(law.params).c[0]
 
 
 def test_zero_preview_is_the_discretised_lqr():

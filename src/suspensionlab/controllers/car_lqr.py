@@ -1,11 +1,11 @@
 """Clipped-optimal LQR for the half and full car, on the car's own linear model.
 
 The quarter car's `ClippedLQR`, generalised corner by corner. With the car's linear
-model ṡ = A s + B_r x_r + B_f f (`VehicleModel.linear_model`: f the ideal force at each
-corner), the state is taken relative to the static equilibrium on the current road
-heights, s_eq(x_r) = −A⁻¹ B_r x_r (for the quarter car: body and wheel on the road, the
-relative coordinates of `ClippedLQR`), so a road that rises under the car asks for no
-force. The LQR minimises
+model ṡ = A s + B_r x_r + B_f f (`vehicle.linear.linear_plant`, read off the car's
+derivative: f the ideal force at each corner), the state is taken relative to the static
+equilibrium on the current road heights, s_eq(x_r) = −A⁻¹ B_r x_r (for the quarter car:
+body and wheel on the road, the relative coordinates of `ClippedLQR`), so a road that
+rises under the car asks for no force. The LQR minimises
 
     J = ∫ Σ_c [ a_c² + q_v·v_c² + q_d·d_c² + q_t·t_c² + r·f_c² ] dt
 
@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..rollout.observations import layout
+from ..vehicle.linear import linear_plant
 from .actuator import realise_force
 from .lqr import lqr_gain, lqr_weights
 from .per_corner import corner_params
@@ -53,25 +54,24 @@ class CarLQR:
         g = vehicle.geometry
         self.D, self.C = g.n_dof, g.n_corners
         self.q_v, self.q_d, self.q_t, self.r = lqr_weights(q_v, q_d, q_t, r)
-        A, B, _, _ = vehicle.linear_model()
+        plant = linear_plant(vehicle)
+        A, B_f = plant.A, plant.B_force
         C, D, T = self.C, self.D, g.T
-        self.eq = -np.linalg.solve(A, B[:, :C])            # s_eq = eq @ x_r
+        self.eq = -np.linalg.solve(A, plant.B_x_r)         # s_eq = eq @ x_r
         S = A.shape[0]
         v0 = D + C
         # Corner outputs as rows over (s, f): a_c, v_c, d_c, t_c.
-        Ca, Da = T @ A[v0:v0 + D], T @ B[v0:v0 + D, C:]
+        Ca, Da = T @ A[v0:v0 + D], T @ B_f[v0:v0 + D]
         Cv = np.zeros((C, S))
         Cv[:, v0:v0 + D] = T
-        Cd = np.zeros((C, S))
-        Cd[:, :D] = T
-        Cd[:, D:D + C] = -np.eye(C)
+        Cd = plant.deflection
         Ct = np.zeros((C, S))
         Ct[:, D:D + C] = np.eye(C)
         Q = Ca.T @ Ca + self.q_v * Cv.T @ Cv + self.q_d * Cd.T @ Cd + self.q_t * Ct.T @ Ct
         N = Ca.T @ Da
         floor = 1e-3 * np.trace(Da.T @ Da) / C if np.linalg.matrix_rank(Da) < C else 0.0
         R = Da.T @ Da + max(self.r, floor) * np.eye(C)
-        self.K, _ = lqr_gain(A, B[:, C:], Q, R, N)
+        self.K, _ = lqr_gain(A, B_f, Q, R, N)
         self.corners = [corner_params(vehicle, c) for c in range(C)]
         blocks = layout("state", vehicle.n_states, C)
         self._state, self._x_r = blocks["state"], blocks["x_r"]

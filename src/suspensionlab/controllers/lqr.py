@@ -1,7 +1,8 @@
-"""Clipped-optimal LQR: an LQR force on the seed's linear model, realised with (k_a, c_a).
+"""Clipped-optimal LQR: an LQR force on the quarter car's linear model, realised with (k_a, c_a).
 
-The seed's linear model (`vehicle.linear.state_space`, x = [x_b, ẋ_b, x_w, ẋ_w],
-U = [x_r, f_a]) is rewritten in relative coordinates
+The quarter car's linear model (`vehicle.linear.linear_plant`, read off its derivative:
+x = [x_b, x_w, ẋ_b, ẋ_w], inputs x_r, ẋ_r and the ideal force f_a) is rewritten in
+relative coordinates (`relative_model`)
 
     z = [d, ẋ_b, x_w − x_r, ẋ_w],  d = x_b − x_w,
     ż = A_z z + B_z f_a + E ẋ_r,
@@ -31,23 +32,59 @@ element's reach, so the continuous gain stays the law there (the tuned weights a
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
 from ..common.validation import require_nonnegative, require_positive
 from ..roads.paper import PAPER_DT
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_R, STATE_X_W
-from ..vehicle.linear import state_space
+from ..vehicle.linear import linear_plant
 from ..vehicle.params import PAPER, QuarterCarParams
 from .actuator import FeedbackLaw, realise_force
 from .tuned import tuned
 
-# x = M z + e·x_r: x_b = d + (x_w − x_r) + x_r, ẋ_b, x_w = (x_w − x_r) + x_r, ẋ_w.
-_M = np.array([[1.0, 0.0, 1.0, 0.0],
-               [0.0, 1.0, 0.0, 0.0],
+# The relative coordinates in the step's state order x = [x_b, x_w, ẋ_b, ẋ_w]:
+# z = Z (x − e·x_r) and x = M z + e·x_r, with x_b = d + (x_w − x_r) + x_r, x_w = (x_w − x_r) + x_r.
+_Z = np.array([[1.0, -1.0, 0.0, 0.0],
                [0.0, 0.0, 1.0, 0.0],
+               [0.0, 1.0, 0.0, 0.0],
                [0.0, 0.0, 0.0, 1.0]])
-_E = np.array([1.0, 0.0, 1.0, 0.0])
+_M = np.array([[1.0, 0.0, 1.0, 0.0],
+               [0.0, 0.0, 1.0, 0.0],
+               [0.0, 1.0, 0.0, 0.0],
+               [0.0, 0.0, 0.0, 1.0]])
+_E = np.array([1.0, 1.0, 0.0, 0.0])
+
+
+class RelativeModel(NamedTuple):
+    """The quarter car's linear model in z = [d, ẋ_b, x_w − x_r, ẋ_w]: ż = A z + B f_a +
+    E ẋ_r, ẍ_b = c·z + d·f_a."""
+
+    A: np.ndarray
+    """(4, 4) [1/s, 1/s²]."""
+    B: np.ndarray
+    """(4, 1): per N of f_a."""
+    E: np.ndarray
+    """(4, 1): per m/s of ẋ_r, the kinematic −(x_w − x_r) rate plus `tyre`."""
+    tyre: np.ndarray
+    """(4, 1): the tyre damper's part of E, c_w·ẋ_r on the wheel [per m/s]."""
+    c: np.ndarray
+    """(1, 4): ẍ_b per unit z."""
+    d: np.ndarray
+    """(1, 1): ẍ_b per N of f_a [1/kg]."""
+
+
+def relative_model(params: QuarterCarParams = PAPER) -> RelativeModel:
+    """The quarter car's `vehicle.linear.linear_plant` in the relative coordinates z."""
+    p = linear_plant(params)
+    # A e + B_x_r = 0 (a rigid shift with the road produces no force), so x_r drops out
+    # (tests/test_controllers_lqr.py checks it).
+    tyre = _Z @ p.B_v_r
+    return RelativeModel(A=_Z @ p.A @ _M, B=_Z @ p.B_force, E=tyre - (_Z @ _E)[:, None],
+                         tyre=tyre, c=(p.A[p.heave] @ _M)[None, :],
+                         d=p.B_force[p.heave:p.heave + 1])
 
 
 def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
@@ -70,12 +107,9 @@ def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
 
 def relative_state_space(params: QuarterCarParams = PAPER
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A_z, B_z, E) of the seed's model in z = [d, ẋ_b, x_w − x_r, ẋ_w]; inputs f_a and ẋ_r."""
-    A, B, _, _ = state_space(params)
-    Minv = np.linalg.inv(_M)
-    # A e + B_r = 0 (a rigid shift with the road produces no force), so x_r drops out
-    # (tests/test_controllers_lqr.py checks it).
-    return Minv @ A @ _M, Minv @ B[:, 1:2], -(Minv @ _E)[:, None]
+    """(A_z, B_z, E) of `relative_model`: z = [d, ẋ_b, x_w − x_r, ẋ_w]; inputs f_a and ẋ_r."""
+    m = relative_model(params)
+    return m.A, m.B, m.E
 
 
 def lqr_weights(q_v: float | None = None, q_d: float | None = None, q_t: float | None = None,
@@ -140,16 +174,13 @@ class ClippedLQR(FeedbackLaw):
 
             lq = discretise(self.params, self.dt, self.q_v, self.q_d, self.q_t, self.r)
             return dlqr(lq.Phi, lq.Gamma, lq.Q, lq.R, lq.N)[0]
-        A_z, B_z, _ = relative_state_space(self.params)
-        _, _, C, D = state_space(self.params)
-        # ẍ_b in z: the seed's output row 2 acts on x = M z + e·x_r (C e = 0 for that row).
-        c_a = (C[1] @ _M)[None, :]
-        d_a = D[1:2, 1:2]
+        m = relative_model(self.params)
+        c_a, d_a = m.c, m.d                    # ẍ_b = c_a z + d_a f_a
         W = np.diag([self.q_d, self.q_v, self.q_t, 0.0])
         Q = c_a.T @ c_a + W
         N = c_a.T @ d_a
         R = d_a.T @ d_a + self.r
-        K, _ = lqr_gain(A_z, B_z, Q, R, N)
+        K, _ = lqr_gain(m.A, m.B, Q, R, N)
         return K
 
     def desired_force(self, obs: np.ndarray) -> np.ndarray:

@@ -6,8 +6,8 @@ ahead is a shift register of N samples whose first entry drives the plant; the
 sample entering the register's far end is unknown, zero-mean, and drops out of the
 certainty-equivalent gain).
 
-**Plant.** The seed's linear model (`vehicle.linear.state_space`) in the clipped LQR's
-relative coordinates z = [d, ẋ_b, x_w − x_r, ẋ_w] (`lqr.relative_state_space`), with
+**Plant.** The quarter car's linear model (`vehicle.linear.linear_plant`) in the clipped
+LQR's relative coordinates z = [d, ẋ_b, x_w − x_r, ẋ_w] (`lqr.relative_model`), with
 the force f_a and the road held over each control step dt, as the rollout feeds them
 (a zero-order hold: x_r(t_k) over [t_k, t_k+1), and the tyre damper's road velocity
 (x_r(t_k+1) − x_r(t_k))/dt, zero with Table I's c_w = 0). Over one step z moves
@@ -56,10 +56,9 @@ from scipy.linalg import expm, solve_discrete_are
 
 from ..common.validation import InputError, require_positive
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_R, STATE_X_W, layout
-from ..vehicle.linear import state_space
 from ..vehicle.params import PAPER, QuarterCarParams
 from .actuator import FeedbackLaw, realise_force
-from .lqr import _M, lqr_weights, relative_state_space
+from .lqr import lqr_weights, relative_model
 
 DEFAULT_PREVIEW = 50
 """Default preview length [samples]: 0.5 s at the paper's dt = 0.01 s (0.5 m at 1 m/s)."""
@@ -110,15 +109,13 @@ def discretise(params: QuarterCarParams, dt: float, q_v: float, q_d: float, q_t:
     """
     if not (dt > 0 and np.isfinite(dt)):
         raise InputError(f"dt = {dt}: must be > 0")
-    A_z, B_z, _ = relative_state_space(params)
-    _, _, C, D = state_space(params)
+    m = relative_model(params)
     # Inputs held over the step: f_a, and Δ through the tyre damper's road velocity Δ/dt.
-    b_road = np.array([[0.0], [0.0], [0.0], [params.c_w / (params.m_w * dt)]])
     F = np.zeros((6, 6))
-    F[:4, :4] = A_z
-    F[:4, 4:5] = B_z
-    F[:4, 5:6] = b_road
-    c_a = np.concatenate([C[1] @ _M, [D[1, 1], 0.0]])[None, :]     # ẍ_b = c_a·y
+    F[:4, :4] = m.A
+    F[:4, 4:5] = m.B
+    F[:4, 5:6] = m.tyre / dt
+    c_a = np.concatenate([m.c[0], m.d[0], [0.0]])[None, :]        # ẍ_b = c_a·y
     W = c_a.T @ c_a + np.diag([q_d, q_v, q_t, 0.0, r, 0.0])
     # Van Loan: expm([[−Fᵀ, W], [0, F]]·dt) = [[·, E12], [0, E22]], W_d = E22ᵀ E12.
     big = np.zeros((12, 12))
