@@ -9,7 +9,6 @@ from suspensionlab.agents.oracle import linear
 from suspensionlab.agents.oracle.cars import car_inputs, car_plant
 from suspensionlab.agents.oracle.dynamics import quarter_plant
 from suspensionlab.agents.oracle.lbfgs import BoundConfig, car_bound_sequences
-from suspensionlab.common.validation import InputError
 from suspensionlab.controllers import ReplayController, make_controller
 from suspensionlab.evaluation.metrics import metrics
 from suspensionlab.roads import paper_hump_road, paper_iso_road
@@ -94,15 +93,6 @@ def test_dynamic_index_one_half_car_is_two_quarter_cars_in_the_oracles_dynamics(
         np.testing.assert_allclose(body, qt.states[:, :, 0], rtol=0, atol=1e-12)
         np.testing.assert_allclose(tr.states[:, :, 2 + c], qt.states[:, :, 1], rtol=0,
                                    atol=1e-12)
-
-
-def test_a_nonlinear_derivative_is_refused():
-    def f(s, K, C, f_r):
-        out = np.array([s[2], s[3], -K[0] * (s[0] - s[1]) ** 3, f_r[0] - s[1]])
-        return out
-
-    with pytest.raises(InputError, match="not affine"):
-        linear.read_plant(f, 4, 1, [1.0e4], [1.0e3], np.eye(4)[2], np.eye(4)[2], "test car")
 
 
 @pytest.mark.parametrize("objective, signal", [("v_b", "mean_abs_v_b"), ("a_b", "mean_abs_a_b")])

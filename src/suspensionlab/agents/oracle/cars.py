@@ -1,11 +1,12 @@
 """The road-aware optimum's plant for the half and full car, read off `vehicle.car`'s equations.
 
-`car_plant` reads a `linear.LinearPlant` off the car's one `derivative` (`vehicle.car`,
-through its numpy reference `derivatives`: the function its kernels are built from);
-`car_inputs` turns the heights under each corner (`rollout.engine.sample_roads`: the rear
-wheels see the front's profile L/v later) into the road force on each wheel per
-sub-step, exactly as the rollout does (k_t·x_r + c_t·ẋ_r, ẋ_r the forward difference over
-the sub-step), and the car's own `initial_state`.
+`car_plant` is the car's linear model (`vehicle.linear.linear_plant`, read off its one
+`derivative` in `vehicle.car`: the function its kernels are built from) as a
+`linear.LinearPlant`; `car_inputs` turns the heights under each corner
+(`rollout.engine.sample_roads`: the rear wheels see the front's profile L/v later) into
+the road force on each wheel per sub-step, exactly as the rollout does (k_t·x_r +
+c_t·ẋ_r, ẋ_r the forward difference over the sub-step), and the car's own
+`initial_state`.
 
 Objectives on a car, the columns the evaluation reports for it: ``v_b`` is mean |ż| (the
 body's heave velocity at the centre of gravity, `mean_abs_v_b` of a car record) and
@@ -18,24 +19,13 @@ from __future__ import annotations
 import numpy as np
 
 from ...common.validation import require
-from ...vehicle import car
-from .linear import LinearPlant, read_plant
+from .linear import LinearPlant, plant_of
 
 
 def car_plant(vehicle) -> LinearPlant:
-    """A half or full car (`vehicle.corner_car.CornerCar`) as a `linear.LinearPlant`."""
-    g = vehicle.geometry
-    D, C = g.n_dof, g.n_corners
-    S = 2 * (D + C)
-
-    def f(s, K, C_, f_r):
-        # `car.derivatives` runs `car.derivative` on the actuator's part of the setting and
-        # the road height; f_r = k_t·x_r with ẋ_r = 0 (the road force is what enters).
-        return car.derivatives(s, np.asarray(C_) - g.c_s, np.asarray(K) - g.k_s,
-                               np.asarray(f_r) / g.k_t, g)
-
-    heave = np.eye(S)[D + C]                            # ż in s, z̈ in ṡ
-    return read_plant(f, S, C, g.k_s, g.c_s, heave, heave, vehicle.name + " car")
+    """A half or full car (`vehicle.corner_car.CornerCar`) as a `linear.LinearPlant`
+    (`linear.plant_of`: read off the car's derivative; outputs ż and z̈)."""
+    return plant_of(vehicle)
 
 
 def car_inputs(vehicle, heights: np.ndarray, dt: float, steps: int, substeps: int

@@ -12,9 +12,9 @@ Two forms, equal to rounding:
 - `step`: one control step in plain torch ops, the four RK4 stages spelled
   out as in the numba kernel; autograd differentiates it. The reference.
 - `rollout`: T control steps at once through `QuarterCarRollout`, whose forward and
-  backward are `linear.forward` and `linear.backward` on the quarter car read off
-  `derivative` (`quarter_plant`): RK4 of the affine equations is one matrix per internal
-  step, and the backward pass is its exact discrete adjoint (exact gradients of the
+  backward are `linear.forward` and `linear.backward` on the quarter car's linear model,
+  read off `derivative` (`quarter_plant`): RK4 of the affine equations is one matrix per
+  internal step, and the backward pass is its exact discrete adjoint (exact gradients of the
   discrete simulator, not of the ODE). `forward_np` / `backward_np` are the same without
   torch. Autograd through `step` builds ~100 tiny nodes per control step; at 50 roads ×
   1000 steps its backward pass takes seconds, the kernels a few milliseconds.
@@ -191,15 +191,8 @@ def _expansion(params: QuarterCarParams, dt: float, substeps: int
 
 
 def quarter_plant(params: QuarterCarParams):
-    """The quarter car as a `linear.LinearPlant`, read off `vehicle.quarter_car.derivative`
-    (state ``[x_b, x_w, ẋ_b, ẋ_w]``; outputs ẋ_b and ẍ_b). InputError if nonlinear terms
-    are on (`require_linear`)."""
-    p = params
-    require_linear(p)
-
-    def f(s, K, C, f_r):
-        return np.array(derivative(s[0], s[1], s[2], s[3], K[0], C[0], f_r[0], p.m_b, p.m_w,
-                                   p.k_w, p.c_w), dtype=np.float64)
-
-    e = np.eye(4)[2]
-    return linear.read_plant(f, 4, 1, [p.k_b], [p.c_b], e, e, "quarter car")
+    """The quarter car as a `linear.LinearPlant` (`linear.plant_of`: read off
+    `vehicle.quarter_car.derivative`; state ``[x_b, x_w, ẋ_b, ẋ_w]``; outputs ẋ_b and ẍ_b).
+    InputError if nonlinear terms are on (`require_linear`)."""
+    require_linear(params)
+    return linear.plant_of(params)

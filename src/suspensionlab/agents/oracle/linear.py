@@ -3,10 +3,10 @@
 For a held setting the equations every vehicle model is written in (the quarter car's
 `vehicle.quarter_car.derivative`, the half and full car's `vehicle.car.derivative`) are
 affine: ṡ = A(K, C)·s + B·f_r, with A affine in each corner's total stiffness K_c and
-damping C_c and f_r the road's force on each wheel. `read_plant` reads A₀, ∂A/∂K_c,
-∂A/∂C_c and B off the derivative itself (differences of evaluations at unit vectors, and
-a check that it is affine: a nonlinear derivative is refused), so there is one set of
-equations.
+damping C_c and f_r the road's force on each wheel. A₀, ∂A/∂K_c, ∂A/∂C_c and B are the
+vehicle's linear model, read off that derivative by `vehicle.linear.linear_plant` (the
+reader every linear design uses); `plant_of` adds the objective's outputs, so there is
+one set of equations.
 
 Classical RK4 of a linear system with the input held is one affine map per internal step
 h, exactly (the four stages multiply out):
@@ -30,13 +30,12 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from ...common.validation import InputError
+from ...vehicle.linear import linear_plant, power_of_two_near
 from ...vehicle.quarter_car import MAX_INTERNAL_DT
 
 
@@ -70,49 +69,16 @@ class LinearPlant:
         return self.B.shape[1]
 
 
-def read_plant(f: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray],
-               n_states: int, n_corners: int, k_b: np.ndarray, c_b: np.ndarray,
-               velocity: np.ndarray, acceleration: np.ndarray, what: str) -> LinearPlant:
-    """Read a `LinearPlant` off a derivative f(s, K, C, f_r) → ṡ (plain numpy floats).
+def plant_of(vehicle) -> LinearPlant:
+    """The `LinearPlant` of a vehicle (`vehicle.linear.linear_plant`'s reading of its
+    derivative), with the heave velocity and acceleration as the objective's outputs.
 
-    Every column is a difference of two evaluations (f is affine in s, f_r, K and C); a
-    random point then checks that f really is that affine map (to 1e-9 relative), else
-    an InputError names `what` (a nonlinear model has no exact linear oracle).
+    vehicle : QuarterCarParams or a vehicle model, as `linear_plant` takes it.
     """
-    S, nc = int(n_states), int(n_corners)
-    z_s, z_c = np.zeros(S), np.zeros(nc)
-
-    def jac(K, C):
-        f0 = f(z_s, K, C, z_c)
-        return np.stack([f(e, K, C, z_c) - f0 for e in np.eye(S)], axis=1)
-
-    A0 = jac(z_c, z_c)
-    # Read at the setting's own scale (a power of two: the division is exact), so that
-    # the rounding of f is relative to terms of the size they have in use.
-    sk = [_pow2(k) for k in np.atleast_1d(k_b)]
-    sc = [_pow2(c) for c in np.atleast_1d(c_b)]
-    AK = np.stack([(jac(sk[i] * e, z_c) - A0) / sk[i] for i, e in enumerate(np.eye(nc))])
-    AC = np.stack([(jac(z_c, sc[i] * e) - A0) / sc[i] for i, e in enumerate(np.eye(nc))])
-    f00 = f(z_s, z_c, z_c, z_c)
-    B = np.stack([f(z_s, z_c, z_c, e) - f00 for e in np.eye(nc)], axis=1)
-    rng = np.random.default_rng(0)
-    s, K, C, u = (rng.standard_normal(S), 1e4 * rng.uniform(0.5, 2, nc),
-                  1e3 * rng.uniform(0.5, 2, nc), 1e3 * rng.standard_normal(nc))
-    A = A0 + np.tensordot(K, AK, 1) + np.tensordot(C, AC, 1)
-    want, got = f(s, K, C, u), A @ s + B @ u + f00
-    if not np.allclose(want, got, rtol=1e-9, atol=1e-9 * np.abs(want).max()) or np.any(f00):
-        raise InputError(f"the road-aware optimum needs the linear {what}: its equations of "
-                         "motion are not affine in the state and setting (nonlinear terms "
-                         "switched on?)")
-    return LinearPlant(A0=A0, AK=AK, AC=AC, B=B, k_b=np.asarray(k_b, dtype=np.float64),
-                       c_b=np.asarray(c_b, dtype=np.float64),
-                       velocity=np.asarray(velocity, dtype=np.float64),
-                       acceleration=np.asarray(acceleration, dtype=np.float64))
-
-
-def _pow2(x: float) -> float:
-    """The power of two nearest x (1 for x <= 0)."""
-    return float(2.0 ** round(math.log2(x))) if x > 0 else 1.0
+    p = linear_plant(vehicle)
+    heave = np.eye(p.n_states)[p.heave]                 # ż in s, z̈ in ṡ
+    return LinearPlant(A0=p.A0, AK=p.AK, AC=p.AC, B=p.B_road, k_b=p.k_s, c_b=p.c_s,
+                       velocity=heave, acceleration=heave)
 
 
 def internal_steps(dt: float, substeps: int) -> int:
@@ -158,7 +124,7 @@ def expand(plant: LinearPlant, h: float) -> Expansion:
     p = plant
     S, nc = p.n_states, p.n_corners
     nv = 2 * nc
-    scale = np.array([_pow2(k) for k in p.k_b] + [_pow2(c) for c in p.c_b])
+    scale = np.array([power_of_two_near(k) for k in p.k_b] + [power_of_two_near(c) for c in p.c_b])
     E = [p.A0] + [scale[v] * (p.AK[v] if v < nc else p.AC[v - nc]) for v in range(nv)]
     monos = [()]                                       # sorted tuples of variable indices
     for d in range(1, 5):
