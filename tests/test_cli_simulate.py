@@ -55,3 +55,21 @@ def test_console_script_exit_code():
                            "iso:Q"], capture_output=True, text=True)
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+
+
+def test_simulate_prints_the_metrics_modules_values(tmp_path, capsys):
+    """The printout is `evaluation.metrics` of the record: true-time RMS ẍ_b (from the
+    integrator's grid, not the seed's sample at each switch), max |deflection|, mean |ẋ_b|."""
+    import re
+
+    out = tmp_path / "run.npz"
+    assert main(["simulate", "--road", "iso:C", "--speed", "20", "--duration", "2",
+                 "--controller", "skyhook-stiffness", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    rms, dmax, v = (float(x) for x in re.search(
+        r"RMS body acceleration ([\d.]+) m/s² \(true time\), max \|deflection\| ([\d.]+) mm, "
+        r"mean \|body velocity\| ([\d.]+) m/s", text).groups())
+    rec = np.load(out)
+    assert rms == pytest.approx(np.sqrt(np.mean(rec["a_b_dense"] ** 2)), abs=5e-5)
+    assert dmax == pytest.approx(np.abs(rec["x_b"] - rec["x_w"]).max() * 1000, abs=5e-3)
+    assert v == pytest.approx(np.abs(rec["v_b"]).mean(), abs=5e-5)

@@ -17,6 +17,7 @@ from suspensionlab.rollout.simulate import simulate
 from suspensionlab.vehicle import car, half_car
 from suspensionlab.vehicle.corner_car import HalfCar
 from suspensionlab.vehicle.params import action_to_actuator
+from suspensionlab.vehicle.quarter_car import internal_steps
 
 
 def _random(veh, n, T, m, seed):
@@ -32,7 +33,7 @@ def test_half_car_forward_equals_the_cars_own_rk4_kernel(c_t):
     n, T, m, dt = 2, 20, 3, 0.01
     k_a, c_a, heights = _random(veh, n, T, m, 0)
     u, s0 = car_inputs(veh, heights, dt, T, m)
-    n_int = linear.internal_steps(dt, m)
+    n_int = internal_steps(dt, m)
     tr = linear.forward(linear.expand(car_plant(veh), dt / m / n_int), k_a, c_a, u, s0, n_int)
     s = s0.copy()
     v_r = np.diff(heights, axis=2) / (dt / m)
@@ -49,7 +50,7 @@ def test_half_car_adjoint_equals_central_differences():
     n, T, m, dt = 2, 15, 2, 0.01
     k_a, c_a, heights = _random(veh, n, T, m, 1)
     u, s0 = car_inputs(veh, heights, dt, T, m)
-    n_int = linear.internal_steps(dt, m)
+    n_int = internal_steps(dt, m)
     ex = linear.expand(car_plant(veh), dt / m / n_int)
     rng = np.random.default_rng(2)
     tr = linear.forward(ex, k_a, c_a, u, s0, n_int)
@@ -77,7 +78,7 @@ def test_dynamic_index_one_half_car_is_two_quarter_cars_in_the_oracles_dynamics(
     n, T, m, dt = 2, 25, 2, 0.01
     k_a, c_a, heights = _random(veh, n, T, m, 3)
     u, s0 = car_inputs(veh, heights, dt, T, m)
-    n_int = linear.internal_steps(dt, m)
+    n_int = internal_steps(dt, m)
     tr = linear.forward(linear.expand(car_plant(veh), dt / m / n_int), k_a, c_a, u, s0, n_int)
     from suspensionlab.vehicle.params import QuarterCarParams
 

@@ -100,12 +100,14 @@ def run(args: argparse.Namespace) -> int:
                           length=speed * args.duration + 1.0 + look)
     rec = simulate(vehicle, road, controller, dt=args.dt, steps=steps, speed=speed,
                    substeps=substeps)
-    rms_a = float(np.sqrt(np.mean(rec.a_b**2)))
+    from ..evaluation.metrics import metrics
+
+    values = metrics(rec, vehicle)
     print(f"{vehicle.name} car on road {road.name}, {speed:g} m/s, {steps} steps of "
           f"{args.dt:g} s, controller {controller.name}")
-    print(f"RMS body acceleration {rms_a:.4f} m/s², max |deflection| "
-          f"{np.abs(rec.deflection).max() * 1000:.2f} mm, mean |body velocity| "
-          f"{np.abs(rec.v_b).mean():.4f} m/s")
+    print(f"RMS body acceleration {values['rms_a_b']:.4f} m/s² (true time), max |deflection| "
+          f"{values['max_abs_deflection'] * 1000:.2f} mm, mean |body velocity| "
+          f"{values['mean_abs_v_b']:.4f} m/s")
     if args.out:
         rec.save_npz(args.out)
         print(f"record written to {args.out}")

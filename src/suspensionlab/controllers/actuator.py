@@ -23,11 +23,6 @@ import numpy as np
 
 from ..vehicle.params import PAPER, QuarterCarParams, actuator_to_action
 
-# Column indices of the observation sets (suspensionlab.rollout.observations).
-PAPER_V_B, PAPER_V_W, PAPER_V_R = 0, 1, 2
-EXTENDED_DEFLECTION, EXTENDED_A_B = 6, 7
-STATE_X_B, STATE_X_W, STATE_V_B, STATE_V_W, STATE_X_R, STATE_V_R = range(6)
-
 
 def achievable_force_range(d: np.ndarray, d_dot: np.ndarray,
                            params: QuarterCarParams = PAPER) -> tuple[np.ndarray, np.ndarray]:

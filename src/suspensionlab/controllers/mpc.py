@@ -52,6 +52,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..common.validation import InputError, require_positive
+from ..roads.paper import PAPER_DT
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_W
 from ..vehicle.params import PAPER, QuarterCarParams
 from .actuator import FeedbackLaw, achievable_force_range, realise_force
@@ -94,7 +95,7 @@ class MPC(FeedbackLaw):
     name = "mpc"
 
     def __init__(self, params: QuarterCarParams = PAPER, horizon: int = 50,
-                 n_preview: int = DEFAULT_PREVIEW, dt: float = 0.01,
+                 n_preview: int = DEFAULT_PREVIEW, dt: float = PAPER_DT,
                  q_v: float | None = None, q_d: float | None = None, q_t: float | None = None,
                  r: float | None = None, stroke: float = 0.15, stroke_penalty: float = 1e2,
                  terminal: bool = True, bounded: bool = True, hold_bounds: bool = True,

@@ -55,6 +55,7 @@ import numpy as np
 from scipy.linalg import expm, solve_discrete_are
 
 from ..common.validation import InputError, require_positive
+from ..roads.paper import PAPER_DT
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_R, STATE_X_W, layout
 from ..vehicle.params import PAPER, QuarterCarParams
 from .actuator import FeedbackLaw, realise_force
@@ -215,7 +216,7 @@ class PreviewLQR(FeedbackLaw):
     name = "preview-lqr"
 
     def __init__(self, params: QuarterCarParams = PAPER, n_preview: int = DEFAULT_PREVIEW,
-                 dt: float = 0.01, q_v: float | None = None, q_d: float | None = None,
+                 dt: float = PAPER_DT, q_v: float | None = None, q_d: float | None = None,
                  q_t: float | None = None, r: float | None = None,
                  name: str | None = None, force_max: float | None = None) -> None:
         super().__init__(params, name)

@@ -38,9 +38,9 @@ class EnvConfig:
     """Road specs (`suspensionlab.roads.road_from_spec`), one drawn uniformly per episode."""
     speed: float | tuple[float, float] = 20.0
     """Vehicle speed [m/s], or a (min, max) range drawn uniformly per episode."""
-    dt: float = 0.01
+    dt: float = PAPER_DT
     """Control step [s]."""
-    max_steps: int = 1000
+    max_steps: int = PAPER_STEPS
     """Control steps per episode; the episode is truncated after the last one."""
     substeps: int = 10
     """Road samples per control step fed to the integrator (1 = the seed's hold) [-]."""

@@ -69,7 +69,7 @@ def _make(parallel: bool):
         m, use_v, steps, reward_code = codes[0], codes[1] != 0, codes[2], codes[3]
         terminated, truncated, finite, over = flags[0], flags[1], flags[2], flags[3]
         h_road = dt / m
-        n_int = max(1, math.ceil(h_road / qc.MAX_INTERNAL_DT - 1e-9))
+        n_int = qc.steps_per_substep(h_road)
         h = h_road / n_int
         m_b, m_w, k_b, c_b, k_w, c_w = P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[0, 4], P[0, 5]
         no_dense = np.empty((0, 0))

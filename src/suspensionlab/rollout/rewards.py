@@ -99,26 +99,29 @@ class StepOutputs:
     the quarter car, the combined a_w of the module docstring on a car."""
 
 
-def paper_reward(v_b: np.ndarray, w_v: float = 0.1) -> np.ndarray:
+def paper_reward(v_b: np.ndarray, w_v: float = RewardConfig.w_v) -> np.ndarray:
     """The seed's −w_v·|ẋ_b(t+1)|."""
     return -w_v * np.abs(v_b)
 
 
-def acceleration_reward(a_b: np.ndarray, w_a: float = 0.01) -> np.ndarray:
+def acceleration_reward(a_b: np.ndarray, w_a: float = RewardConfig.w_a) -> np.ndarray:
     """−w_a·|ẍ_b(t)|."""
     return -w_a * np.abs(a_b)
 
 
-def velocity_acceleration_reward(v_b: np.ndarray, a_b: np.ndarray, w_v: float = 0.1,
-                                 w_a: float = 0.01) -> np.ndarray:
+def velocity_acceleration_reward(v_b: np.ndarray, a_b: np.ndarray,
+                                 w_v: float = RewardConfig.w_v,
+                                 w_a: float = RewardConfig.w_a) -> np.ndarray:
     """−(w_v·|ẋ_b(t+1)| + w_a·|ẍ_b(t)|)."""
     return -(w_v * np.abs(v_b) + w_a * np.abs(a_b))
 
 
 def comfort_reward(a_w: np.ndarray, deflection: np.ndarray, tyre_force: np.ndarray,
-                   static_load: float | np.ndarray, travel_limit: float = 0.08,
-                   w_c: float = 0.1, w_travel: float = 1.0, w_tyre: float = 1.0,
-                   w_travel2: float = 0.0) -> np.ndarray:
+                   static_load: float | np.ndarray,
+                   travel_limit: float = RewardConfig.travel_limit,
+                   w_c: float = RewardConfig.w_c, w_travel: float = RewardConfig.w_travel,
+                   w_tyre: float = RewardConfig.w_tyre,
+                   w_travel2: float = RewardConfig.w_travel2) -> np.ndarray:
     """ISO 2631 comfort with travel and tyre-load penalties (module docstring).
 
     `deflection` and `tyre_force` are (n,) or per corner (n, C), `static_load` [N] a number

@@ -13,6 +13,7 @@ from ..actuation.preview import PreviewModel
 from ..actuation.sensors import Sensor, SensorModel
 from ..common.files import atomic_write_bytes
 from ..common.validation import InputError
+from ..roads.paper import PAPER_DT, PAPER_STEPS
 from ..roads.profile import RoadProfile
 from ..roads.two_track import TwoTrackRoad
 from ..vehicle.model import QuarterCar, VehicleModel
@@ -39,7 +40,7 @@ class SimulationRecord:
     ẍ_b. Present unless `simulate` was called with ``dense=False``.
     """
 
-    def __init__(self, t: np.ndarray, signals: dict[str, np.ndarray], dt: float = 0.01,
+    def __init__(self, t: np.ndarray, signals: dict[str, np.ndarray], dt: float = PAPER_DT,
                  names: tuple[str, ...] = (), rewards: np.ndarray | None = None) -> None:
         self.t = t
         """Time [s], shape (T,)."""
@@ -82,7 +83,7 @@ def road_inputs(roads: list[RoadProfile], speed: float | list[float], dt: float,
 
 
 def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
-             controller: Controller, dt: float = 0.01, steps: int = 1000,
+             controller: Controller, dt: float = PAPER_DT, steps: int = PAPER_STEPS,
              speed: float | list[float] = 1.0, substeps: int = 1,
              rng: np.random.Generator | None = None,
              reward: RewardConfig | None = None, dense: bool = True,
@@ -161,7 +162,7 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
 
 
 def observation_rms(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
-                    observation: str = "paper", dt: float = 0.01, steps: int = 1000,
+                    observation: str = "paper", dt: float = PAPER_DT, steps: int = PAPER_STEPS,
                     speed: float | list[float] = 1.0, substeps: int = 1) -> np.ndarray:
     """RMS of each column of the true observation set `observation` under the passive
     suspension (every setting 0), pooled over the roads and the steps: shape (d,), in each

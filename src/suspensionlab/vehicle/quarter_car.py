@@ -277,9 +277,16 @@ def rows(params: QuarterCarParams | Sequence[QuarterCarParams]) -> Rows:
     return Rows(p, nl)
 
 
+@numba.njit(cache=True)
+def steps_per_substep(h_road: float) -> int:
+    """RK4 steps in a road sub-step of h_road seconds: the fewest of at most
+    `MAX_INTERNAL_DT` each (the one rule every kernel and every Python caller uses)."""
+    return max(1, math.ceil(h_road / MAX_INTERNAL_DT - 1e-9))
+
+
 def internal_steps(dt: float, substeps: int) -> int:
-    """RK4 steps per road sub-step: dt/substeps split into steps of at most `MAX_INTERNAL_DT`."""
-    return max(1, math.ceil((dt / substeps) / MAX_INTERNAL_DT - 1e-9))
+    """RK4 steps per road sub-step of a control step dt split into `substeps`."""
+    return int(steps_per_substep(dt / substeps))
 
 
 def dense_points(dt: float, substeps: int) -> int:
@@ -297,7 +304,7 @@ def _make_kernel(parallel: bool, general: bool):
         n = state.shape[0]
         m = x_r.shape[1]
         h_road = dt / m
-        n_int = max(1, math.ceil(h_road / MAX_INTERNAL_DT - 1e-9))
+        n_int = steps_per_substep(h_road)
         h = h_road / n_int
         want = dense.shape[1] > 0                  # true-time ẍ_b asked for: (n, m·n_int)
         shared = P.shape[0] == 1                   # one parameter row for every car
@@ -412,7 +419,7 @@ def _make_blocked(parallel: bool):
         n = state.shape[0]
         m = x_r.shape[1]
         h_road = dt / m
-        n_int = max(1, math.ceil(h_road / MAX_INTERNAL_DT - 1e-9))
+        n_int = steps_per_substep(h_road)
         h = h_road / n_int
         m_b, m_w, k_b, c_b, k_w, c_w = P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[0, 4], P[0, 5]
         for blk in rng((n + BLOCK - 1) // BLOCK):

@@ -12,7 +12,7 @@ from dataclasses import dataclass, fields
 
 from ...common.limits import require_memory, require_seed
 from ...common.validation import InputError, require
-from ...roads.paper import PAPER_CLASSES
+from ...roads.paper import PAPER_CLASSES, PAPER_STEPS
 from ...rollout import observations
 from ..ddpg.presets import _integer, _is_seq, _real
 
@@ -59,7 +59,7 @@ class APGConfig:
     observation and widths) instead of random weights; None = random."""
     road_class: str = "E"
     """Class of the training roads (the authors' generator, `roads.paper.paper_iso_road`)."""
-    steps: int = 1000
+    steps: int = PAPER_STEPS
     """Control steps per episode (0.01 s each; the paper protocol's 1000) [-]."""
     roads: int = 32
     """Fresh training roads per iteration [-]."""

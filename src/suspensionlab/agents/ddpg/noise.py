@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import torch
 
 from ...common.validation import require
+from ...roads.paper import PAPER_DT
 
 NOISE_KINDS = ("gaussian", "ou")
 
@@ -69,7 +70,7 @@ class OUNoise:
 
     kind = "ou"
 
-    def __init__(self, n_envs: int, action_dim: int = 2, theta: float = 0.15, dt: float = 0.01,
+    def __init__(self, n_envs: int, action_dim: int = 2, theta: float = 0.15, dt: float = PAPER_DT,
                  mu: float = 0.0) -> None:
         self.shape = (n_envs, action_dim)
         self.theta, self.dt, self.mu = float(theta), float(dt), float(mu)
@@ -92,7 +93,7 @@ class OUNoise:
 
 
 def make_noise(kind: str, n_envs: int, action_dim: int = 2, theta: float = 0.15,
-               dt: float = 0.01) -> GaussianNoise | OUNoise:
+               dt: float = PAPER_DT) -> GaussianNoise | OUNoise:
     """A noise process by name ("gaussian" or "ou")."""
     require(kind in NOISE_KINDS, "noise", kind, f"one of {', '.join(NOISE_KINDS)}")
     if kind == "gaussian":

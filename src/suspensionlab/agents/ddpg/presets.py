@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, fields
 
 from ...common.limits import format_bytes, require_memory, require_seed
 from ...common.validation import InputError, require
+from ...roads.paper import PAPER_STEPS
 from ...rollout import observations
 from ...rollout.rewards import RewardConfig
 from .noise import NOISE_KINDS, check_schedule
@@ -104,22 +105,22 @@ class DDPGConfig:
     −(w_v·|ẋ_b(t+1)| + w_a·|ẍ_b(t)|), or "comfort" −(w_c·a_w + w_travel·travel excess +
     w_travel2·(Δ/travel_limit)² + w_tyre·tyre-load excess), a_w the seat's Wk vertical with
     the We pitch and roll on a car."""
-    w_v: float = 0.1
+    w_v: float = RewardConfig.w_v
     """Weight of |ẋ_b| in the reward [s/m]."""
-    w_a: float = 0.01
+    w_a: float = RewardConfig.w_a
     """Weight of |ẍ_b| in the reward [s²/m] (velocity_acceleration only)."""
-    w_c: float = 0.1
+    w_c: float = RewardConfig.w_c
     """Weight of the weighted seat acceleration a_w [s²/m] (comfort only)."""
-    travel_limit: float = 0.08
+    travel_limit: float = RewardConfig.travel_limit
     """Deflection scale Δ_lim of the travel terms [m] (comfort only)."""
-    w_travel: float = 1.0
+    w_travel: float = RewardConfig.w_travel
     """Weight of the travel excess max(0, |Δ| − Δ_lim)/Δ_lim, worst corner [-] (comfort)."""
-    w_travel2: float = 0.0
+    w_travel2: float = RewardConfig.w_travel2
     """Weight of the quadratic travel term (Δ/Δ_lim)², corner mean [-] (comfort only)."""
-    w_tyre: float = 1.0
+    w_tyre: float = RewardConfig.w_tyre
     """Weight of the tyre-load excess max(0, |F_t| − F_static)/F_static, worst corner [-]
     (comfort only)."""
-    steps: int = 1000
+    steps: int = PAPER_STEPS
     """Control steps per episode (0.01 s each in the paper env) [-]."""
     envs: int = 1
     """Parallel envs; one trainer episode is one round of `envs` episodes [-]."""

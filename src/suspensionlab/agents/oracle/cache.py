@@ -25,6 +25,7 @@ import numpy as np
 
 from ...common.files import atomic_write_bytes
 from ...common.validation import require
+from ...roads.paper import PAPER_DT, PAPER_STEPS
 from ...vehicle.params import PAPER, QuarterCarParams
 from .optimize import OracleConfig, OracleResult, optimize_sequences, run_bound
 
@@ -105,8 +106,8 @@ def _car_result(vehicle, heights: np.ndarray, dt: float, steps: int, substeps: i
                                                        bound, initial=initial), config)
 
 
-def oracle_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = 0.01,
-                     steps: int = 1000, substeps: int = 1,
+def oracle_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = PAPER_DT,
+                     steps: int = PAPER_STEPS, substeps: int = 1,
                      config: OracleConfig | None = None, cache_dir: str | Path | None = None,
                      label: str = "oracle", initial: Sequence[np.ndarray] = (),
                      vehicle=None) -> tuple[OracleResult, bool]:

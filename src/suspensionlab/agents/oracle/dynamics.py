@@ -29,9 +29,8 @@ import torch
 
 from ...common.validation import InputError
 from ...vehicle.params import QuarterCarParams
-from ...vehicle.quarter_car import derivative, rk4
+from ...vehicle.quarter_car import derivative, internal_steps, rk4
 from . import linear
-from .linear import internal_steps
 
 
 def require_linear(params: QuarterCarParams) -> None:

@@ -42,6 +42,7 @@ from scipy.optimize import Bounds, minimize
 from threadpoolctl import threadpool_limits
 
 from ...common.validation import require
+from ...roads.paper import PAPER_DT, PAPER_STEPS
 from ...vehicle.params import (
     PAPER,
     ActuatorBounds,
@@ -49,8 +50,9 @@ from ...vehicle.params import (
     action_to_actuator,
     actuator_to_action,
 )
+from ...vehicle.quarter_car import internal_steps
 from .dynamics import quarter_plant
-from .linear import LinearPlant, backward, expand, forward, internal_steps
+from .linear import LinearPlant, backward, expand, forward
 from .optimize import parse_objective
 
 
@@ -243,8 +245,8 @@ def quarter_car_problem(road: np.ndarray, params: QuarterCarParams, dt: float, s
     return _Problem(quarter_plant(params), f_r[..., None], s0, dt, params, w)
 
 
-def bound_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = 0.01,
-                    steps: int = 1000, substeps: int = 1, config: BoundConfig | None = None,
+def bound_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = PAPER_DT,
+                    steps: int = PAPER_STEPS, substeps: int = 1, config: BoundConfig | None = None,
                     initial: Sequence[np.ndarray] = ()) -> BoundResult:
     """The road-aware optimum (best found) of every road, all roads in one L-BFGS-B problem.
 
@@ -347,8 +349,9 @@ def summary(res: BoundResult) -> dict[str, float]:
             "evaluations": res.evaluations, "seconds": res.seconds}
 
 
-def car_bound_sequences(vehicle, heights: np.ndarray, dt: float = 0.01, steps: int = 1000,
-                        substeps: int = 1, config: BoundConfig | None = None,
+def car_bound_sequences(vehicle, heights: np.ndarray, dt: float = PAPER_DT,
+                        steps: int = PAPER_STEPS, substeps: int = 1,
+                        config: BoundConfig | None = None,
                         initial: Sequence[np.ndarray] = ()) -> BoundResult:
     """The road-aware optimum (best found) of a half or full car on every road.
 

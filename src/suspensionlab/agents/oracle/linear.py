@@ -29,14 +29,12 @@ step, and through the polynomial ∂L/∂K_c, ∂L/∂C_c.
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from ...vehicle.linear import linear_plant, power_of_two_near
-from ...vehicle.quarter_car import MAX_INTERNAL_DT
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,9 +79,6 @@ def plant_of(vehicle) -> LinearPlant:
                        velocity=heave, acceleration=heave)
 
 
-def internal_steps(dt: float, substeps: int) -> int:
-    """RK4 steps per road sub-step, as the vehicles' kernels choose them."""
-    return max(1, math.ceil((dt / substeps) / MAX_INTERNAL_DT - 1e-9))
 
 
 

@@ -42,6 +42,7 @@ import numpy as np
 import torch
 
 from ...common.validation import InputError, require
+from ...roads.paper import PAPER_DT, PAPER_STEPS
 from ...vehicle.params import PAPER, QuarterCarParams, action_to_actuator, actuator_to_action
 from .dynamics import rollout
 
@@ -177,8 +178,8 @@ def run_bound(solve: Callable, config: OracleConfig) -> OracleResult:
                         projected_gradient=res.projected_gradient)
 
 
-def optimize_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = 0.01,
-                       steps: int = 1000, substeps: int = 1,
+def optimize_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: float = PAPER_DT,
+                       steps: int = PAPER_STEPS, substeps: int = 1,
                        config: OracleConfig | None = None,
                        initial: Sequence[np.ndarray] = (),
                        progress: Callable[[int, float], None] | None = None) -> OracleResult:

@@ -1,0 +1,83 @@
+"""Each default is defined once and pinned here where it is defined: a changed default fails
+one test on purpose, and the places that share it follow it instead of restating it."""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import re
+from pathlib import Path
+
+import numba
+import pytest
+
+import suspensionlab
+from suspensionlab.agents.ddpg.presets import REWARD_FIELDS, DDPGConfig
+from suspensionlab.roads.paper import PAPER_DT, PAPER_DX, PAPER_SPEED, PAPER_STEPS
+from suspensionlab.rollout import rewards
+from suspensionlab.rollout.rewards import RewardConfig
+from suspensionlab.vehicle.quarter_car import MAX_INTERNAL_DT, internal_steps, steps_per_substep
+
+SRC = Path(suspensionlab.__file__).resolve().parent
+
+
+def test_the_seed_grid():
+    """The seed's grid (PAPER_NOTES): 10 s of road at 0.01 s, one 0.01 m sample a step."""
+    assert (PAPER_DT, PAPER_DX, PAPER_STEPS) == (0.01, 0.01, 1000)
+    assert PAPER_SPEED == 1.0
+
+
+def test_reward_weights_where_they_are_defined():
+    """The seed's −0.1·|ẋ_b(t+1)| and the comfort reward's weights, in `RewardConfig`."""
+    got = {f.name: f.default for f in dataclasses.fields(RewardConfig)}
+    assert got == {"name": "paper", "w_v": 0.1, "w_a": 0.01, "w_c": 0.1, "travel_limit": 0.08,
+                   "w_travel": 1.0, "w_travel2": 0.0, "w_tyre": 1.0,
+                   "termination_penalty": 10.0}
+
+
+def test_the_trainer_and_the_reward_functions_take_the_rewards_defaults():
+    """DDPG's reward fields and the free reward functions' weights default to
+    `RewardConfig`'s: one place to change them."""
+    default = RewardConfig()
+    config = DDPGConfig()
+    assert {k: getattr(config, k) for k in REWARD_FIELDS} == {
+        k: getattr(default, k) for k in REWARD_FIELDS}
+    assert config.reward_config == dataclasses.replace(default, name=config.reward)
+    for fn in (rewards.paper_reward, rewards.acceleration_reward,
+               rewards.velocity_acceleration_reward, rewards.comfort_reward):
+        for name, p in inspect.signature(fn).parameters.items():
+            if p.default is not inspect.Parameter.empty:
+                assert p.default == getattr(default, name), (fn.__name__, name)
+
+
+def test_internal_steps_rule():
+    """RK4 steps of at most MAX_INTERNAL_DT = 2 ms per road sub-step, the fewest such."""
+    assert MAX_INTERNAL_DT == 2.0e-3
+    assert [internal_steps(0.01, m) for m in (1, 2, 3, 5, 10, 100)] == [5, 3, 2, 1, 1, 1]
+    assert internal_steps(0.002, 1) == 1 and internal_steps(0.0021, 1) == 2
+
+
+@numba.njit
+def _from_a_kernel(h):
+    return steps_per_substep(h)
+
+
+@pytest.mark.parametrize("h", [1e-4, 2e-3, 2.0000001e-3, 3.3e-3, 0.01, 0.0123])
+def test_kernels_and_python_count_the_same_steps(h):
+    assert _from_a_kernel(h) == steps_per_substep(h) == internal_steps(h, 1)
+
+
+@pytest.mark.parametrize("pattern, where", [
+    (r"\bdt: float = 0\.01\b", "PAPER_DT"),
+    (r"\bsteps: int = 1000\b", "PAPER_STEPS"),
+    (r"MAX_INTERNAL_DT - 1e-9", "vehicle.quarter_car.steps_per_substep"),
+])
+def test_no_restated_default(pattern, where):
+    """The seed's dt, its episode length and the RK4 step rule are written once; everything
+    else names them."""
+    rule = re.compile(pattern)
+    hits = [f"{p.relative_to(SRC)}:{i}" for p in sorted(SRC.rglob("*.py"))
+            for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+            if rule.search(line)]
+    allowed = {"vehicle/quarter_car.py"} if "steps_per_substep" in where else set()
+    assert [h for h in hits if h.split(":")[0] not in allowed] == [], f"use {where}"
