@@ -36,6 +36,7 @@ from pathlib import Path
 
 from ..common.validation import InputError, require
 from ..vehicle.params import PAPER, QuarterCarParams
+from ..vehicle.registry import resolve_vehicle
 from .add import ADD, SkyhookADD
 from .base import Controller, Passive
 from .car_lqr import CarLQR
@@ -91,11 +92,11 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
     params : QuarterCarParams
         The quarter car the classic laws act on (bounds, c_b, the linear model for LQR).
         Learned policies carry their own action map and ignore it.
-    vehicle : VehicleModel, optional
-        The vehicle the law drives. A quarter car supplies `params`; on a car with
-        corners (half, full) the classic laws run per corner (`per_corner.PerCorner`),
-        each on its corner's quarter car, ``lqr`` is `car_lqr.CarLQR` and passive acts on
-        every actuator.
+    vehicle : VehicleModel or str, optional
+        The vehicle the law drives, or its name ("quarter", "half", "full"). A quarter
+        car supplies `params`; on a car with corners (half, full) the classic laws run per
+        corner (`per_corner.PerCorner`), each on its corner's quarter car, ``lqr`` is
+        `car_lqr.CarLQR` and passive acts on every actuator.
 
     Raises
     ------
@@ -106,6 +107,8 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
     """
     spec = str(name_or_path).strip()
     key = spec.lower()
+    if vehicle is not None:
+        vehicle = resolve_vehicle(vehicle)
     car = vehicle is not None and vehicle.n_corners > 1
     if vehicle is not None and not car:
         params = vehicle.params                 # a quarter car: its own parameters

@@ -42,9 +42,11 @@ from ..controllers.registry import (
     PREVIEW_NAMES,
     make_controller,
 )
-from ..vehicle.model import QuarterCar, VehicleModel
+from ..rollout.protocols import check_fits
+from ..vehicle.model import VehicleModel
+from ..vehicle.registry import resolve_vehicle
 from .metrics import METRICS
-from .protocols import Scenario
+from .protocols import DEFAULT_K, Scenario
 from .report import format_corner_table
 
 FORMAT = "suspensionlab-comparison"
@@ -289,7 +291,14 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     from ..controllers.previewed import with_preview
     from .runner import baseline, evaluate
 
-    vehicle = QuarterCar() if vehicle is None else vehicle
+    vehicle = resolve_vehicle(vehicle)
+    built = {}                           # every controller checked before the first run
+    for spec in controllers:
+        if not (isinstance(spec, str) and spec.startswith(f"{ORACLE}:")):
+            ctrl = make_controller(spec, vehicle=vehicle) if isinstance(spec, str) else spec
+            check_fits(with_preview(ctrl, preview), vehicle,
+                       DEFAULT_K.get(protocol, 1) if k is None else k)
+            built[id(spec)] = ctrl
     passive = baseline(protocol, k, vehicle, progress)
     cache = None if cache_dir is None else Path(cache_dir)
     rows = []
@@ -316,7 +325,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
                                    warm_starts)
             kind = "oracle"
         else:
-            ctrl = make_controller(spec, vehicle=vehicle) if isinstance(spec, str) else spec
+            ctrl = built[id(spec)]
             plain[spec] = ctrl
             ctrl = with_preview(ctrl, preview)
             name = getattr(ctrl, "name", str(spec))

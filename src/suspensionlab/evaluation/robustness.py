@@ -54,7 +54,8 @@ from ..common.validation import require
 from ..controllers.base import Controller, Passive
 from ..rollout import observations
 from ..rollout.simulate import observation_rms
-from ..vehicle.model import QuarterCar, VehicleModel
+from ..vehicle.model import VehicleModel
+from ..vehicle.registry import resolve_vehicle
 from ..vehicle.spread import spread_fields
 from .metrics import metrics
 from .protocols import DEFAULT_K, Scenario, robustness_scenarios, run_scenario
@@ -143,7 +144,7 @@ def has_nonlinear(vehicle: VehicleModel) -> bool:
 def conditions(vehicle: VehicleModel | None = None, combined: bool = True) -> list[Condition]:
     """The grid for `vehicle` (the quarter car if None): nominal, each factor alone, and
     (`combined`) every factor at its largest level."""
-    vehicle = QuarterCar() if vehicle is None else vehicle
+    vehicle = resolve_vehicle(vehicle)
     out = [Condition("nominal", "nominal", 0.0, "-")]
     out += [Condition(f"delay_{v:g}ms", "delay", v, "ms", delay_s=v / 1e3) for v in DELAYS_MS]
     out += [Condition(f"lag_{v:g}ms", "lag", v, "ms", lag_s=v / 1e3) for v in LAGS_MS]
@@ -265,7 +266,7 @@ def evaluate_robustness(controller: Controller, k: int | None = None,
     """
     from tqdm import tqdm
 
-    vehicle = QuarterCar() if vehicle is None else vehicle
+    vehicle = resolve_vehicle(vehicle)
     k = DEFAULT_K["robustness"] if k is None else k
     scs = tuple(robustness_scenarios(k) if scenario_list is None else scenario_list)
     conds = tuple(conditions(vehicle) if condition_list is None else condition_list)

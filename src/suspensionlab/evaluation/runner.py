@@ -17,8 +17,10 @@ import numpy as np
 from ..common.numbers import percent_change
 from ..common.validation import InputError
 from ..controllers.base import Controller, Passive
+from ..rollout.protocols import check_fits
 from ..rollout.simulate import SimulationRecord
-from ..vehicle.model import QuarterCar, VehicleModel
+from ..vehicle.model import VehicleModel
+from ..vehicle.registry import resolve_vehicle
 from .metrics import changes, corner_metrics, metrics, settling_times
 from .protocols import Scenario, run_scenario, scenarios
 
@@ -124,7 +126,7 @@ def baseline(protocol: str = "paper", k: int | None = None, vehicle: VehicleMode
 
     `bar` is an open tqdm bar to advance instead of a new one (used by `evaluate`).
     """
-    vehicle = QuarterCar() if vehicle is None else vehicle
+    vehicle = resolve_vehicle(vehicle)
     scs = tuple(scenarios(protocol, k) if scenario_list is None else scenario_list)
     records, values, settle = [], [], []
     with _bar(len(scs), progress) if bar is None else nullcontext(bar) as bar:
@@ -166,13 +168,15 @@ def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol
     """
     per_scenario = callable(controller) and not hasattr(controller, "act")
     name = None if per_scenario else getattr(controller, "name", type(controller).__name__)
-    vehicle = QuarterCar() if vehicle is None else vehicle
+    vehicle = resolve_vehicle(vehicle)
     if passive is not None and (passive.protocol != protocol or passive.vehicle != vehicle
                                 or (k is not None and passive.k != k)):
         raise InputError(f"passive baseline is for protocol {passive.protocol!r}, K = "
                          f"{passive.k} (and its own vehicle): must match protocol "
                          f"{protocol!r}, K = {k} and vehicle")
     scs = passive.scenarios if passive is not None else tuple(scenarios(protocol, k))
+    if not per_scenario:                 # refused before the first simulation
+        check_fits(controller, vehicle, scs[0].k)
     out = []
     with _bar(len(scs) * (1 if passive is not None else 2), progress) as bar:
         if passive is None:

@@ -16,9 +16,10 @@ from ..common.validation import InputError
 from ..roads.paper import PAPER_DT, PAPER_STEPS
 from ..roads.profile import RoadProfile
 from ..roads.two_track import TwoTrackRoad
-from ..vehicle.model import QuarterCar, VehicleModel
+from ..vehicle.model import VehicleModel
+from ..vehicle.registry import resolve_vehicle
 from .engine import Rollout, sample_roads
-from .protocols import Controller
+from .protocols import Controller, check_action, check_fits
 from .rewards import RewardConfig
 
 
@@ -94,8 +95,9 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
 
     Parameters
     ----------
-    model : VehicleModel or None
-        The vehicle; the seed's quarter car if None.
+    model : VehicleModel, str or None
+        The vehicle, or its name ("quarter", "half", "full"); the seed's quarter car if
+        None.
     roads : RoadProfile or list of RoadProfile
     controller : Controller
     dt : float, [s]
@@ -128,12 +130,13 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
         Sensor errors on what the controller reads (`Rollout`; a spec's noise comes from
         its own seed); the record is the true state. None: ideal sensors.
     """
-    model = QuarterCar() if model is None else model
+    model = resolve_vehicle(model)
     roads = [roads] if isinstance(roads, (RoadProfile, TwoTrackRoad)) else list(roads)
     if not (steps >= 1 and substeps >= 1 and dt > 0 and math.isfinite(dt)):
         raise InputError(f"steps = {steps}, substeps = {substeps}, dt = {dt}: need "
                          "steps >= 1, substeps >= 1, dt > 0")
     K = len(roads)
+    check_fits(controller, model, K, probe=False)
     speeds = np.broadcast_to(np.asarray(speed, dtype=np.float64), (K,))
     if preview is None:
         preview = getattr(controller, "preview", None)
@@ -147,7 +150,9 @@ def simulate(model: VehicleModel | None, roads: RoadProfile | list[RoadProfile],
     for k in range(steps):
         row = {**{name: loop.state[:, i] for i, name in enumerate(model.state_names)},
                "x_r": loop.x_r[:, 0] if model.n_corners == 1 else loop.x_r}
-        res = loop.step(np.asarray(controller.act(obs)))
+        action = controller.act(obs)
+        res = loop.step(check_action(controller, model, obs, action) if k == 0
+                        else np.asarray(action))
         row.update(res.outputs)
         if res.dense is not None:
             row.update({f"{name}_dense": value for name, value in res.dense.items()})
@@ -168,7 +173,7 @@ def observation_rms(model: VehicleModel | None, roads: RoadProfile | list[RoadPr
     suspension (every setting 0), pooled over the roads and the steps: shape (d,), in each
     column's unit. The scale of "noise σ = 1 % of each channel's passive RMS"
     (`SensorModel.relative`)."""
-    model = QuarterCar() if model is None else model
+    model = resolve_vehicle(model)
     roads = [roads] if isinstance(roads, (RoadProfile, TwoTrackRoad)) else list(roads)
     K = len(roads)
     speeds = np.broadcast_to(np.asarray(speed, dtype=np.float64), (K,))

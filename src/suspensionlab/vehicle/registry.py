@@ -44,3 +44,14 @@ def make_vehicle(name: str) -> VehicleModel:
     if key not in VEHICLES:
         raise InputError(f"vehicle = {name!r}: must be one of {', '.join(VEHICLES)}")
     return VEHICLES[key]()
+
+
+def resolve_vehicle(vehicle: VehicleModel | str | None) -> VehicleModel:
+    """A vehicle as the Python API takes it: a `VehicleModel`, one of the CLI's names
+    (`VEHICLES`: "quarter", "half", "full"), or None for the seed's quarter car."""
+    if vehicle is None:
+        return QuarterCar()
+    if isinstance(vehicle, str):
+        return make_vehicle(vehicle)
+    return vehicle
+
