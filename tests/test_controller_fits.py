@@ -116,3 +116,25 @@ def test_the_cli_refuses_in_one_line(argv, capsys, no_work):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "made for the quarter car" in err[0], err
+
+
+def test_a_quarter_car_policy_runs_per_corner_only_when_asked():
+    """``per-corner:pretrained`` drives each corner of the car with the quarter-car policy,
+    on that corner's block of the per-corner observation."""
+    from suspensionlab.rollout.observations import layout
+
+    half = make_vehicle("half")
+    ctrl = make_controller("per-corner:pretrained", vehicle="half")
+    check_fits(ctrl, half, 3)
+    policy = load_policy("pretrained")
+    obs = np.random.default_rng(0).normal(0.0, 0.3, (3, 12))
+    ctrl.reset(3)
+    got = ctrl.act(obs)
+    blocks = [b for b in layout("paper", half.n_states, half.n_corners).values()]
+    for c in range(half.n_corners):
+        cols = np.concatenate([np.arange(b.start, b.stop)[c::half.n_corners] for b in blocks])
+        np.testing.assert_array_equal(got[:, 2 * c:2 * c + 2], policy.act(obs[:, cols]))
+    with pytest.raises(InputError, match="quarter-car policy after 'per-corner:'"):
+        make_controller("per-corner:skyhook", vehicle="half")
+    with pytest.raises(InputError, match="half or full car"):
+        make_controller("per-corner:pretrained", vehicle="quarter")

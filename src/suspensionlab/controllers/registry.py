@@ -19,6 +19,7 @@ modal-skyhook       `ModalSkyhook`: heave/pitch/roll sky-hook (cars)   state
 pretrained          the shipped policy (`policy.load_policy`)          its own
 pretrained-preview  the shipped road-preview policy (1 s ahead)        its own
 PATH                a .safetensors policy file or the authors' .pt     its own
+per-corner:P        quarter-car policy P on each corner of a car       P's
 ==================  =================================================  ===========
 
 Classic laws take their tuned gains (`controllers.tuned`); the preview laws take the
@@ -26,7 +27,9 @@ LQR's. The preview laws (`PREVIEW_NAMES`) are designed for the quarter car at th
 paper's control step dt = 0.01 s (50 samples = 0.5 s, 0.5 m at 1 m/s); they are not
 classic laws (no per-corner form, not among compare's default starts). On a half or
 full car (``vehicle``) the classic laws run per corner (`per_corner`), ``lqr`` is
-`car_lqr.CarLQR` on the car's linear model, and ``modal-skyhook`` is for cars only.
+`car_lqr.CarLQR` on the car's linear model, and ``modal-skyhook`` is for cars only. A
+quarter-car policy runs on a car only when asked: ``per-corner:pretrained`` drives each
+corner with it, on that corner's readings.
 """
 
 from __future__ import annotations
@@ -77,6 +80,8 @@ CONTROLLER_NAMES: tuple[str, ...] = (*CLASSIC_NAMES, *PREVIEW_NAMES, *CAR_NAMES,
                                      PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME)
 """Every name `make_controller` accepts besides a policy file path."""
 POLICY_SUFFIXES = (".safetensors", ".pt", ".pth")
+PER_CORNER_PREFIX = "per-corner:"
+"""``per-corner:P``: the quarter-car policy P on each corner of a car (`PerCorner`)."""
 """File suffixes read as policy files."""
 
 
@@ -112,6 +117,14 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
     car = vehicle is not None and vehicle.n_corners > 1
     if vehicle is not None and not car:
         params = vehicle.params                 # a quarter car: its own parameters
+    if key.startswith(PER_CORNER_PREFIX):
+        inner = spec[len(PER_CORNER_PREFIX):].strip()
+        require(car, "controller", spec, "used on a half or full car (--vehicle half|full)")
+        policy = make_controller(inner)
+        require(getattr(policy, "vehicle", None) == "quarter", "controller", spec,
+                f"a quarter-car policy after {PER_CORNER_PREFIX!r} (the classic laws run "
+                "per corner on a car by their own name)")
+        return PerCorner(lambda corner: make_controller(inner), vehicle)
     if key in CAR_NAMES:
         require(car, "controller", spec, "used on a half or full car (--vehicle half|full)")
         return ModalSkyhook(vehicle)

@@ -48,8 +48,10 @@ def check_fits(controller: Controller, model, n: int = 1, probe: bool = True) ->
     name, car = _names(controller, model)
     made_for = getattr(controller, "vehicle", None)
     if isinstance(made_for, str) and made_for != model.name:
+        hint = (f"; or run it on each corner: per-corner:{name}" if made_for == "quarter"
+                else "")
         raise InputError(f"controller {name!r} is made for the {made_for} car, not {car} "
-                         f"(train or load one for the {model.name} car)")
+                         f"(train or load one for the {model.name} car{hint})")
     observation = getattr(controller, "observation", None)
     try:
         d = observations.dimension(observation, model.n_states, model.n_corners)
