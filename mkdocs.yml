@@ -12,6 +12,7 @@ nav:
   - Getting started: getting-started.md
   - User guide:
       - Physics and vehicle models: guide/physics.md
+      - The half and full car from Python: guide/cars.md
       - Roads: guide/roads.md
       - Actuators and sensors: guide/actuators.md
       - Controllers: guide/controllers.md
