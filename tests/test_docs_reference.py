@@ -101,3 +101,24 @@ def test_readme_links_resolve(page):
     assert len(local) >= 10
     missing = [t for t in local if not (REPO / t).exists()]
     assert not missing, f"{page} links to missing files: {missing}"
+
+
+def test_package_layout_is_generated_from_the_layers():
+    """The docs' package layout lists every top-level folder and module of the package in
+    `_layers.LAYERS` order, and the layer list names every layer: both come from the code."""
+    from suspensionlab._layers import LAYERS
+
+    text = HOOK.layout_markdown()
+    pkg = Path(suspensionlab.__file__).resolve().parent
+    tops = sorted(p.name for p in pkg.iterdir()
+                  if (p / "__init__.py").is_file() or (p.suffix == ".py" and p.stem != "__init__"))
+    assert {Path(t).stem for t in tops} <= set(LAYERS)
+    listed = [re.match(r"\s+(\S+?)/?(\.py)?\s", line).group(1)
+              for line in text.splitlines() if re.match(r"  \S", line)]
+    assert sorted(listed) == sorted(Path(t).stem for t in tops)
+    assert [LAYERS[n] for n in listed] == sorted(LAYERS[n] for n in listed)
+    chain = text.split("Imports flow one way: ")[1].split(".")[0]
+    assert {n for n in LAYERS if not n.startswith("_")} == {
+        n.strip() for part in chain.split("→") for n in part.split(",")}
+    page = (DOCS / "getting-started.md").read_text(encoding="utf-8")
+    assert HOOK.LAYOUT_MARKER in page

@@ -11,12 +11,11 @@ from pathlib import Path
 
 import pytest
 
+from suspensionlab._layers import LAYERS
+
 SRC = Path(__file__).resolve().parent.parent / "src" / "suspensionlab"
-RANK = {"common": 0, "_version": 0, "vehicle": 1, "roads": 1, "actuation": 1.5, "rollout": 2,
-        "controllers": 3, "envs": 3, "export": 3, "agents": 4, "evaluation": 5,
-        "sweep": 5.5, "commands": 6, "cli": 7, "__main__": 8}
-"""Layer of each top-level module or subpackage of suspensionlab (sweep trains agents and
-runs evaluation, and commands drive it: between the two)."""
+RANK = LAYERS
+"""Layer of each top-level module or subpackage (`suspensionlab._layers`)."""
 
 
 def _imports(path: Path):

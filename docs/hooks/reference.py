@@ -215,6 +215,58 @@ def _prune_nav(nav, docs_dir: Path):
     return out
 
 
+# --------------------------------------------------------------------------- layout
+LAYOUT_MARKER = "<!-- package-layout -->"
+"""Where a page gets the generated package layout and layer list (`layout_markdown`)."""
+
+
+def _summary(path: Path) -> str:
+    """The first sentence of a module's docstring (read, not imported)."""
+    import ast
+
+    doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
+    first = " ".join(doc.split("\n\n")[0].split())
+    return first.split(". ")[0].rstrip(".") + "."
+
+
+def layout_markdown() -> str:
+    """The package's folders and modules in layer order, each with its docstring's first
+    sentence, and the direction imports flow (`suspensionlab._layers.LAYERS`)."""
+    if str(SRC) not in sys.path:
+        sys.path.insert(0, str(SRC))
+    from suspensionlab._layers import LAYERS
+
+    pkg = SRC / "suspensionlab"
+    lines = ["```text", "src/suspensionlab/"]
+    for name in sorted(LAYERS, key=lambda n: (LAYERS[n], n)):
+        folder = pkg / name
+        path = folder / "__init__.py" if folder.is_dir() else pkg / f"{name}.py"
+        if not path.is_file():
+            continue
+        label = f"{name}/" if folder.is_dir() else f"{name}.py"
+        lines.append(f"  {label:<16} layer {LAYERS[name]:<4g} {_summary(path)}")
+        if folder.is_dir():
+            for sub in sorted(q for q in folder.iterdir() if (q / "__init__.py").is_file()):
+                lines.append(f"    {sub.name + '/':<14} {_summary(sub / '__init__.py')}")
+    lines.append("```")
+    ranks: dict[float, list[str]] = {}
+    for name, rank in LAYERS.items():
+        if not name.startswith("_"):
+            ranks.setdefault(rank, []).append(name)
+    chain = " → ".join(", ".join(sorted(ranks[r])) for r in sorted(ranks))
+    lines += ["", f"Imports flow one way: {chain}. A module may import its own layer or a "
+              "lower one, never a higher one, lazy imports included (`tests/test_layering.py` "
+              "checks every import against `suspensionlab/_layers.py`, which this list is "
+              "generated from)."]
+    return "\n".join(lines)
+
+
+def on_page_markdown(markdown, page, config, files):
+    if LAYOUT_MARKER in markdown:
+        markdown = markdown.replace(LAYOUT_MARKER, layout_markdown())
+    return markdown
+
+
 def _present(target: str, docs_dir: Path) -> bool:
     if "://" in target or not target.endswith(".md"):
         return True
