@@ -9,7 +9,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 LOCK := constraints.txt
-EXTRAS := dev,export,docs,sweep
+EXTRAS := dev,export,docs,sweep,fmi
 # The CPU build: `pip install torch==2.13.0` takes it from this machine's disk, and the lock
 # asks for no other; a CUDA build is never pulled.
 TORCH := 2.13.0
