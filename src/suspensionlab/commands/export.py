@@ -1,6 +1,8 @@
-"""`suspensionlab export`: a learned policy as ONNX or dependency-free C, with a manifest.
+"""`suspensionlab export`: a learned policy as ONNX or dependency-free C, with a manifest, or a
+controller as an FMI 2.0 Co-Simulation FMU.
 
-onnx is imported only when the ONNX format is asked for (the ``export`` extra).
+onnx is imported only when the ONNX format is asked for (the ``export`` extra); FMPy, which
+checks an FMU, only for --format fmu and only if installed (the ``fmi`` extra).
 """
 
 from __future__ import annotations
@@ -12,11 +14,16 @@ import sys
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--policy", default="pretrained",
-                   help="pretrained | PATH (.safetensors policy file or the authors' actor .pt)")
-    p.add_argument("--format", required=True, choices=("onnx", "c"),
+                   help="pretrained | PATH (.safetensors policy file or the authors' actor .pt); "
+                        "--format fmu also takes pretrained-preview and the closed-form laws "
+                        "(passive, skyhook, groundhook, add, ...)")
+    p.add_argument("--format", required=True, choices=("onnx", "c", "fmu"),
                    help="onnx: NAME.onnx (dynamic batch) + NAME_b1.onnx (batch 1), opset 17; "
-                        "c: NAME.h + NAME.c, C99, float64 and float32 functions")
-    p.add_argument("--out", required=True, help="output folder (created if missing)")
+                        "c: NAME.h + NAME.c, C99, float64 and float32 functions; "
+                        "fmu: an FMI 2.0 Co-Simulation FMU (binary for this platform and "
+                        "sources), modelIdentifier NAME")
+    p.add_argument("--out", required=True,
+                   help="output folder (created if missing); for --format fmu the .fmu file")
     p.add_argument("--name", default="policy",
                    help="file stem and C symbol prefix (default policy)")
     p.add_argument("--normalise", action=argparse.BooleanOptionalAction, default=True,
@@ -33,6 +40,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.format == "fmu":
+        from ..export.fmu_bundle import export_fmu
+
+        if not args.normalise or args.dtype != "float64":
+            from ..common.validation import InputError
+
+            raise InputError("--no-normalise and --dtype float32 do not apply to --format fmu "
+                             "(its inputs are SI, its arithmetic float64)")
+
+        res = export_fmu(args.policy, args.out, args.name, verify=not args.no_verify)
+        print("\n".join(res.report()))
+        if not res.passed:
+            print("suspensionlab export: error: the FMU failed its check (see above)",
+                  file=sys.stderr)
+        return 0 if res.passed else 1
     if args.format == "onnx":
         try:
             import onnx  # noqa: F401
@@ -73,5 +95,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-COMMANDS = {"export": ("export a learned policy as ONNX or dependency-free C, with a manifest",
+COMMANDS = {"export": ("export a learned policy as ONNX or dependency-free C, with a manifest, "
+                       "or a controller as an FMU",
                        add_arguments, run)}

@@ -1,0 +1,162 @@
+"""An exported FMU checked with a real FMI implementation: FMPy (the ``fmi`` extra).
+
+`validate` is FMPy's validator (the XML schema, variable names, model structure, start
+values, causality/variability combinations, units). `run_controller` drives a controller
+FMU through FMPy's FMI 2.0 Co-Simulation binding, one observation per communication point:
+set the inputs, read the outputs, step. `verify_controller` compares that with the numpy
+controller (`fmu_controller.reference_outputs`) on `verify.N_OBSERVATIONS` observations,
+in action units (k_a over max(|k_a_min|, k_a_max), c_a over max(|c_a_min|, c_a_max)):
+
+==========================  ===================  ========================================
+controller                  tolerance            observations
+==========================  ===================  ========================================
+learned policy              `TOLERANCE` (1e-12)  `spec.sample_observations`: half inside,
+                                                 half far outside the training range
+closed-form law             `TOLERANCE`          normal, σ 0.5 m/s, 0.05 m, 5 m/s², 0.01 m
+==========================  ===================  ========================================
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..common.validation import InputError
+from ..vehicle.params import PAPER
+
+TOLERANCE = 1e-12
+"""Allowed max |FMU − numpy| in action units (float64 throughout)."""
+_SCALE = {"m/s": 0.5, "m": 0.05, "m/s2": 5.0}
+"""σ of the law verification observations per input unit (preview samples: 0.01 m)."""
+
+
+def require_fmpy():
+    """The fmpy module, or `InputError` naming the extra that installs it."""
+    try:
+        import fmpy
+    except ImportError as exc:
+        raise InputError("checking an FMU needs FMPy: pip install 'suspensionlab[fmi]'"
+                         ) from exc
+    return fmpy
+
+
+def validate(path: str | Path) -> list[str]:
+    """FMPy's problems with the FMU at `path` (empty: valid)."""
+    require_fmpy()
+    from fmpy.validation import validate_fmu
+
+    return list(validate_fmu(str(path)))
+
+
+class ControllerRun:
+    """A controller FMU instantiated through FMPy, ready for `outputs` (use as a context)."""
+
+    def __init__(self, path: str | Path, dt: float = 0.01,
+                 parameters: dict[str, float] | None = None) -> None:
+        fmpy = require_fmpy()
+        from fmpy.fmi2 import FMU2Slave
+
+        self.path = Path(path)
+        self.dt = float(dt)
+        self.md = fmpy.read_model_description(str(self.path))
+        self._dir = tempfile.mkdtemp(prefix="suspensionlab-fmu-run-")
+        fmpy.extract(str(self.path), self._dir)
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._dir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName="suspensionlab")
+        by_name = {v.name: v for v in self.md.modelVariables}
+        self.inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
+        self.outputs = ["k_a", "c_a"]
+        self._vr_in = (ctypes.c_uint * len(self.inputs))(
+            *(by_name[n].valueReference for n in self.inputs))
+        self._vr_out = (ctypes.c_uint * 2)(*(by_name[n].valueReference for n in self.outputs))
+        self._u = (ctypes.c_double * len(self.inputs))()
+        self._y = (ctypes.c_double * 2)()
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        if parameters:
+            names = list(parameters)
+            self.fmu.setReal([by_name[n].valueReference for n in names],
+                             [float(parameters[n]) for n in names])
+        self.fmu.exitInitializationMode()
+        self.time = 0.0
+
+    def outputs_for(self, obs: np.ndarray) -> np.ndarray:
+        """(k_a, c_a) for each observation row, one communication step per row: (n, 2)."""
+        obs = np.ascontiguousarray(obs, dtype=np.float64)
+        if obs.ndim != 2 or obs.shape[1] != len(self.inputs):
+            raise ValueError(f"observations of shape {obs.shape}: need (n, {len(self.inputs)})")
+        u = np.ctypeslib.as_array(self._u)
+        y = np.ctypeslib.as_array(self._y)
+        out = np.empty((len(obs), 2))
+        f, c, n_in = self.fmu, self.fmu.component, len(self.inputs)
+        for k, row in enumerate(obs):
+            u[:] = row
+            f.fmi2SetReal(c, self._vr_in, n_in, self._u)
+            f.fmi2GetReal(c, self._vr_out, 2, self._y)
+            out[k] = y
+            f.fmi2DoStep(c, self.time, self.dt, 1)
+            self.time += self.dt
+        return out
+
+    def close(self) -> None:
+        """Terminate and free the instance; remove the extracted files."""
+        try:
+            self.fmu.terminate()
+            self.fmu.freeInstance()
+        finally:
+            shutil.rmtree(self._dir, ignore_errors=True)
+
+    def __enter__(self) -> ControllerRun:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def run_controller(path: str | Path, obs: np.ndarray, dt: float = 0.01) -> np.ndarray:
+    """The controller FMU's (k_a, c_a) for each observation row, in FMPy: (n, 2)."""
+    with ControllerRun(path, dt) as run:
+        return run.outputs_for(obs)
+
+
+def action_units(out: np.ndarray) -> np.ndarray:
+    """(k_a, c_a) columns divided by the larger size of their Table I bounds."""
+    p = PAPER
+    return np.asarray(out) / np.array([max(abs(p.k_a_min), abs(p.k_a_max)),
+                                       max(abs(p.c_a_min), abs(p.c_a_max))])
+
+
+def verification_observations(spec: str, n: int, seed: int) -> np.ndarray:
+    """The observations `verify_controller` uses for --policy `spec`, (n, d)."""
+    from .fmu_controller import LAWS, input_variables, load_controller
+    from .spec import sample_observations
+
+    law, policy = load_controller(spec)
+    rng = np.random.default_rng(seed)
+    if policy is not None:
+        return sample_observations(policy, n, rng).astype(np.float64)
+    units = [v.unit for v in input_variables(LAWS[law].observation)]
+    return rng.normal(size=(n, len(units))) * np.array([_SCALE.get(u, 0.01) for u in units])
+
+
+def verify_controller(path: str | Path, spec: str, n: int | None = None,
+                      seed: int | None = None) -> dict:
+    """Max |FMU − numpy| in action units on the verification observations, in FMPy."""
+    from .fmu_controller import reference_outputs
+    from .verify import N_OBSERVATIONS, SEED
+
+    n = N_OBSERVATIONS if n is None else n
+    seed = SEED if seed is None else seed
+    obs = verification_observations(spec, n, seed)
+    err = np.abs(action_units(run_controller(path, obs)) -
+                 action_units(reference_outputs(spec, obs))).max(axis=1)
+    fmpy = require_fmpy()
+    return {"runtime": f"FMPy {fmpy.__version__}", "observations": n, "seed": seed,
+            "max_abs_error": float(err.max()), "tolerance": TOLERANCE,
+            "passed": bool(err.max() <= TOLERANCE)}
