@@ -25,6 +25,7 @@ nav:
       - Robustness: guide/robustness.md
       - Reliability: guide/reliability.md
       - Export: guide/export.md
+      - To Simulink, CarSim and Modelica: guide/cosimulation.md
   - Results:
       - Overview: results/index.md
       - Table II: results/table-ii.md
