@@ -1,4 +1,4 @@
-"""`simulate --set`: the quarter car's nonlinearities and force actuator from the CLI, and
+"""`simulate --set`: the plant's parameters, nonlinearities and force actuator from the CLI, and
 bad values as one line with exit 2."""
 
 import numpy as np
@@ -29,7 +29,7 @@ def test_simulate_with_nonlinear_plant_and_force_actuator(tmp_path):
     (["--set", "force_max=-5"], "force_max = -5"),
     (["--set", "force_max=500", "--controller", "skyhook"], "controller = 'skyhook'"),
     (["--set", "force_max=500", "--plot", "x.png"], "--plot"),
-    (["--vehicle", "half", "--set", "m_b=400"], "--vehicle quarter"),
+    (["--vehicle", "half", "--set", "m_b=400"], "FIELD=VALUE with FIELD a field of the "),
 ])
 def test_bad_plant_settings_print_one_line_and_exit_2(capsys, args, needle):
     assert main(["simulate", "--road", "iso:C", "--duration", "1", *args]) == 2

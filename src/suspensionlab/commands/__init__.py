@@ -27,14 +27,15 @@ def literal(text: str):
     return value
 
 
-PLANT_FIELDS = "a QuarterCarParams field (m_b, k_w, ...), nonlinear.<field> or force_max"
+PLANT_FIELDS = ("a field of the vehicle's parameters (quarter: m_b, k_w, ...; half, full: "
+                "m_s, a, ...), nonlinear.<field> or force_max")
 """What ``simulate --set`` accepts."""
 
 
 def add_plant_argument(p) -> None:
-    """The ``--set FIELD=VALUE`` option of the quarter-car plant (repeatable)."""
+    """The ``--set FIELD=VALUE`` option of the vehicle plant (repeatable)."""
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="quarter-car plant: a parameter (--set m_b=500), a nonlinearity "
+                   help="vehicle plant: a parameter (--set m_b=500), a nonlinearity "
                         "(--set nonlinear.tyre_lift_off=true --set nonlinear.bump_stop_gap="
                         "0.08) or the force actuator (--set force_max=2000 [N]); repeatable")
 
@@ -44,13 +45,13 @@ def plant_from_args(vehicle, items: list[str]):
     import dataclasses
 
     from ..common.validation import require
-    from ..vehicle.model import QuarterCar
     from ..vehicle.nonlinear import Nonlinearities
+    from ..vehicle.registry import VEHICLES
 
     if not items:
         return vehicle
-    require(isinstance(vehicle, QuarterCar), "--set", items[0],
-            "only with --vehicle quarter (the plant options are the quarter car's)")
+    require(type(vehicle) in VEHICLES.values(), "--set", items[0],
+            f"only with --vehicle {'|'.join(VEHICLES)} (a vehicle FMU's map sets its own)")
     names = {f.name for f in dataclasses.fields(vehicle.params)} - {"nonlinear"}
     nl_names = {f.name for f in dataclasses.fields(Nonlinearities)}
     top, nl, force_max = {}, {}, vehicle.force_max
@@ -70,7 +71,8 @@ def plant_from_args(vehicle, items: list[str]):
             top[key] = value
     p = vehicle.params
     nonlinear = dataclasses.replace(p.nonlinear, **nl) if nl else p.nonlinear
-    return QuarterCar(dataclasses.replace(p, **top, nonlinear=nonlinear), force_max=force_max)
+    return type(vehicle)(dataclasses.replace(p, **top, nonlinear=nonlinear),
+                         force_max=force_max)
 
 
 def add_vehicle_argument(p, extra: str = "") -> None:

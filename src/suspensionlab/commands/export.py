@@ -1,5 +1,5 @@
 """`suspensionlab export`: a learned policy as ONNX or dependency-free C, with a manifest, or a
-controller as an FMI 2.0 Co-Simulation FMU.
+controller or a vehicle plant as an FMI 2.0 Co-Simulation FMU.
 
 onnx is imported only when the ONNX format is asked for (the ``export`` extra); FMPy, which
 checks an FMU, only for --format fmu and only if installed (the ``fmi`` extra).
@@ -11,12 +11,20 @@ import argparse
 import shlex
 import sys
 
+from . import add_plant_argument, plant_from_args
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", default="pretrained",
+    p.add_argument("--policy", default=None,
                    help="pretrained | PATH (.safetensors policy file or the authors' actor .pt); "
                         "--format fmu also takes pretrained-preview and the closed-form laws "
-                        "(passive, skyhook, groundhook, add, ...)")
+                        "(passive, skyhook, groundhook, add, ...) (default pretrained)")
+    p.add_argument("--vehicle", default=None,
+                   help="--format fmu only: write this vehicle as a plant FMU instead of a "
+                        "controller: quarter, half or full (its RK4 step, road heights in, "
+                        "the record's outputs out); --set changes its parameters or gives it "
+                        "the force actuator (--set force_max=2000)")
+    add_plant_argument(p)
     p.add_argument("--format", required=True, choices=("onnx", "c", "fmu"),
                    help="onnx: NAME.onnx (dynamic batch) + NAME_b1.onnx (batch 1), opset 17; "
                         "c: NAME.h + NAME.c, C99, float64 and float32 functions; "
@@ -24,8 +32,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "sources), modelIdentifier NAME")
     p.add_argument("--out", required=True,
                    help="output folder (created if missing); for --format fmu the .fmu file")
-    p.add_argument("--name", default="policy",
-                   help="file stem and C symbol prefix (default policy)")
+    p.add_argument("--name", default=None,
+                   help="file stem and C symbol prefix (default policy; plant with "
+                        "--vehicle)")
     p.add_argument("--normalise", action=argparse.BooleanOptionalAction, default=True,
                    help="fold the observation normalisation (obs·obs_scale) in, so the input "
                         "is in SI units (default on)")
@@ -39,9 +48,34 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="skip the check against the numpy forward pass on 10 000 observations")
 
 
+def _plant_args(args: argparse.Namespace):
+    """The vehicle of ``--vehicle`` and ``--set``, None for a controller export; `InputError`
+    for options that do not go together."""
+    from ..common.validation import InputError
+
+    if args.vehicle is None:
+        if args.set:
+            raise InputError(f"--set = {args.set[0]!r}: only with --vehicle (a plant FMU)")
+        return None
+    if args.format != "fmu":
+        raise InputError(f"--vehicle = {args.vehicle!r}: only with --format fmu (a plant FMU)")
+    if args.policy is not None:
+        raise InputError(f"--policy = {args.policy!r} with --vehicle: export a controller or "
+                         "a plant, not both")
+    from ..vehicle.registry import VEHICLES, make_vehicle
+
+    if str(args.vehicle).strip().lower() not in VEHICLES:
+        raise InputError(f"--vehicle = {args.vehicle!r}: must be one of {', '.join(VEHICLES)}")
+    return plant_from_args(make_vehicle(args.vehicle), args.set)
+
+
 def run(args: argparse.Namespace) -> int:
+    vehicle = _plant_args(args)
+    args.policy = "pretrained" if args.policy is None else args.policy
+    if args.name is None:
+        args.name = "policy" if vehicle is None else "plant"
     if args.format == "fmu":
-        from ..export.fmu_bundle import export_fmu
+        from ..export.fmu_bundle import export_fmu, export_plant
 
         if not args.normalise or args.dtype != "float64":
             from ..common.validation import InputError
@@ -49,7 +83,13 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--no-normalise and --dtype float32 do not apply to --format fmu "
                              "(its inputs are SI, its arithmetic float64)")
 
-        res = export_fmu(args.policy, args.out, args.name, verify=not args.no_verify)
+        if vehicle is not None:
+            from ..export.spec import check_name
+
+            check_name(args.name)
+            res = export_plant(vehicle, args.out, args.name, verify=not args.no_verify)
+        else:
+            res = export_fmu(args.policy, args.out, args.name, verify=not args.no_verify)
         print("\n".join(res.report()))
         if not res.passed:
             print("suspensionlab export: error: the FMU failed its check (see above)",
@@ -96,5 +136,5 @@ def run(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"export": ("export a learned policy as ONNX or dependency-free C, with a manifest, "
-                       "or a controller as an FMU",
+                       "or a controller or a vehicle plant as an FMU",
                        add_arguments, run)}

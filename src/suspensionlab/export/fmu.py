@@ -53,7 +53,8 @@ UNITS: dict[str, dict[str, int]] = {
     "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2},
     "N": {"kg": 1, "m": 1, "s": -2}, "N/m": {"kg": 1, "s": -2},
     "N.s/m": {"kg": 1, "s": -1}, "W": {"kg": 1, "m": 2, "s": -3},
-    "rad/s": {"rad": 1, "s": -1}, "rad": {"rad": 1}, "s": {"s": 1}, "kg": {"kg": 1},
+    "rad/s": {"rad": 1, "s": -1}, "rad/s2": {"rad": 1, "s": -2}, "rad": {"rad": 1},
+    "s": {"s": 1}, "kg": {"kg": 1}, "kg.m2": {"kg": 1, "m": 2},
 }
 """FMI unit name → SI base-unit exponents (`<UnitDefinitions>`)."""
 _KINDS = {"input": 0, "output": 1, "parameter": 2}
@@ -74,7 +75,10 @@ class Variable:
     start: float | None = None
     """Start value (inputs and parameters; None for outputs)."""
     depends: tuple[str, ...] = ()
-    """Outputs: the inputs it depends on directly (ModelStructure)."""
+    """Outputs: the inputs it depends on directly in step mode (ModelStructure/Outputs)."""
+    initial_depends: tuple[str, ...] | None = None
+    """Outputs: the inputs it depends on at initialization (InitialUnknowns; a state set
+    from an input at initialization depends on it); None: as `depends`."""
 
 
 @dataclass(frozen=True)
@@ -123,7 +127,8 @@ def guid(model: FmuModel) -> str:
     h = hashlib.sha256()
     h.update(f"{model.identifier}\0{model.n_states}\0".encode())
     for v in model.variables:
-        h.update(repr((v.name, v.causality, v.unit, v.start, v.depends)).encode())
+        h.update(repr((v.name, v.causality, v.unit, v.start, v.depends,
+                       v.initial_depends)).encode())
     for name in sorted(model.sources):
         h.update(f"\0{name}\0{model.sources[name]}".encode())
     d = h.hexdigest()
@@ -140,8 +145,9 @@ def _check(model: FmuModel) -> None:
             raise ValueError(f"variable {v.name}: causality {v.causality!r}, unit {v.unit!r}")
         if (v.start is None) != (v.causality == "output"):
             raise ValueError(f"variable {v.name}: a start value is for inputs and parameters")
-        if not set(v.depends) <= inputs:
-            raise ValueError(f"variable {v.name}: depends on {set(v.depends) - inputs}")
+        extra = (set(v.depends) | set(v.initial_depends or ())) - inputs
+        if extra:
+            raise ValueError(f"variable {v.name}: depends on {extra}, not inputs")
 
 
 def _real(x: float) -> str:
@@ -195,11 +201,13 @@ def model_description(model: FmuModel) -> str:
     index = {v.name: i + 1 for i, v in enumerate(model.variables)}
     outputs = [v for v in model.variables if v.causality == "output"]
     deps = {v.name: " ".join(str(index[d]) for d in v.depends) for v in outputs}
+    init = {v.name: deps[v.name] if v.initial_depends is None else
+            " ".join(str(index[d]) for d in v.initial_depends) for v in outputs}
     out += ['  </ModelVariables>', '  <ModelStructure>', '    <Outputs>',
             *(f'      <Unknown index="{index[v.name]}" dependencies="{deps[v.name]}"/>'
               for v in outputs),
             '    </Outputs>', '    <InitialUnknowns>',
-            *(f'      <Unknown index="{index[v.name]}" dependencies="{deps[v.name]}"/>'
+            *(f'      <Unknown index="{index[v.name]}" dependencies="{init[v.name]}"/>'
               for v in outputs),
             '    </InitialUnknowns>', '  </ModelStructure>', '</fmiModelDescription>']
     return "\n".join(out) + "\n"

@@ -1,8 +1,9 @@
 """One FMU export, as ``suspensionlab export --format fmu`` runs it: write, validate, verify.
 
 The FMU is written first (it needs only a C compiler); with FMPy installed (the ``fmi``
-extra) it is then validated by FMPy and, for a controller, run in FMPy beside the numpy
-controller (`fmu_check`). Without FMPy both checks are reported as skipped.
+extra) it is then validated by FMPy and run in FMPy: a controller beside the numpy
+controller, a plant beside the native vehicle model on a closed loop (`fmu_check`).
+Without FMPy both checks are reported as skipped.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ class FmuExport:
     validation: list[str] | None
     """FMPy's problems (empty: valid); None if not checked."""
     verification: dict | None
-    """`fmu_check.verify_controller`'s result; None if not run."""
+    """`fmu_check.verify_controller`'s or `verify_plant`'s result; None if not run."""
     skipped: str = ""
     """Why the checks did not run, if they did not."""
 
@@ -40,7 +41,13 @@ class FmuExport:
             lines.append("validation (FMPy): " + ("no problems" if not self.validation else
                                                   "; ".join(self.validation)))
         v = self.verification
-        if v is not None:
+        if v is not None and "driver" in v:
+            lines.append(f"verification ({v['runtime']}): max |FMU − native| = "
+                         f"{v['max_abs_error']:.3g} (relative to max(1, |signal|); worst "
+                         f"{v['worst']} of {v['outputs']} outputs) over {v['observations']} "
+                         f"steps of {v['driver']} on a class-E road, tolerance "
+                         f"{v['tolerance']:g}: {'ok' if v['passed'] else 'FAILED'}")
+        elif v is not None:
             lines.append(f"verification ({v['runtime']}): max |FMU − numpy| = "
                          f"{v['max_abs_error']:.3g} (action units) on {v['observations']} "
                          f"observations, tolerance {v['tolerance']:g}: "
@@ -54,6 +61,21 @@ def export_fmu(policy: str, out: str | Path, name: str = "policy",
     from .fmu_controller import export_controller_fmu
 
     path = Path(export_controller_fmu(policy, out, name))
+    return _checked(path, verify, lambda check: check.verify_controller(path, policy))
+
+
+def export_plant(vehicle, out: str | Path, name: str = "plant",
+                 verify: bool = True) -> FmuExport:
+    """Write the plant FMU of `vehicle` to `out`; check it if FMPy is there (validation,
+    and the FMU against the native model on a closed loop, `fmu_check.verify_plant`)."""
+    from .fmu_plant import export_plant_fmu
+
+    path = Path(export_plant_fmu(vehicle, out, name))
+    return _checked(path, verify, lambda check: check.verify_plant(path, vehicle))
+
+
+def _checked(path: Path, verify: bool, run) -> FmuExport:
+    """The export at `path` with FMPy's validation and `run(fmu_check)`'s verification."""
     size = path.stat().st_size
     if not verify:
         return FmuExport(path, size, None, None, "--no-verify")
@@ -62,8 +84,7 @@ def export_fmu(policy: str, out: str | Path, name: str = "policy",
     except ImportError:
         return FmuExport(path, size, None, None,
                          "FMPy not installed: pip install 'suspensionlab[fmi]'")
-    from .fmu_check import validate, verify_controller
+    from . import fmu_check
 
-    problems = validate(path)
-    return FmuExport(path, size, problems,
-                     None if problems else verify_controller(path, policy))
+    problems = fmu_check.validate(path)
+    return FmuExport(path, size, problems, None if problems else run(fmu_check))

@@ -119,6 +119,115 @@ class ControllerRun:
         self.close()
 
 
+class PlantRun:
+    """A plant FMU instantiated through FMPy, at rest on the road heights `x_r0` (one per
+    ``x_r*`` input, in order), its parameters set at initialization (use as a context)."""
+
+    def __init__(self, path: str | Path, x_r0, dt: float = 0.01,
+                 parameters: dict[str, float] | None = None) -> None:
+        fmpy = require_fmpy()
+        from fmpy.fmi2 import FMU2Slave
+
+        self.dt = float(dt)
+        md = fmpy.read_model_description(str(path))
+        self._dir = tempfile.mkdtemp(prefix="suspensionlab-fmu-run-")
+        fmpy.extract(str(path), self._dir)
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
+                             modelIdentifier=md.coSimulation.modelIdentifier,
+                             instanceName="suspensionlab")
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+        self.outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+        self.roads = [n for n in self.inputs if n.startswith("x_r")]
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        values = {**dict(zip(self.roads, np.atleast_1d(np.asarray(x_r0, dtype=float)).tolist(),
+                             strict=True)), **(parameters or {})}
+        self.fmu.setReal([self.vr[n] for n in values], [float(v) for v in values.values()])
+        self.fmu.exitInitializationMode()
+        self.time = 0.0
+
+    def record(self, inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Every output at t_k = k·dt (T rows), with inputs[name][k] held over step k."""
+        names = list(inputs)
+        vr_in = [self.vr[n] for n in names]
+        vr_out = [self.vr[n] for n in self.outputs]
+        columns = np.stack([np.asarray(inputs[n], dtype=np.float64) for n in names], 1)
+        out = np.empty((len(columns), len(vr_out)))
+        for k, row in enumerate(columns):
+            self.fmu.setReal(vr_in, row.tolist())
+            out[k] = self.fmu.getReal(vr_out)
+            self.fmu.doStep(self.time, self.dt)
+            self.time += self.dt
+        return {n: out[:, j] for j, n in enumerate(self.outputs)}
+
+    close = ControllerRun.close
+    __enter__ = ControllerRun.__enter__
+    __exit__ = ControllerRun.__exit__
+
+
+PLANT_TOLERANCE = 1e-9
+"""Allowed |FMU − native| of each plant record, relative to max(1, the signal's size)."""
+
+
+def plant_driver(vehicle) -> str:
+    """The controller whose closed loop drives the plant check: one that moves every
+    setting (the shipped policy on the seed's quarter car, skyhook per corner on a car's
+    (c_a, k_a) actuators, LQR on a force actuator)."""
+    if vehicle.force_max is not None:
+        return "lqr"
+    return "pretrained" if vehicle.n_corners == 1 else "skyhook"
+
+
+def native_value(rec, name: str, corners: tuple[str, ...]) -> np.ndarray | None:
+    """The native record's signal that the FMU variable `name` is (car 0; a mid-step value:
+    the last true-time sample of each step, one row later), or None if it has none."""
+    if name.endswith("_mid"):
+        dense = rec.signals.get(f"{name[:-4]}_dense")
+        return None if dense is None else np.concatenate([[0.0], dense[0, :-1, -1]])
+    if name in rec.signals:
+        return rec.signals[name][0]
+    base, _, corner = name.rpartition("_")
+    if corner in corners and (base in rec.signals or base == "x_r"):
+        return rec.signals[base][0][:, corners.index(corner)]
+    return None
+
+
+def verify_plant(path: str | Path, vehicle, steps: int = 1000, seed: int = 0) -> dict:
+    """The plant FMU, driven in FMPy with the road and settings of a native closed loop
+    (`plant_driver` on one class-E road), against the native record: the largest error of
+    any output (every one has a native counterpart), relative to max(1, its size)."""
+    from ..controllers.registry import make_controller
+    from ..roads.paper import paper_iso_road
+    from ..rollout.simulate import simulate
+
+    law = plant_driver(vehicle)
+    rec = simulate(vehicle, paper_iso_road("E", np.random.default_rng(seed)),
+                   make_controller(law, vehicle=vehicle), steps=steps)
+    corners = tuple(getattr(vehicle, "corner_names", ())) or ("",)
+    x_r = rec.x_r[0].reshape(steps, -1)
+    inputs = {}
+    with PlantRun(path, x_r[0]) as run:
+        for name in run.inputs:
+            ref = native_value(rec, name, corners)
+            if ref is None and name.startswith("x_r"):
+                ref = x_r[:, 0]
+            inputs[name] = np.zeros(steps) if ref is None else ref   # v_r: 0 as natively
+        got = run.record(inputs)
+    errors = {}
+    for name, value in got.items():
+        ref = native_value(rec, name, corners)
+        if ref is None:
+            raise ValueError(f"plant FMU output {name!r} has no native counterpart")
+        errors[name] = float(np.abs(value - ref).max() / max(1.0, float(np.abs(ref).max())))
+    worst = max(errors, key=errors.get)
+    fmpy = require_fmpy()
+    return {"runtime": f"FMPy {fmpy.__version__}", "observations": steps, "driver": law,
+            "max_abs_error": errors[worst], "worst": worst, "outputs": len(errors),
+            "tolerance": PLANT_TOLERANCE, "passed": bool(errors[worst] <= PLANT_TOLERANCE)}
+
+
 def run_controller(path: str | Path, obs: np.ndarray, dt: float = 0.01) -> np.ndarray:
     """The controller FMU's (k_a, c_a) for each observation row, in FMPy: (n, 2)."""
     with ControllerRun(path, dt) as run:
