@@ -32,7 +32,7 @@ def test_unknown_vehicle_is_one_line_exit_2(capsys):
     assert main(["simulate", "--vehicle", "boat", "--duration", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["suspensionlab simulate: error: vehicle = 'boat': must be one of quarter, "
-                   "half, full"]
+                   "half, full or a vehicle FMU's map (.toml)"]
 
 
 def test_compare_on_a_half_car_runs_the_laws_per_axle(tmp_path, capsys):

@@ -70,7 +70,9 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle = make_vehicle(args.vehicle)
     preview = preview_from_args(args)
-    names = parse_controllers(args.controllers, objectives, car=vehicle.n_corners > 1)
+    fmu = getattr(vehicle, "fmu_map", None) is not None     # no oracle: not our equations
+    names = parse_controllers(args.controllers, () if fmu else objectives,
+                              car=vehicle.n_corners > 1)
     if not args.no_oracle_cache and any(str(n).startswith("oracle") for n in names):
         check_output_folder(args.oracle_cache, "--oracle-cache")
     oracle_kw = {}

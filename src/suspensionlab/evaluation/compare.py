@@ -42,6 +42,7 @@ from ..controllers.registry import (
     PREVIEW_NAMES,
     make_controller,
 )
+from ..vehicle.fmu_vehicle import fmu_fields
 from ..vehicle.model import QuarterCar, VehicleModel
 from .metrics import METRICS
 from .protocols import Scenario
@@ -297,6 +298,9 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     # The oracle's warm starts: a causal row's sequences when it ran as the oracle would
     # run it (by name, no preview sensor swapped in; deterministic, so the same sequences).
     oracle = any(isinstance(c, str) and c.startswith(f"{ORACLE}:") for c in controllers)
+    if oracle and getattr(vehicle, "fmu_map", None) is not None:
+        raise InputError("controllers: the oracle rows optimise the project's own equations, "
+                         "not a vehicle FMU; leave them out")
     warm = set(warm_start_names(vehicle.n_corners > 1)) if oracle else set()
     plain: dict = {}
     for spec in controllers:
@@ -436,6 +440,7 @@ def comparison_json(comp: Comparison) -> dict:
         "k": comp.k,
         "vehicle": comp.vehicle.name,
         "params": asdict(comp.vehicle.params),
+        **fmu_fields(comp.vehicle),
         "controllers": [{"name": r.name, "kind": r.kind, "info": r.info} for r in comp.rows],
         "definitions": {
             "change_pct": "100·(controller − passive)/passive on the same roads [%]",

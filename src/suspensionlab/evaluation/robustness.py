@@ -50,7 +50,7 @@ import numpy as np
 
 from ..actuation import ActuatorModel, SensorModel
 from ..common.numbers import percent_change
-from ..common.validation import require
+from ..common.validation import InputError, require
 from ..controllers.base import Controller, Passive
 from ..rollout import observations
 from ..rollout.simulate import observation_rms
@@ -266,6 +266,9 @@ def evaluate_robustness(controller: Controller, k: int | None = None,
     from tqdm import tqdm
 
     vehicle = QuarterCar() if vehicle is None else vehicle
+    if getattr(vehicle, "fmu_map", None) is not None:
+        raise InputError("--protocol robustness: its grid changes the project's own model's "
+                         "parameters, not a vehicle FMU's")
     k = DEFAULT_K["robustness"] if k is None else k
     scs = tuple(robustness_scenarios(k) if scenario_list is None else scenario_list)
     conds = tuple(conditions(vehicle) if condition_list is None else condition_list)

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..vehicle import quarter_car as qc
 from ..vehicle.jit_cache import kernel_array
+from ..vehicle.model import QuarterCar
 from ..vehicle.params import setting_of
 from ..vehicle.threads import pick_kernel
 from . import rewards
@@ -48,7 +49,7 @@ _velocity_acceleration_reward = numba.njit(inline="always", cache=True)(
 def applies(loop) -> bool:
     """Whether `Rollout` `loop` can take the fused step (see the module docstring)."""
     model = loop.model
-    return (getattr(model, "name", None) == "quarter" and getattr(model, "force_max", 1) is None
+    return (type(model) is QuarterCar and model.force_max is None
             and not model.params.nonlinear.active and loop.rows is None
             and loop.actuator is None and loop.sensors is None and loop.preview is None
             and loop.n_ahead == 0 and not loop.dense and loop.observation in OBSERVATIONS

@@ -37,10 +37,16 @@ VEHICLES: dict[str, type] = {"quarter": QuarterCar, "half": HalfCar, "full": Ful
 
 
 def make_vehicle(name: str) -> VehicleModel:
-    """The named vehicle with its default parameters; InputError for an unknown name."""
+    """The named vehicle with its default parameters, or the vehicle FMU of a TOML map
+    (a name ending in .toml, `fmu_vehicle.FmuVehicle`); InputError for an unknown name."""
     from ..common.validation import InputError
 
     key = str(name).strip().lower()
+    if key.endswith(".toml"):
+        from .fmu_vehicle import FmuVehicle
+
+        return FmuVehicle(str(name).strip())
     if key not in VEHICLES:
-        raise InputError(f"vehicle = {name!r}: must be one of {', '.join(VEHICLES)}")
+        raise InputError(f"vehicle = {name!r}: must be one of {', '.join(VEHICLES)} or a "
+                         "vehicle FMU's map (.toml)")
     return VEHICLES[key]()
