@@ -182,7 +182,7 @@ def test_without_mid_step_outputs_true_time_is_the_end_point_mean(plant_map, tmp
                  {k: v for k, v in b.signals.items() if k != "a_b_dense"}) <= TOL
     err = np.abs(a.a_b_dense - b.a_b_dense)
     rms = np.sqrt(np.mean(a.a_b_dense ** 2))
-    assert 0.0 < err.max() and np.sqrt(np.mean(err ** 2)) < 0.01 * rms
+    assert 0.0 < err.max() and np.sqrt(np.mean(err ** 2)) < 0.005 * rms    # measured 0.002
 
 
 def _no_binary(src: Path, dst: Path) -> Path:
