@@ -1,11 +1,12 @@
-"""A controller FMU in the loop: the shipped policy as an FMI 2.0 FMU, driving the quarter car.
+"""FMUs in the loop: the shipped policy and the quarter car as FMI 2.0 FMUs, driving each other.
 
 Exports the policy (or a closed-form law) as a Co-Simulation FMU, validates it with FMPy,
-then runs the project's closed loop twice on the same roads: once with the numpy
-controller and once with the FMU, which FMPy loads and steps at every control instant
-(one FMU instance per car), as a Simulink or Modelica model would. Prints the FMU's size,
-FMPy's verdict and how far the two runs' records are apart. Needs FMPy (the ``fmi``
-extra) and a C compiler.
+then runs the project's closed loop on the same roads: once with the numpy controller and
+once with the FMU, which FMPy loads and steps at every control instant (one FMU instance
+per car), as a Simulink or Modelica model would. Then exports the quarter car as a plant
+FMU and runs the controller FMU on it (`--vehicle MAP.toml`'s `FmuVehicle`): both sides of
+the loop FMUs, against numpy on the native model. Prints the FMUs' sizes, FMPy's verdict
+and how far the runs' records are apart. Needs FMPy (the ``fmi`` extra) and a C compiler.
 
     python examples/fmu_cosimulation.py [--quick] [--policy pretrained] [--out FOLDER]
 """
@@ -88,6 +89,27 @@ def main(argv: list[str] | None = None) -> None:
         print(f"max |numpy − FMU| of {name:<4} over {len(roads)} road(s) × {steps} steps: "
               f"{diff:.3g}")
     print(f"mean |v_b|: numpy {np.abs(a.v_b).mean():.6f} m/s, FMU {np.abs(b.v_b).mean():.6f} m/s")
+
+    # The plant as an FMU too: the quarter car's plant FMU and a two-line map.
+    from suspensionlab.export.fmu_plant import export_plant_fmu
+    from suspensionlab.vehicle.fmu_vehicle import FmuVehicle
+    from suspensionlab.vehicle.model import QuarterCar
+
+    plant = export_plant_fmu(QuarterCar(), out / "quarter.fmu")
+    (out / "quarter.toml").write_text('fmu = "quarter.fmu"\nvehicle = "quarter"\n')
+    print(f"wrote {plant} ({plant.stat().st_size} bytes); FMPy's validation: "
+          f"{validate(plant) or 'no problems'}")
+    vehicle = FmuVehicle(out / "quarter.toml")
+    fmu = FmuInTheLoop(path, native.observation)
+    try:
+        c = simulate(vehicle, roads, fmu, steps=steps)
+    finally:
+        fmu.close()
+        vehicle.close()
+    for name in ("x_b", "a_b", "tyre_force"):
+        diff = np.abs(getattr(a, name) - getattr(c, name)).max()
+        print(f"max |numpy on the native car − controller FMU on the plant FMU| of {name}: "
+              f"{diff:.3g}")
 
 
 if __name__ == "__main__":

@@ -51,7 +51,8 @@ def plant_from_args(vehicle, items: list[str]):
     if not items:
         return vehicle
     require(type(vehicle) in VEHICLES.values(), "--set", items[0],
-            f"only with --vehicle {'|'.join(VEHICLES)} (a vehicle FMU's map sets its own)")
+            f"used only with --vehicle {'|'.join(VEHICLES)} (a vehicle FMU's map sets its "
+            "own)")
     names = {f.name for f in dataclasses.fields(vehicle.params)} - {"nonlinear"}
     nl_names = {f.name for f in dataclasses.fields(Nonlinearities)}
     top, nl, force_max = {}, {}, vehicle.force_max
