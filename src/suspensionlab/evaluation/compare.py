@@ -42,7 +42,7 @@ from ..controllers.registry import (
     PREVIEW_NAMES,
     make_controller,
 )
-from ..vehicle.fmu_vehicle import fmu_fields
+from ..vehicle.fmu_map import fmu_fields
 from ..vehicle.model import QuarterCar, VehicleModel
 from .metrics import METRICS
 from .protocols import Scenario

@@ -16,7 +16,7 @@ import numpy as np
 
 from .._version import __version__
 from ..controllers.policy import atomic_write_bytes
-from ..vehicle.fmu_vehicle import fmu_fields
+from ..vehicle.fmu_map import fmu_fields
 from .comfort import COMFORT_SCALE, comfort_category
 from .metrics import METRICS, SETTLING_DEFINITION, percent_change
 from .protocols import SEED_TABLE_II, STANDARD_CLASSES, STANDARD_SPEEDS
