@@ -14,6 +14,10 @@ learned policy              `TOLERANCE` (1e-12)  `spec.sample_observations`: hal
                                                  half far outside the training range
 closed-form law             `TOLERANCE`          normal, σ 0.5 m/s, 0.05 m, 5 m/s², 0.01 m
 ==========================  ===================  ========================================
+
+A plant FMU (`fmu_plant`) is driven the same way by `PlantRun`, and `verify_plant` replays
+into it the road and the settings of a native closed loop and compares every output with
+the native record, relative to max(1, |signal|), to `PLANT_TOLERANCE` (1e-9).
 """
 
 from __future__ import annotations
