@@ -43,6 +43,7 @@ from ..controllers.registry import (
     make_controller,
 )
 from ..rollout.protocols import check_fits
+from ..vehicle.fmu_map import fmu_fields
 from ..vehicle.model import VehicleModel
 from ..vehicle.registry import resolve_vehicle
 from .metrics import METRICS
@@ -306,6 +307,9 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     # The oracle's warm starts: a causal row's sequences when it ran as the oracle would
     # run it (by name, no preview sensor swapped in; deterministic, so the same sequences).
     oracle = any(isinstance(c, str) and c.startswith(f"{ORACLE}:") for c in controllers)
+    if oracle and getattr(vehicle, "fmu_map", None) is not None:
+        raise InputError("controllers: the oracle rows optimise the project's own equations, "
+                         "not a vehicle FMU; leave them out")
     warm = set(warm_start_names(vehicle.n_corners > 1)) if oracle else set()
     plain: dict = {}
     for spec in controllers:
@@ -445,6 +449,7 @@ def comparison_json(comp: Comparison) -> dict:
         "k": comp.k,
         "vehicle": comp.vehicle.name,
         "params": asdict(comp.vehicle.params),
+        **fmu_fields(comp.vehicle),
         "controllers": [{"name": r.name, "kind": r.kind, "info": r.info} for r in comp.rows],
         "definitions": {
             "change_pct": "100·(controller − passive)/passive on the same roads [%]",

@@ -37,18 +37,25 @@ VEHICLES: dict[str, type] = {"quarter": QuarterCar, "half": HalfCar, "full": Ful
 
 
 def make_vehicle(name: str) -> VehicleModel:
-    """The named vehicle with its default parameters; InputError for an unknown name."""
+    """The named vehicle with its default parameters, or the vehicle FMU of a TOML map
+    (a name ending in .toml, `fmu_vehicle.FmuVehicle`); InputError for an unknown name."""
     from ..common.validation import InputError
 
     key = str(name).strip().lower()
+    if key.endswith(".toml"):
+        from .fmu_vehicle import FmuVehicle
+
+        return FmuVehicle(str(name).strip())
     if key not in VEHICLES:
-        raise InputError(f"vehicle = {name!r}: must be one of {', '.join(VEHICLES)}")
+        raise InputError(f"vehicle = {name!r}: must be one of {', '.join(VEHICLES)} or a "
+                         "vehicle FMU's map (.toml)")
     return VEHICLES[key]()
 
 
 def resolve_vehicle(vehicle: VehicleModel | str | None) -> VehicleModel:
     """A vehicle as the Python API takes it: a `VehicleModel`, one of the CLI's names
-    (`VEHICLES`: "quarter", "half", "full"), or None for the seed's quarter car."""
+    (`VEHICLES`: "quarter", "half", "full", or a vehicle FMU's map ending in .toml), or None
+    for the seed's quarter car."""
     if vehicle is None:
         return QuarterCar()
     if isinstance(vehicle, str):
