@@ -14,20 +14,29 @@
 `check_output_file` and `check_output_folder` check a path up front (before a
 command computes anything): the path, or the nearest folder that exists above
 it, must be something this process can write. They create nothing.
+
+`remove_stale_temps` removes the temp files a killed write left behind, and only
+those: names of the exact form `atomic_write_bytes` makes for the files a caller
+names, regular files only (a user's ``notes.tmp`` or a symlink is never touched).
 """
 
 from __future__ import annotations
 
 import errno
 import os
+import re
 import stat
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 
 from .validation import InputError
 
 __all__ = ["atomic_write_bytes", "check_output_file", "check_output_folder", "fsync_dir",
-           "real_target"]
+           "kind_of", "real_target", "remove_stale_temps", "temp_pattern"]
+
+TEMP_SUFFIX = ".tmp"
+"""Last part of a temp file's name: ``<target>.<8 random characters>.tmp``."""
 
 
 def real_target(path: str | os.PathLike[str]) -> Path:
@@ -49,7 +58,8 @@ def fsync_dir(folder: str | os.PathLike[str]) -> None:
         os.close(fd)
 
 
-def _kind(mode: int) -> str:
+def kind_of(mode: int) -> str:
+    """What a non-regular file is, for messages: "a folder", "a named pipe", ..."""
     for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISSOCK, "a socket"),
                        (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a named pipe"),
                        (stat.S_ISCHR, "a character device")):
@@ -120,12 +130,12 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
             return given
         if stat.S_ISDIR(st.st_mode):
             raise IsADirectoryError(errno.EISDIR, "is a folder, not a file", str(given))
-        raise InputError(f"{given}: is {_kind(st.st_mode)}: must be a regular file, a named "
+        raise InputError(f"{given}: is {kind_of(st.st_mode)}: must be a regular file, a named "
                          "pipe or a character device")
     target = real_target(given)                 # write next to the file a symlink names
     folder = target.parent
     _make_parents(folder)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=target.name + ".", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=target.name + ".", suffix=TEMP_SUFFIX)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -178,7 +188,7 @@ def check_output_file(path: str | os.PathLike[str], field: str) -> Path:
     if mode is not None:
         ok = stat.S_ISREG(mode) or stat.S_ISFIFO(mode) or stat.S_ISCHR(mode)
         if not ok:
-            raise InputError(f"{field} = {os.fspath(path)!r}: is {_kind(mode)}; must be {what}")
+            raise InputError(f"{field} = {os.fspath(path)!r}: is {kind_of(mode)}; must be {what}")
         if not os.access(given, os.W_OK):
             raise InputError(f"{field} = {os.fspath(path)!r}: the file is not writable; must "
                              f"be {what}")
@@ -196,3 +206,45 @@ def check_output_folder(path: str | os.PathLike[str], field: str) -> Path:
                          f"{what}")
     _writable_folder(target, field, os.fspath(path), what)
     return Path(path)
+
+
+def temp_pattern(target: str) -> re.Pattern[str]:
+    """The names of `atomic_write_bytes`'s temp files for a file named `target`:
+    ``<target>.`` + the 8 characters `tempfile.mkstemp` draws + ``.tmp``."""
+    return re.compile(re.escape(target) + r"\.[a-z0-9_]{8}" + re.escape(TEMP_SUFFIX))
+
+
+def remove_stale_temps(folder: str | os.PathLike[str], targets: Iterable[str],
+                       exact: Iterable[str] = ()) -> list[str]:
+    """Remove from `folder` the temp files left by writes of `targets` that were killed.
+
+    Parameters
+    ----------
+    folder : path
+        The folder (a run folder, held under its lock so that no write is under way).
+    targets : iterable of str
+        Names of the files the tool writes there (``checkpoint.pt``, ``log.csv``): their
+        temp files (`temp_pattern`) are removed.
+    exact : iterable of str
+        Further temp names of the tool's own, removed as named.
+
+    Returns
+    -------
+    list of str
+        The names removed. Anything else, a symlink or a folder of a matching name
+        included, is left as it is.
+    """
+    patterns = [temp_pattern(t) for t in targets]
+    exact = set(exact)
+    removed = []
+    for entry in os.scandir(folder):
+        if not (entry.name in exact or any(p.fullmatch(entry.name) for p in patterns)):
+            continue
+        if not entry.is_file(follow_symlinks=False):
+            continue
+        try:
+            os.unlink(entry.path)
+        except FileNotFoundError:
+            continue
+        removed.append(entry.name)
+    return sorted(removed)
