@@ -15,6 +15,12 @@ Locks are re-entrant within a process (the trainer takes the lock that the
 ``train`` command already holds), counted per folder. On release the file is
 removed. After each claim the file's inode is compared with the path's, so a
 claimant that opened a file that its holder removed meanwhile tries again.
+
+The lock file is a control file of the tool's own and is never followed: it is
+opened with ``O_NOFOLLOW``, and a ``.lock`` that is a symlink, a hard link to
+another name, a named pipe or a folder is refused with an `InputError` (nothing is
+written through it, nothing removed). The release removes the path only while it
+still is the file that was locked.
 """
 
 from __future__ import annotations
@@ -25,10 +31,12 @@ import errno
 import json
 import os
 import socket
+import stat
 import sys
 import threading
 from pathlib import Path
 
+from .files import kind_of
 from .validation import InputError
 
 try:
@@ -66,6 +74,21 @@ def _read_info(fd: int) -> dict:
     except (OSError, ValueError):
         return {"pid": "?", "host": "?", "started": "?"}
     return info if isinstance(info, dict) else {}
+
+
+def _is_same(fd: int, path: Path) -> bool:
+    """True if `path` itself (not a link's target) is the file open as `fd`."""
+    try:
+        a, b = os.fstat(fd), os.lstat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
+
+
+def _remove_if_same(fd: int, path: Path) -> None:
+    """Remove the lock file `path` if it still is the file this process locked."""
+    if _is_same(fd, path):
+        path.unlink(missing_ok=True)
 
 
 class RunLock:
@@ -119,9 +142,37 @@ class RunLock:
             self._key = key
         return self
 
+    def _refuse(self, what: str) -> InputError:
+        return InputError(f"{self.field} = {str(self.folder)!r}: its lock file {self.path} "
+                          f"is {what}; it must be a regular file of this tool's own (remove "
+                          "it, or choose another folder)")
+
+    def _open(self) -> int:
+        """Open (or create) the lock file itself, never what a link points to."""
+        flags = (os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0)
+                 | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+        try:
+            fd = os.open(self.path, flags, 0o644)
+        except OSError as exc:
+            if exc.errno in (errno.ELOOP, errno.EMLINK) or self.path.is_symlink():
+                raise self._refuse("a symlink") from None
+            if exc.errno in (errno.EISDIR, errno.ENXIO):
+                try:
+                    what = kind_of(os.lstat(self.path).st_mode)
+                except OSError:
+                    what = "not a regular file"
+                raise self._refuse(what) from None
+            raise
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_nlink > 1:
+            os.close(fd)
+            raise self._refuse(kind_of(st.st_mode) if not stat.S_ISREG(st.st_mode) else
+                               f"a hard link to another file ({st.st_nlink} names)")
+        return fd
+
     def _claim(self) -> int:
         for _ in range(20):
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o644)
+            fd = self._open()
             try:
                 if fcntl is not None:
                     try:
@@ -132,10 +183,7 @@ class RunLock:
                             f"{self.field} = {str(self.folder)!r}: in use by another run "
                             f"({_holder_text(info)}; lock file {self.path}); wait for it to "
                             "end or choose another folder") from None
-                try:
-                    same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
-                except FileNotFoundError:
-                    same = False
+                same = _is_same(fd, self.path)
                 if not same:                    # its holder removed it meanwhile: retry
                     os.close(fd)
                     continue
@@ -188,7 +236,7 @@ class RunLock:
             del _held[key]
             fd = entry[0]
             try:
-                Path(key / LOCK_NAME).unlink(missing_ok=True)
+                _remove_if_same(fd, key / LOCK_NAME)
             finally:
                 os.close(fd)                    # closing releases the flock
 
@@ -206,7 +254,7 @@ def _release_all() -> None:
         for key, (fd, _) in list(_held.items()):
             del _held[key]
             try:
-                Path(key / LOCK_NAME).unlink(missing_ok=True)
+                _remove_if_same(fd, key / LOCK_NAME)
             except OSError:
                 pass
             os.close(fd)
