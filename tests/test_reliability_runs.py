@@ -159,3 +159,194 @@ def test_full_disk_during_checkpoint_exits_2_and_keeps_the_last(tmp_path, monkey
     assert "No space left on device" in err and "Traceback" not in err
     assert load_checkpoint(run / "checkpoint.pt")["episode"] == 1
     assert not (run / LOCK_NAME).exists()
+
+
+# ---------------------------------------------------------------- control files, not followed
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """A finished 2-episode DDPG run (checkpoint.pt at episode 2, checkpoint.prev.pt at 1),
+    made once; each test resumes a copy of it."""
+    run = tmp_path_factory.mktemp("tiny") / "run"
+    assert main(["train", "--out", str(run), *TINY_ARGS]) == 0
+    return run
+
+
+@pytest.fixture
+def run_copy(tiny_run, tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run, symlinks=True)
+    return run
+
+
+def _resume(run, capsys, episodes="3"):
+    capsys.readouterr()
+    rc = main(["train", "--resume", str(run), "--episodes", episodes, "--no-progress"])
+    return rc, capsys.readouterr()
+
+
+def _special(kind, path):
+    """Make `path` a symlink to a user's file, a hard link to it, a named pipe or a folder;
+    the user's file (or None)."""
+    user = path.parent.parent / "user_notes.txt"
+    user.write_text("precious\n")
+    if kind == "symlink":
+        path.symlink_to(user)
+    elif kind == "hardlink":
+        os.link(user, path)
+    elif kind == "fifo":
+        os.mkfifo(path)
+    else:
+        path.mkdir()
+    return user
+
+
+@pytest.mark.parametrize("kind", ["symlink", "hardlink", "fifo", "folder"])
+def test_a_lock_file_that_is_not_the_tools_own_is_refused_and_left_alone(tmp_path, kind):
+    folder = tmp_path / "r"
+    folder.mkdir()
+    user = _special(kind, folder / LOCK_NAME)
+    with pytest.raises(InputError, match=r"lock file .*\.lock is a"):
+        RunLock(folder, create=False, field="--resume").acquire()
+    assert not is_locked_by_me(folder)
+    assert user.read_text() == "precious\n"                 # nothing written through it
+    assert os.path.lexists(folder / LOCK_NAME)              # nothing removed
+    if kind == "symlink":
+        assert (folder / LOCK_NAME).is_symlink()
+
+
+def test_resume_with_a_symlinked_lock_exits_2_and_writes_nothing_through_it(tmp_path, capsys):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "config.json").write_text("not json")
+    user = _special("symlink", run / LOCK_NAME)
+    rc = main(["train", "--resume", str(run), "--no-progress"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and err.count("\n") == 0 and "is a symlink" in err, err
+    assert user.read_text() == "precious\n"
+    assert (run / LOCK_NAME).is_symlink() and os.readlink(run / LOCK_NAME) == str(user)
+
+
+def test_release_removes_only_the_file_it_locked(tmp_path):
+    folder = tmp_path / "r"
+    lock = RunLock(folder).acquire()
+    (folder / LOCK_NAME).unlink()                           # someone put another file there
+    (folder / LOCK_NAME).write_text("someone else's")
+    lock.release()
+    assert (folder / LOCK_NAME).read_text() == "someone else's"
+
+
+def test_resume_removes_only_its_own_temp_files(run_copy, capsys):
+    run = run_copy
+    user = run.parent / "user.txt"
+    user.write_text("keep")
+    own = ["checkpoint.pt.a1b2c3d4.tmp", "log.csv.zz_9x8y7.tmp",
+           "checkpoint.prev.pt.link.tmp"]
+    for name in own:
+        (run / name).write_bytes(b"partial")
+    keep = {"notes.tmp": b"my notes", "checkpoint.pt.tmp": b"not of the form",
+            "other.json.a1b2c3d4.tmp": b"not a file the trainer writes"}
+    for name, data in keep.items():
+        (run / name).write_bytes(data)
+    (run / "link.a1b2c3d4.tmp").symlink_to(user)
+    (run / "log.csv.qwertyui.tmp").symlink_to(user)          # own name, but a symlink
+    rc, captured = _resume(run, capsys)
+    assert rc == 0, captured.err
+    for name, data in keep.items():
+        assert (run / name).read_bytes() == data
+    assert (run / "link.a1b2c3d4.tmp").is_symlink() and (run / "log.csv.qwertyui.tmp").is_symlink()
+    assert user.read_text() == "keep"
+    assert not any((run / name).exists() for name in own)
+
+
+@pytest.mark.parametrize("kind", ["fifo", "folder"])
+def test_a_checkpoint_that_is_a_fifo_or_folder_falls_back_to_the_previous(run_copy, capsys,
+                                                                         kind):
+    run = run_copy
+    (run / "checkpoint.pt").unlink()
+    _special(kind, run / "checkpoint.pt")
+    rc, captured = _resume(run, capsys)
+    assert rc == 0, captured.err
+    notice = [line for line in captured.err.splitlines() if line.startswith("NOTICE")]
+    what = "named pipe" if kind == "fifo" else "folder"
+    assert len(notice) == 1 and f"is a {what}" in notice[0], captured.err
+    assert "resuming from the previous checkpoint" in notice[0] and "episode 1" in notice[0]
+    assert "at episode 1 of 3" in captured.out
+    assert load_checkpoint(run / "checkpoint.pt")["episode"] == 3
+    assert os.path.lexists(run / "checkpoint.pt.rejected")   # set aside, not deleted
+
+
+def _bad_rows(state):
+    state["rows"] = "[{not json"
+
+
+def _bad_episode(state):
+    state["episode"] = "eleven"
+
+
+def _unknown_key(state):
+    state["agent"]["actor"]["extra.weight"] = state["agent"]["actor"][
+        next(iter(state["agent"]["actor"]))].clone()
+
+
+def _bad_best_actor(state):
+    state["best"]["actor"] = {"nope": state["agent"]["actor"][
+        next(iter(state["agent"]["actor"]))].clone()}
+
+
+@pytest.mark.parametrize("damage, field", [(_bad_rows, "'rows'"), (_bad_episode, "'episode'"),
+                                           (_unknown_key, "'agent'"),
+                                           (_bad_best_actor, "'best.actor'")])
+def test_valid_checksum_but_wrong_content_falls_back_with_one_line(run_copy, capsys, damage,
+                                                                  field):
+    run = run_copy
+    state = load_checkpoint(run / "checkpoint.pt")
+    damage(state)
+    for key in ("format", "version", "sha256"):
+        state.pop(key)
+    save_checkpoint(run / "checkpoint.pt", state, keep_previous=False)   # a valid digest
+    load_checkpoint(run / "checkpoint.pt")
+    rc, captured = _resume(run, capsys)
+    assert rc == 0, captured.err
+    assert "Traceback" not in captured.err
+    notice = [line for line in captured.err.splitlines() if line.startswith("NOTICE")]
+    assert len(notice) == 1, captured.err
+    assert "checkpoint.pt" in notice[0] and f"field {field}" in notice[0], notice[0]
+    assert "resuming from the previous checkpoint" in notice[0] and "episode 1" in notice[0]
+    assert "at episode 1 of 3" in captured.out
+
+
+def test_wrong_content_in_both_checkpoints_is_one_line_exit_2(run_copy, capsys):
+    run = run_copy
+    for path in (run / "checkpoint.pt", run / "checkpoint.prev.pt"):
+        state = load_checkpoint(path)
+        _bad_episode(state)
+        for key in ("format", "version", "sha256"):
+            state.pop(key)
+        save_checkpoint(path, state, keep_previous=False)
+    rc, captured = _resume(run, capsys)
+    err = captured.err.strip()
+    assert rc == 2 and err.count("\n") == 0 and "Traceback" not in err, err
+    assert "no valid checkpoint" in err and "field 'episode'" in err
+
+
+def test_apg_checkpoint_with_wrong_content_falls_back(tmp_path):
+    from suspensionlab.agents.apg.config import preset
+    from suspensionlab.agents.apg.trainer import APGTrainer
+
+    tiny = dict(steps=40, roads=2, iterations=4, validation_roads=2, validate_every=2,
+                checkpoint_every=2, observation="state", hidden=(8,))
+    run = tmp_path / "apg"
+    APGTrainer(preset("apg-preview", **tiny), run, progress=False).train()
+    state = load_checkpoint(run / "checkpoint.pt")
+    assert state["iteration"] == 4
+    state["actor"]["extra"] = state["actor"][next(iter(state["actor"]))].clone()
+    for key in ("format", "version", "sha256"):
+        state.pop(key)
+    save_checkpoint(run / "checkpoint.pt", state, keep_previous=False)
+    (run / "notes.tmp").write_text("mine")
+    resumed = APGTrainer.resume(run, progress=False)
+    assert resumed.iteration == 2
+    assert "field 'actor'" in resumed.resume_notice and "checkpoint.pt" in resumed.resume_notice
+    assert (run / "notes.tmp").read_text() == "mine"

@@ -20,6 +20,7 @@ continues exactly as the uninterrupted one.
 
 from __future__ import annotations
 
+import copy
 import csv
 import dataclasses
 import io
@@ -32,9 +33,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ...common.files import atomic_write_bytes
+from ...common.files import atomic_write_bytes, remove_stale_temps
 from ...common.lock import RunLock
 from ...common.numbers import percent_change
+from ...common.reading import read_json
 from ...common.validation import InputError, require
 from ...controllers.policy import MLPPolicy
 from ...roads.paper import (
@@ -61,6 +63,9 @@ ROAD_STREAM = 7
 """Entropy word that separates the training roads' stream from any other."""
 TRAINER = "suspensionlab.agents.apg"
 """The ``trainer`` key of the checkpoints and the policy file's metadata."""
+RUN_FILES = (CONFIG_FILE, CHECKPOINT_FILE, ckpt.previous_path(CHECKPOINT_FILE).name, BEST_FILE,
+             LOG_FILE)
+"""The files the trainer writes in a run folder (their temp files are its own to remove)."""
 CELLS = ("mean_abs_v_b", "q3_abs_v_b", "mean_abs_a_b", "q3_abs_a_b",
          "sampled_mean_abs_a_b", "sampled_q3_abs_a_b")
 """The validation metrics (% change vs passive), named as `evaluation.metrics`."""
@@ -189,17 +194,20 @@ class APGTrainer:
         changes = {k: v for k, v in (("iterations", iterations), ("minutes", minutes))
                    if v is not None}
         config = dataclasses.replace(config, **changes)
+        def restored(state: dict) -> APGTrainer:
+            trainer = cls(config, run_dir, progress=progress)
+            trainer.load_state(state)           # a fresh trainer per file: none half-loaded
+            return trainer
+
         with RunLock(run_dir, create=False, field="--resume"):
-            for stale in run_dir.glob("*.tmp"):
-                stale.unlink(missing_ok=True)
-            found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE)
-        trainer = cls(config, run_dir, progress=progress)
-        if found is not None:
-            state, used, rejected = found
-            trainer.load_state(state)
-            if rejected:
-                trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
-                                         f"checkpoint {used} (iteration {trainer.iteration})")
+            remove_stale_temps(run_dir, RUN_FILES, exact=[ckpt.link_temp_name(CHECKPOINT_FILE)])
+            found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, use=restored)
+        if found is None:
+            return cls(config, run_dir, progress=progress)
+        trainer, used, rejected = found
+        if rejected:
+            trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
+                                     f"checkpoint {used} (iteration {trainer.iteration})")
         return trainer
 
     def state(self) -> dict:
@@ -212,26 +220,37 @@ class APGTrainer:
                 "rows": json.dumps(self.rows)}
 
     def load_state(self, state: dict) -> None:
-        """Restore from a verified checkpoint of a run with the same settings."""
+        """Restore from a verified checkpoint of a run with the same settings; every field
+        is checked (`ddpg.checkpoint.field`): a bad one is an `InputError` naming it."""
         require(state.get("trainer") == TRAINER, "checkpoint trainer", state.get("trainer"),
                 f"{TRAINER!r} (this is not an APG run's checkpoint)")
-        saved = APGConfig.from_dict(json.loads(state["config"]))
+        f = ckpt.field
+        saved = f(state, "config", lambda v: APGConfig.from_dict(ckpt.json_of(dict)(v)),
+                  "the run's config as JSON")
         mine = dataclasses.replace(self.config, iterations=saved.iterations,
                                    minutes=saved.minutes)
         require(saved == mine, "checkpoint config", "differs from this run's config",
                 "the config the checkpoint was written with (only iterations and minutes "
                 "may change on resume)")
-        self.iteration = int(state["iteration"])
-        self.wall_s = float(state["wall_s"])
-        self.cpu_s = float(state["cpu_s"])
-        self.actor.load_state_dict(state["actor"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        best = state["best"]
-        self.best_score = float(best["score"])
-        self.best_iteration = int(best["iteration"])
-        self.best_change = json.loads(best["change"])
-        self.best_actor = best["actor"]
-        self.rows = json.loads(state["rows"])
+        self.iteration = f(state, "iteration", ckpt.count, "an integer >= 0")
+        self.wall_s = f(state, "wall_s", ckpt.number, "a number [s]")
+        self.cpu_s = f(state, "cpu_s", ckpt.number, "a number [s]")
+        f(state, "actor", self.actor.load_state_dict, "the state_dict of this run's actor")
+        f(state, "optimizer", self.optimizer.load_state_dict, "this run's Adam state")
+        self.best_score = f(state, "best.score", ckpt.number, "a number")
+        self.best_iteration = f(state, "best.iteration", ckpt.count, "an integer >= 0")
+        self.best_change = f(state, "best.change", ckpt.json_of(dict),
+                             "the validation changes as a JSON object")
+        self.best_actor = f(state, "best.actor", self._actor_state,
+                            "None or the state_dict of this run's actor")
+        self.rows = f(state, "rows", _rows, "the log rows as a JSON list of objects")
+
+    def _actor_state(self, value) -> dict | None:
+        """A best-actor state_dict, checked by loading it into a copy of this run's actor."""
+        value = ckpt.tensors(value)
+        if value is not None:
+            copy.deepcopy(self.actor).load_state_dict(value)
+        return value
 
     # ------------------------------------------------------------------ train
     def lr_at(self, iteration: int) -> float:
@@ -416,17 +435,22 @@ def best_actor_of(run_dir: Path, config: APGConfig) -> dict:
     found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, set_aside=False)
     if found is None:
         raise InputError(f"{where}: no {CHECKPOINT_FILE} there")
-    state = found[0]
+    state, used = found[0], found[1]
     require(state.get("trainer") == TRAINER, "init_from", str(run_dir), "an APG run folder")
-    saved = APGConfig.from_dict(json.loads(state["config"]))
+    try:
+        saved = ckpt.field(state, "config", lambda v: APGConfig.from_dict(ckpt.json_of(dict)(v)),
+                           "the run's config as JSON")
+        best = ckpt.field(state, "best.actor", ckpt.tensors, "None or an actor's state_dict")
+        actor = ckpt.field(state, "actor", ckpt.tensors, "an actor's state_dict")
+    except InputError as exc:
+        raise InputError(f"{where}: {used}: {exc}") from None
     same = (saved.observation, saved.hidden, saved.scales) == (
         config.observation, config.hidden, config.scales)
     if not same:
         raise InputError(f"{where}: its actor reads {saved.observation} with widths "
                          f"{list(saved.hidden)} and scales {list(saved.scales)}; this run's "
                          f"{config.observation}, {list(config.hidden)}, {list(config.scales)}")
-    best = state["best"]["actor"]
-    return best if best is not None else state["actor"]
+    return best if best is not None else actor
 
 
 def observations_preview(observation: str) -> int:
@@ -439,11 +463,14 @@ def observations_preview(observation: str) -> int:
 def load_config(run_dir: Path) -> APGConfig:
     """The config of an APG run folder; `FileNotFoundError` if it is not one."""
     path = Path(run_dir) / CONFIG_FILE
-    if not path.is_file():
+    if not (path.exists() or path.is_symlink()):
         raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} there (not an APG run "
                                 "folder)")
-    try:
-        data = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: not a valid run config ({exc})") from exc
-    return APGConfig.from_dict(data, source=str(path))
+    return APGConfig.from_dict(read_json(path, "the APG run's config (JSON)"), source=str(path))
+
+
+def _rows(value) -> list[dict]:
+    rows = ckpt.json_of(list)(value)
+    if not all(isinstance(r, dict) for r in rows):
+        raise TypeError("a row is not a JSON object")
+    return rows

@@ -16,6 +16,14 @@ The checkpoint it replaces is kept beside it as ``<stem>.prev<suffix>``
 checkpoint's own name never goes missing): one damaged file (a flipped byte, a
 truncation by a full disk) leaves the run resumable. `load_newest_checkpoint`
 reads the newest valid one and reports the files it rejected.
+
+A valid digest proves the bytes are the ones written, not that their writer put the
+right things in them, so the trainers read each field through `field` (its type,
+its range, a state_dict that fits the network) and `load_newest_checkpoint` treats a
+field that does not fit like a damaged file: one line naming the file and the field,
+and the previous checkpoint is used. A checkpoint path that is a named pipe, a
+device or a folder is refused the same way (`common.reading`: nothing blocks, nothing
+is read without a size limit).
 """
 
 from __future__ import annotations
@@ -23,13 +31,22 @@ from __future__ import annotations
 import errno
 import hashlib
 import io
+import json
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeVar
 
 import torch
 
 from ...common.files import atomic_write_bytes, real_target
+from ...common.limits import memory_limit
+from ...common.reading import open_regular_file
 from ...common.validation import InputError
+
+T = TypeVar("T")
+LINK_SUFFIX = ".link.tmp"
+"""Suffix of the temp hard link that becomes the kept previous checkpoint."""
 
 FORMAT = "suspensionlab-ddpg-checkpoint"
 """Value of the ``"format"`` key."""
@@ -83,9 +100,14 @@ def save_checkpoint(path: str | Path, state: dict, keep_previous: bool = True) -
     return atomic_write_bytes(path, buf.getvalue())
 
 
+def link_temp_name(path: str | Path) -> str:
+    """Name of the temp hard link `save_checkpoint` makes beside `previous_path(path)`."""
+    return previous_path(path).name + LINK_SUFFIX
+
+
 def _keep(current: Path, previous: Path) -> None:
     """Make `previous` hold what `current` holds now, without `current` ever going missing."""
-    link = previous.with_name(previous.name + ".link.tmp")
+    link = previous.with_name(previous.name + LINK_SUFFIX)
     link.unlink(missing_ok=True)
     try:
         os.link(current, link)                  # same inode: no copy, no window
@@ -96,20 +118,33 @@ def _keep(current: Path, previous: Path) -> None:
     os.replace(link, previous)
 
 
-def load_newest_checkpoint(path: str | Path, set_aside: bool = True
-                           ) -> tuple[dict, Path, list[str]] | None:
+def load_newest_checkpoint(path: str | Path, set_aside: bool = True,
+                           use: Callable[[dict], Any] | None = None
+                           ) -> tuple[Any, Path, list[str]] | None:
     """The newest valid checkpoint of `path` and its kept previous one.
 
-    With `set_aside`, a rejected newer file is renamed ``<name>.rejected`` when
-    an older one is used, so that the next save does not keep it as the
-    fallback in place of the valid one.
+    With `set_aside`, a rejected newer file is renamed ``<name>.rejected`` (or
+    ``.rejected.1``, ... if that is taken) when an older one is used, so that the next
+    save does not keep it as the fallback in place of the valid one.
+
+    Parameters
+    ----------
+    path : str or Path
+        The checkpoint (``run/checkpoint.pt``).
+    set_aside : bool
+        Rename a rejected newer file out of the way (see above).
+    use : callable, optional
+        Applied to each verified state, newest first (a trainer restoring itself from
+        it). An `InputError` from it rejects that file as a damaged one is, with the
+        file's name in front of its message, and the next file is tried; what it
+        returns is returned in place of the state.
 
     Returns
     -------
     (state, used, rejected) or None
-        The verified state, the file it came from, and one message per newer
-        file that was rejected (empty when `path` itself was valid); None when
-        neither file exists.
+        The verified state (or what `use` made of it), the file it came from, and one
+        message per newer file that was rejected (empty when `path` itself was valid);
+        None when neither file exists.
 
     Raises
     ------
@@ -125,24 +160,116 @@ def load_newest_checkpoint(path: str | Path, set_aside: bool = True
         found = True
         try:
             state = load_checkpoint(candidate)
+            if use is not None:
+                try:
+                    state = use(state)
+                except InputError as exc:
+                    raise InputError(f"{candidate}: {exc}") from exc
         except InputError as exc:
             rejected.append(str(exc))
             continue
         if rejected and set_aside and candidate != path and path.exists():
-            os.replace(path, path.with_name(path.name + ".rejected"))
+            os.replace(path, _free_name(path.with_name(path.name + ".rejected")))
         return state, candidate, rejected
     if not found:
         return None
     raise InputError("no valid checkpoint: " + "; ".join(rejected))
 
 
+def _free_name(path: Path) -> Path:
+    """`path`, or ``<path>.1``, ``.2``, ... : the first name not taken (nothing is replaced)."""
+    n, free = 0, path
+    while free.exists() or free.is_symlink():
+        n += 1
+        free = path.with_name(f"{path.name}.{n}")
+    return free
+
+
+def field(state: dict, name: str, convert: Callable[[Any], T], allowed: str) -> T:
+    """``convert(state[name])``, or an `InputError` naming the field and what it must be.
+
+    Parameters
+    ----------
+    state : dict
+        A verified checkpoint.
+    name : str
+        The field; dots go into nested dicts (``"best.score"``).
+    convert : callable
+        Checks and converts the value (`count`, `number`, `json_of`, a module's
+        ``load_state_dict``); any exception it raises rejects the field.
+    allowed : str
+        What the field must be, for the message.
+    """
+    value: Any = state
+    for part in name.split("."):
+        if not isinstance(value, dict) or part not in value:
+            raise InputError(f"checkpoint field {name!r} is missing; must be {allowed}")
+        value = value[part]
+    try:
+        return convert(value)
+    except InputError as exc:
+        raise InputError(f"checkpoint field {name!r} = {_short(value)}: must be {allowed} "
+                         f"({exc})") from exc
+    except (KeyError, IndexError, TypeError, ValueError, RuntimeError, AttributeError) as exc:
+        first = " ".join(str(exc).split())[:200]
+        raise InputError(f"checkpoint field {name!r} = {_short(value)}: must be {allowed} "
+                         f"({type(exc).__name__}: {first})") from exc
+
+
+def _short(value: Any) -> str:
+    if isinstance(value, (dict, list, tuple, torch.Tensor)):
+        return f"<{type(value).__name__}>"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def count(value: Any) -> int:
+    """An integer >= 0 (not a bool, not a float): step and episode counters."""
+    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+        raise ValueError("not an integer >= 0")
+    return value
+
+
+def number(value: Any) -> float:
+    """A real number (int or float, not a bool); ±inf (an unset best score) and nan (a
+    metric of a run that failed) are numbers too."""
+    if not (isinstance(value, (int, float)) and not isinstance(value, bool)):
+        raise ValueError("not a number")
+    return float(value)
+
+
+def json_of(kind: type) -> Callable[[Any], Any]:
+    """A converter of a JSON string whose document is a `kind` (list or dict)."""
+    def convert(value: Any) -> Any:
+        if not isinstance(value, str):
+            raise TypeError(f"a {type(value).__name__}, not a JSON string")
+        doc = json.loads(value)
+        if not isinstance(doc, kind):
+            raise TypeError(f"JSON of a {type(doc).__name__}, not of a {kind.__name__}")
+        return doc
+    return convert
+
+
+def tensors(value: Any) -> dict | None:
+    """None, or a dict of name → tensor (an actor's state_dict kept in the checkpoint)."""
+    if value is None:
+        return None
+    if not (isinstance(value, dict) and all(isinstance(k, str) and isinstance(v, torch.Tensor)
+                                            for k, v in value.items())):
+        raise TypeError("not a dict of tensors")
+    return value
+
+
 def load_checkpoint(path: str | Path) -> dict:
     """Read and verify a checkpoint; `InputError` if it is truncated, damaged or foreign."""
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"checkpoint not found: {path}")
     try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
+        fh = open_regular_file(path, "a suspensionlab checkpoint", memory_limit())
+    except FileNotFoundError:
+        raise FileNotFoundError(errno.ENOENT, "checkpoint not found", str(path)) from None
+    try:
+        with fh:
+            state = torch.load(fh, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises OSError, RuntimeError, UnpicklingError, ...
         first = str(exc).splitlines()[0] if str(exc) else ""
         raise InputError(f"{path}: not a readable checkpoint, the file is truncated or corrupt "

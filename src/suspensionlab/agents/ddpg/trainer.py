@@ -45,8 +45,9 @@ import torch
 from tqdm import tqdm
 
 from ... import envs as _envs  # noqa: F401  (registers the env ids)
-from ...common.files import atomic_write_bytes
+from ...common.files import atomic_write_bytes, remove_stale_temps
 from ...common.lock import RunLock
+from ...common.reading import read_json
 from ...common.validation import InputError, require
 from ...controllers.policy import MLPPolicy
 from ...envs.episode_roads import draw_episodes
@@ -70,6 +71,24 @@ TB_DIR = "tb"
 BEST_POLICY_FILE = "best_policy.safetensors"
 CURVE_FILE = "reward_curve.png"
 SUMMARY_FILE = "summary.json"
+
+
+RUN_FILES = (CONFIG_FILE, CHECKPOINT_FILE, ckpt.previous_path(CHECKPOINT_FILE).name, LOG_FILE,
+             BEST_POLICY_FILE, CURVE_FILE, SUMMARY_FILE)
+"""The files the trainer writes in a run folder (their temp files are its own to remove)."""
+
+
+def _metrics(value) -> dict:
+    if not (isinstance(value, dict) and all(isinstance(k, str) for k in value)):
+        raise TypeError("not a dict of name → number")
+    return {k: ckpt.number(v) for k, v in value.items()}
+
+
+def _rows(value) -> list[dict]:
+    rows = ckpt.json_of(list)(value)
+    if not all(isinstance(r, dict) for r in rows):
+        raise TypeError("a row is not a JSON object")
+    return rows
 
 
 @dataclass(frozen=True)
@@ -200,30 +219,33 @@ class Trainer:
         """
         run_dir = Path(run_dir)
         cfg_path = run_dir / CONFIG_FILE
-        if not cfg_path.is_file():
+        if not (cfg_path.exists() or cfg_path.is_symlink()):
             raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} there (not a run "
                                     "folder)")
-        try:
-            config = DDPGConfig.from_dict(json.loads(cfg_path.read_text()), source=str(cfg_path))
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise InputError(f"{cfg_path}: not a valid run config ({exc})") from exc
+        config = DDPGConfig.from_dict(read_json(cfg_path, "the run's config (JSON)"),
+                                      source=str(cfg_path))
         changes = {}
         if episodes is not None:
             changes["episodes"] = episodes
         if minutes is not None:
             changes["minutes"] = minutes
         config = dataclasses.replace(config, **changes)
+
+        def restored(state: dict) -> Trainer:
+            trainer = cls(config, run_dir, progress=progress, tensorboard=tensorboard)
+            trainer.load_state(state)           # a fresh trainer per file: none half-loaded
+            return trainer
+
         with RunLock(run_dir, create=False, field="--resume"):   # no other writer meanwhile
-            for stale in run_dir.glob("*.tmp"):         # a kill mid-write leaves its temp file
-                stale.unlink(missing_ok=True)
-            found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE)
-        trainer = cls(config, run_dir, progress=progress, tensorboard=tensorboard)
-        if found is not None:
-            state, used, rejected = found
-            trainer.load_state(state)
-            if rejected:
-                trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
-                                         f"checkpoint {used} (episode {trainer.episode})")
+            remove_stale_temps(run_dir, RUN_FILES,   # a kill mid-write leaves its temp file
+                               exact=[ckpt.link_temp_name(CHECKPOINT_FILE)])
+            found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, use=restored)
+        if found is None:
+            return cls(config, run_dir, progress=progress, tensorboard=tensorboard)
+        trainer, used, rejected = found
+        if rejected:
+            trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
+                                     f"checkpoint {used} (episode {trainer.episode})")
         return trainer
 
     def state(self) -> dict:
@@ -240,29 +262,46 @@ class Trainer:
                 "rows": json.dumps(self.rows)}
 
     def load_state(self, state: dict) -> None:
-        """Restore from `state` (a verified checkpoint of a run with the same settings)."""
-        saved = DDPGConfig.from_dict(json.loads(state["config"]))
+        """Restore from `state` (a verified checkpoint of a run with the same settings).
+
+        Every field is checked (`checkpoint.field`): a field of the wrong type or a
+        state_dict that does not fit this run's networks is an `InputError` naming it.
+        """
+        f = ckpt.field
+        saved = f(state, "config", lambda v: DDPGConfig.from_dict(ckpt.json_of(dict)(v)),
+                  "the run's config as JSON")
         mine = dataclasses.replace(self.config, episodes=saved.episodes, minutes=saved.minutes)
         require(saved == mine, "checkpoint config", "differs from this run's config",
                 "the config the checkpoint was written with (only episodes and minutes may "
                 "change on resume)")
-        self.episode = int(state["episode"])
-        self.env_steps = int(state["env_steps"])
-        self.grad_steps = int(state["grad_steps"])
-        self.credit = float(state["credit"])
-        self.wall_s = float(state["wall_s"])
-        self.agent.load_state_dict(state["agent"])
-        if state["replay"] is not None:
-            self.buffer.load_state_dict(state["replay"])
-        self.noise.load_state_dict(state["noise"])
-        self.generator.set_state(state["torch_rng"])
-        self.road_rng.bit_generator.state = json.loads(state["road_rng"])
-        best = state["best"]
-        self.best_score = float(best["score"])
-        self.best_episode = int(best["episode"])
-        self.best_metrics = dict(best["metrics"])
-        self.best_actor = best["actor"]
-        self.rows = json.loads(state["rows"])
+        self.episode = f(state, "episode", ckpt.count, "an integer >= 0")
+        self.env_steps = f(state, "env_steps", ckpt.count, "an integer >= 0")
+        self.grad_steps = f(state, "grad_steps", ckpt.count, "an integer >= 0")
+        self.credit = f(state, "credit", ckpt.number, "a number")
+        self.wall_s = f(state, "wall_s", ckpt.number, "a number [s]")
+        f(state, "agent", self.agent.load_state_dict, "the state_dict of this run's agent")
+        if f(state, "replay", lambda v: v, "the replay buffer's state or None") is not None:
+            f(state, "replay", self.buffer.load_state_dict, "this run's replay buffer state")
+        f(state, "noise", self.noise.load_state_dict, "this run's noise state")
+        f(state, "torch_rng", self.generator.set_state, "a torch generator state")
+        road = f(state, "road_rng", ckpt.json_of(dict), "a numpy bit generator state as JSON")
+        f(state, "road_rng", lambda v: setattr(self.road_rng.bit_generator, "state", road),
+          "a numpy bit generator state as JSON")
+        self.best_score = f(state, "best.score", ckpt.number, "a number")
+        self.best_episode = f(state, "best.episode", ckpt.count, "an integer >= 0")
+        self.best_metrics = f(state, "best.metrics", _metrics, "a dict of name → number")
+        self.best_actor = f(state, "best.actor", self._actor_state,
+                            "None or the state_dict of this run's actor")
+        self.rows = f(state, "rows", _rows, "the log rows as a JSON list of objects")
+
+    def _actor_state(self, value) -> dict | None:
+        """A best-actor state_dict, checked by loading it into an actor of this run's shape."""
+        value = ckpt.tensors(value)
+        if value is not None:
+            c = self.config
+            Actor(self.obs_dim, c.actor_hidden, self.obs_scale,
+                  action_dim=self.action_dim).load_state_dict(value)
+        return value
 
     # ------------------------------------------------------------------ train
     def train(self) -> TrainResult:

@@ -6,8 +6,9 @@ depends on: the road inputs themselves (so the road seeds, the generator and
 the sampling), the vehicle parameters, dt, steps, substeps, the optimiser
 settings, any warm-start sequences and `CACHE_VERSION`. Files are written atomically (temp file,
 fsync, rename, folder fsync). A file that cannot be read (truncated, not a zip,
-a missing or malformed array, non-finite numbers) or does not match the
-batch's shape is ignored, recomputed and rewritten: the cache heals.
+a missing or malformed array, non-finite numbers, not a regular file: read by
+`common.reading`) or does not match the batch's shape is ignored, recomputed and
+rewritten: the cache heals (a path that is not a regular file is not written).
 """
 
 from __future__ import annotations
@@ -15,7 +16,9 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import os
 import re
+import stat
 import zipfile
 from collections.abc import Sequence
 from dataclasses import asdict
@@ -24,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from ...common.files import atomic_write_bytes
+from ...common.limits import memory_limit
+from ...common.reading import open_regular_file
 from ...common.validation import require
 from ...vehicle.params import PAPER, QuarterCarParams
 from .optimize import OracleConfig, OracleResult, optimize_sequences, run_bound
@@ -68,7 +73,8 @@ def cache_path(cache_dir: str | Path, label: str, road: np.ndarray, params: Quar
 def _load(path: Path, shape: tuple[int, ...] | None = None) -> OracleResult | None:
     """The cached result, or None if the file is unreadable, malformed or of another shape."""
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with open_regular_file(path, "an oracle cache file", memory_limit()) as fh, \
+                np.load(fh, allow_pickle=False) as z:
             res = OracleResult(actions=np.asarray(z["actions"], dtype=np.float64),
                                objective=np.asarray(z["objective"], dtype=np.float64),
                                passive_objective=np.asarray(z["passive_objective"],
@@ -88,6 +94,11 @@ def _load(path: Path, shape: tuple[int, ...] | None = None) -> OracleResult | No
 
 
 def _save(path: Path, res: OracleResult) -> None:
+    try:
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            return                              # a pipe or folder in its place: not cached
+    except (FileNotFoundError, NotADirectoryError):
+        pass
     buf = io.BytesIO()
     np.savez(buf, actions=res.actions, objective=res.objective,
              passive_objective=res.passive_objective, history=res.history,
