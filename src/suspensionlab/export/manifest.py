@@ -19,6 +19,10 @@ key                          meaning
 ``files``                    every file written: path (relative), role, bytes, sha256
 ``verification``             max error against numpy on the verification set, or why skipped
 ===========================  ====================================================================
+
+`read` reads a manifest back through `common.reading` and checks the keys a reader
+relies on (format, version, and each file's path, bytes and sha256), naming the file
+and the field when one is wrong.
 """
 
 from __future__ import annotations
@@ -30,12 +34,19 @@ from pathlib import Path
 
 from .._version import __version__
 from ..common.files import atomic_write_bytes
-from ..controllers.policy import PRETRAINED_DIR, PRETRAINED_NAME, MLPPolicy
+from ..common.reading import read_json
+from ..common.validation import InputError
+from ..controllers.policy import PRETRAINED_DIR, SHIPPED_NAMES, MLPPolicy
 from .spec import ExportOptions, effective_scale, observation_table, output_table
 
 FORMAT = "suspensionlab-export"
 FORMAT_VERSION = 1
 _PROVENANCE_KEYS = ("name", "command", "preset", "seed", "date", "episodes", "env_steps")
+
+
+def file_name(name: str) -> str:
+    """The manifest's file name of bundle `name`: ``NAME_manifest.json``."""
+    return f"{name}_manifest.json"
 
 
 def sha256(path: str | Path) -> str:
@@ -48,9 +59,10 @@ def sha256(path: str | Path) -> str:
 
 
 def policy_path(spec: str) -> Path:
-    """The file a --policy argument names ("pretrained" → the shipped safetensors)."""
-    if spec == PRETRAINED_NAME:
-        return PRETRAINED_DIR / f"{PRETRAINED_NAME}.safetensors"
+    """The file a --policy argument names ("pretrained", "pretrained-preview" → the shipped
+    safetensors)."""
+    if spec in SHIPPED_NAMES:
+        return PRETRAINED_DIR / f"{spec}.safetensors"
     return Path(spec)
 
 
@@ -115,3 +127,57 @@ def write(doc: dict, path: str | Path) -> Path:
     """Write the manifest atomically."""
     text = json.dumps(doc, indent=2, ensure_ascii=False, allow_nan=False) + "\n"
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _is_hex64(value: object) -> bool:
+    return isinstance(value, str) and len(value) == 64 and all(c in "0123456789abcdef"
+                                                               for c in value)
+
+
+def read(path: str | Path) -> dict:
+    """A manifest, read back and checked; `InputError` naming the file and the field."""
+    path = Path(path)
+    doc = read_json(path, "an export manifest (JSON)")
+    if not isinstance(doc, dict):
+        raise InputError(f"{path}: a JSON {type(doc).__name__}; must be an export manifest "
+                         "(an object)")
+    if doc.get("format") != FORMAT:
+        raise InputError(f"{path}: format = {doc.get('format')!r}: must be {FORMAT!r}")
+    if doc.get("format_version") != FORMAT_VERSION:
+        raise InputError(f"{path}: format_version = {doc.get('format_version')!r}: this "
+                         f"suspensionlab reads {FORMAT_VERSION}")
+    files = doc.get("files")
+    if not (isinstance(files, list) and files):
+        raise InputError(f"{path}: files = {files!r}: must be a non-empty list")
+    for i, entry in enumerate(files):
+        ok = (isinstance(entry, dict) and isinstance(entry.get("path"), str)
+              and entry["path"] not in ("", ".", "..") and "/" not in entry["path"]
+              and "\\" not in entry["path"]
+              and isinstance(entry.get("bytes"), int) and not isinstance(entry["bytes"], bool)
+              and entry["bytes"] >= 0 and _is_hex64(entry.get("sha256")))
+        if not ok:
+            raise InputError(f"{path}: files[{i}] = {entry!r}: must be {{path: a file name in "
+                             "the folder, role, bytes: an integer >= 0, sha256: 64 hex "
+                             "digits}")
+    return doc
+
+
+def unchanged_files(path: str | Path) -> list[str]:
+    """The files of the bundle whose manifest is `path` that still match it (bytes and
+    sha256): the ones a new export under that name may remove. Empty if the manifest is
+    missing or damaged (then nothing is removed)."""
+    path = Path(path)
+    try:
+        doc = read(path)
+    except (OSError, InputError):
+        return []
+    out = []
+    for entry in doc["files"]:
+        f = path.parent / entry["path"]
+        try:
+            if (f.is_file() and not f.is_symlink() and f.stat().st_size == entry["bytes"]
+                    and sha256(f) == entry["sha256"]):
+                out.append(entry["path"])
+        except OSError:
+            continue
+    return out

@@ -11,12 +11,21 @@ float64     1e-6 everywhere (measured: below 1e-13)
 float32     1e-4 · max(1, ‖obs·obs_scale‖∞ / TRAINING_RANGE): 1e-4 inside the training
             range; outside it the float32 rounding of pre-activations grows with the input
 ==========  ===============================================================================
+
+`check_bundle` checks an export folder's files against their manifest (each file's
+bytes and sha256): the reader's half of the manifest-last protocol of `bundle`.
 """
 
 from __future__ import annotations
 
+import stat
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 
+from ..common.fileset import recover
+from ..common.validation import InputError
 from ..controllers.policy import MLPPolicy
 from .spec import (
     TRAINING_RANGE,
@@ -113,3 +122,55 @@ def verify_c(policy: MLPPolicy, directory, name: str, options: ExportOptions) ->
            "f32": summary(policy, obs, f32, options, "float32")}
     res["passed"] = res["f64"]["passed"] and res["f32"]["passed"]
     return res
+
+
+@dataclass(frozen=True)
+class Bundle:
+    """A bundle that `check_bundle` found whole."""
+
+    manifest: dict
+    """Its manifest."""
+    files: dict[str, Path]
+    """role → path of each file, the manifest included."""
+    recovered: str | None
+    """What was done first about a replacement a kill interrupted (None: nothing)."""
+
+
+def check_bundle(directory: str | Path, name: str = "policy", repair: bool = True) -> Bundle:
+    """The bundle `name` in `directory`, if every file its manifest lists is there, a
+    regular file with the listed bytes and sha256.
+
+    With `repair`, a replacement of the bundle that a kill interrupted is finished first
+    (`common.fileset.recover`: the old bundle or the new one stands, never a mix).
+
+    Raises
+    ------
+    FileNotFoundError
+        Without a manifest.
+    InputError
+        For a damaged manifest, a missing file or one that does not match (the message
+        names the file and what differs).
+    """
+    from . import manifest as _manifest
+    from .bundle import journal_tag
+
+    directory = Path(directory)
+    note = recover(directory, journal_tag(name)) if repair else None
+    index = directory / _manifest.file_name(name)
+    doc = _manifest.read(index)
+    files = {}
+    for entry in doc["files"]:
+        path = directory / entry["path"]
+        try:
+            st = path.lstat()
+        except FileNotFoundError:
+            raise InputError(f"{path}: missing; the manifest {index.name} lists it") from None
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{path}: not a regular file; the manifest {index.name} lists one")
+        if st.st_size != entry["bytes"] or _manifest.sha256(path) != entry["sha256"]:
+            raise InputError(f"{path}: {st.st_size} bytes, sha256 {_manifest.sha256(path)[:12]}"
+                             f"…; the manifest {index.name} lists {entry['bytes']} bytes, "
+                             f"sha256 {entry['sha256'][:12]}… (the bundle is not whole)")
+        files[entry.get("role") or entry["path"]] = path
+    files["manifest"] = index
+    return Bundle(doc, files, note)
