@@ -30,7 +30,11 @@ DDPG points come from trained runs, one folder per point named
 fast-preview presets with that seed and w_a). Each point's metrics are written to
 ``<out>/points/<id>.json`` as soon as they are known, and a point whose file exists (for
 the same K) is read back, not recomputed: a frontier run is resumable, and adding a point
-costs only that point (a point whose policy file changed is recomputed).
+costs only that point (a point whose policy file changed is recomputed). A cache file
+that cannot be used (truncated, not JSON, not an object, a field of the wrong type, not
+a regular file) is recomputed and rewritten, with a NOTICE on stderr: the cache heals,
+as the oracle's does. A folder of the train dir whose name is not of that form
+(``ddpg_h0_wa0.01_s0_old``) is skipped, with a NOTICE if it holds a policy.
 
 Medians and spreads are over the seeds of a (family, horizon, weight) group. Metrics per
 scenario: mean |ẋ_b|, Q3 |ẋ_b| [m/s]; mean and Q3 |ẍ_b| in true time and seed-sampled
@@ -43,6 +47,9 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
+import re
+import stat
 import sys
 import time
 from dataclasses import asdict, dataclass
@@ -52,6 +59,8 @@ import numpy as np
 
 from .._version import __version__
 from ..common.files import atomic_write_bytes
+from ..common.limits import memory_limit
+from ..common.reading import read_json, read_regular_file
 from ..common.validation import InputError, require
 from ..roads.paper import PAPER_DT, SEED_TABLE_II
 
@@ -128,8 +137,22 @@ def n_preview(horizon: float, dt: float = PAPER_DT) -> int:
     return int(round(horizon / dt))
 
 
+_NUMBER = r"[0-9]+(?:\.[0-9]*)?(?:e[-+]?[0-9]+)?"
+_RUN_NAME = re.compile(rf"ddpg_h(?P<h>{_NUMBER})_wa(?P<w>{_NUMBER})_s(?P<s>[0-9]+)")
+
+
+def parse_run_id(name: str) -> tuple[float, float, int] | None:
+    """(horizon, w_a, seed) of a run folder name `ddpg_run_id` makes; None for any other."""
+    m = _RUN_NAME.fullmatch(name)
+    if m is None:
+        return None
+    h, w = float(m["h"]), float(m["w"])
+    return (h, w, int(m["s"])) if math.isfinite(h) and math.isfinite(w) else None
+
+
 def ddpg_points(train_dir: str | Path | None) -> list[Point]:
-    """The DDPG points whose run folders hold a policy (``ddpg_h*_wa*_s*``)."""
+    """The DDPG points whose run folders hold a policy (``ddpg_h<horizon>_wa<w_a>_s<seed>``);
+    a folder of another name is skipped (with a NOTICE if it holds a policy)."""
     if train_dir is None or not Path(train_dir).is_dir():
         return []
     out = []
@@ -137,10 +160,14 @@ def ddpg_points(train_dir: str | Path | None) -> list[Point]:
         policy = run / "best_policy.safetensors"
         if not (run.is_dir() and policy.is_file() and (run / "summary.json").is_file()):
             continue
-        h, w, s = run.name[len("ddpg_h"):].replace("_wa", " ").replace("_s", " ").split()
-        h = float(h)
+        parsed = parse_run_id(run.name)
+        if parsed is None:
+            print(f"NOTICE: {run}: not a frontier run name (ddpg_h<horizon>_wa<w_a>_s<seed>, "
+                  "e.g. ddpg_h0.25_wa0.01_s3); skipped", file=sys.stderr)
+            continue
+        h, w, seed = parsed
         out.append(Point(run.name, "preview DDPG" if h > 0 else "causal DDPG", h,
-                         f"w_a={float(w):g}", int(s), str(policy)))
+                         f"w_a={w:g}", seed, str(policy)))
     return out
 
 
@@ -236,11 +263,10 @@ def run_point(point: Point, k: int, out_dir: str | Path, passive=None,
 
     path = Path(out_dir) / "points" / f"{point.id}.json"
     digest = _digest(point)
-    if path.is_file():
-        cached = json.loads(path.read_text())
-        if (cached.get("k") == k and cached.get("point") == _point_json(point)
-                and cached.get("source_sha256") == digest):
-            return cached
+    cached = _cached(path)
+    if (cached is not None and cached["k"] == k and cached["point"] == _point_json(point)
+            and cached["source_sha256"] == digest):
+        return cached
     t0 = time.perf_counter()
     ctrl = build(point)
     if isinstance(ctrl, str):
@@ -253,15 +279,79 @@ def run_point(point: Point, k: int, out_dir: str | Path, passive=None,
                            {r.scenario.name: r.change for r in res.results})
     doc = {"point": _point_json(point), "k": k, "source_sha256": digest,
            "seconds": time.perf_counter() - t0, "scenarios": scenarios}
-    atomic_write_bytes(path, json.dumps(doc, indent=1, allow_nan=True).encode())
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        mode = None
+    if mode is not None and not stat.S_ISREG(mode):
+        print(f"NOTICE: {path}: not a regular file; the point is not cached", file=sys.stderr)
+    else:
+        atomic_write_bytes(path, json.dumps(doc, indent=1, allow_nan=True).encode())
     return doc
+
+
+def _cached(path: Path) -> dict | None:
+    """The cache file of a point, checked; None if missing or (with a NOTICE) unusable."""
+    if not os.path.lexists(path):
+        return None
+    try:
+        doc = read_json(path, "a frontier point's cache file (JSON)")
+        check_point_doc(doc)
+    except (InputError, OSError) as exc:
+        text = str(exc) if isinstance(exc, InputError) else f"{path}: {exc.strerror or exc}"
+        if isinstance(exc, InputError) and not text.startswith(str(path)):
+            text = f"{path}: {text}"
+        print(f"NOTICE: {text}; the point is recomputed", file=sys.stderr)
+        return None
+    return doc
+
+
+def _is_number(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check_point_doc(doc: object) -> None:
+    """`InputError` unless `doc` has the layout `run_point` writes (the keys and types
+    that `summarise` and `table_ii` read)."""
+    def bad(name: str, value: object, allowed: str) -> InputError:
+        shown = value if not isinstance(value, (dict, list)) else f"<{type(value).__name__}>"
+        return InputError(f"{name} = {shown!r}: must be {allowed}")
+
+    if not isinstance(doc, dict):
+        raise bad("the document", doc, "an object")
+    for key, ok, allowed in (
+            ("point", isinstance(doc.get("point"), dict), "an object"),
+            ("k", isinstance(doc.get("k"), int) and not isinstance(doc.get("k"), bool),
+             "an integer"),
+            ("source_sha256", doc.get("source_sha256") is None
+             or isinstance(doc.get("source_sha256"), str), "null or a hex digest"),
+            ("seconds", _is_number(doc.get("seconds")), "a number [s]"),
+            ("scenarios", isinstance(doc.get("scenarios"), dict) and doc.get("scenarios"),
+             "an object of scenario → metrics")):
+        if not ok:
+            raise bad(key, doc.get(key), allowed)
+    point = doc["point"]
+    for key in ("id", "family", "param"):
+        if not isinstance(point.get(key), str):
+            raise bad(f"point.{key}", point.get(key), "a string")
+    if not (point.get("horizon") is None or _is_number(point.get("horizon"))):
+        raise bad("point.horizon", point.get("horizon"), "a number or null")
+    for sc, metrics in doc["scenarios"].items():
+        if not isinstance(metrics, dict):
+            raise bad(f"scenarios.{sc}", metrics, "an object of metric → value, change_pct")
+        for m in METRICS:
+            cell = metrics.get(m)
+            if not (isinstance(cell, dict) and _is_number(cell.get("value"))
+                    and _is_number(cell.get("change_pct"))):
+                raise bad(f"scenarios.{sc}.{m}", cell, "{value: number, change_pct: number}")
 
 
 def _digest(point: Point) -> str | None:
     """SHA-256 of a point's policy file (a retrained policy is a new point), else None."""
     if not point.source or not Path(point.source).is_file():
         return None
-    return hashlib.sha256(Path(point.source).read_bytes()).hexdigest()
+    data = read_regular_file(point.source, "a policy file", memory_limit())
+    return hashlib.sha256(data).hexdigest()
 
 
 def _point_json(point: Point) -> dict:

@@ -11,7 +11,9 @@ file, not a road); at least two samples.
 
 Every problem with the content raises `InputError` (a ValueError) naming the
 file and the line, e.g. ``road.csv line 7: distance 3.2 is not greater than
-the previous 3.4``.
+the previous 3.4``. The file is read by `common.reading`: a named pipe, a device
+(``/dev/zero``) or a folder is refused at once, and so is a file over
+`MAX_FILE_BYTES`.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.reading import read_regular_file
 from ..common.validation import InputError
 from .profile import RoadProfile
 
@@ -34,6 +37,8 @@ MAX_ABS_HEIGHT = 100.0
 """Largest |height| accepted [m]; measured road profiles vary by centimetres to metres."""
 MAX_ABS_DISTANCE = 1e7
 """Largest |distance| accepted [m] (10 000 km)."""
+MAX_FILE_BYTES = 256 * 2**20
+"""Largest CSV file read [B] (some 10 million samples)."""
 _LIMITS = {"distance": MAX_ABS_DISTANCE, "height": MAX_ABS_HEIGHT}
 _UNIT = re.compile(r"\s*[\[(].*[\])]\s*$")
 
@@ -57,16 +62,11 @@ def _header_columns(row: list[str], where: str) -> tuple[int, int]:
 
 def _read_text(path: Path, label: str) -> str:
     try:
-        data = path.read_bytes()
+        data = read_regular_file(path, "a CSV file of distance, height [m]", MAX_FILE_BYTES)
     except FileNotFoundError:
         raise FileNotFoundError(errno.ENOENT, "road profile file not found", label) from None
-    except IsADirectoryError:
-        raise InputError(f"{label}: is a folder; must be a CSV file of distance, height [m]"
-                         ) from None
     except OSError as e:
         raise InputError(f"{label}: cannot be read ({e.strerror or e})") from None
-    except ValueError as e:                     # an embedded NUL byte in the name
-        raise InputError(f"road profile file = {label!r}: not a valid path ({e})") from None
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:

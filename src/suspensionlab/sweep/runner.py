@@ -13,6 +13,8 @@ Resume (`run_sweep(..., resume=True)`) restores Tune's experiment when it can
 (`Tuner.restore`, unfinished and errored trials resumed), else starts Tune again over
 the same trials; either way a trial with a result.json returns it at once and an
 interrupted one resumes from its own checkpoint, so no finished trial is trained again.
+`load_saved_spec` reads ``sweep.json`` back for a resume (`common.reading`, then the
+checks of `SweepSpec.from_json`): a damaged file is one line naming it.
 """
 
 from __future__ import annotations
@@ -23,10 +25,11 @@ from pathlib import Path
 from typing import Any
 
 from ..common.files import atomic_write_bytes
+from ..common.reading import MAX_JSON_BYTES, read_text
 from ..common.validation import InputError
 from .results import summarize, table, to_json
 from .spec import SweepSpec, trials
-from .trial import RESULT_FILE, run_trial, tune_trainable
+from .trial import stored_result, tune_trainable
 
 SPEC_FILE = "sweep.json"
 TRIALS_DIR = "trials"
@@ -75,7 +78,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
     root = out / TRIALS_DIR
     root.mkdir(exist_ok=True)
     todo = trials(spec)
-    pending = [t for t in todo if not (root / t["key"] / RESULT_FILE).is_file()]
+    pending = [t for t in todo if stored_result(root / t["key"]) is None]
     if pending:
         _init_ray(ray, address, cpus)
         trainable = tune.with_resources(tune_trainable, {"cpu": spec.cpus_per_trial})
@@ -95,8 +98,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
         errors = [str(r.error).splitlines()[0] for r in grid if r.error is not None]
         if errors:
             print(f"sweep: {len(errors)} trial(s) failed: {errors[0]}", file=sys.stderr)
-    results = [run_trial(spec, t, root) if (root / t["key"] / RESULT_FILE).is_file() else None
-               for t in todo]
+    results = [stored_result(root / t["key"]) for t in todo]
     results = [r for r in results if r is not None]
     summary = summarize(spec, results)
     atomic_write_bytes(out / "results.json", to_json(summary, results))
@@ -105,6 +107,23 @@ def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
 
     atomic_write_bytes(out / "results.png", sweep_figure(summary))
     return {**summary, "results": results}
+
+
+def load_saved_spec(folder: str | Path) -> SweepSpec:
+    """The spec a sweep folder keeps (``sweep.json``), read and checked for a resume.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the folder has no ``sweep.json``.
+    InputError
+        For one that is not a regular file, too large, not JSON, not an object, or has
+        a missing, unknown or bad field (one line naming the file).
+    """
+    path = Path(folder) / SPEC_FILE
+    text = read_text(path, "the spec a sweep folder keeps (written by sweep --out)",
+                     MAX_JSON_BYTES)
+    return SweepSpec.from_json(text, str(path))
 
 
 def spec_name(spec: SweepSpec) -> str:

@@ -36,10 +36,15 @@
     cpus_per_trial = 1        # Ray CPUs per trial; the trial's kernel and torch threads
 
 Every field is checked when the file is read (`InputError`: file, field, value, allowed).
+The file is read by `common.reading` (a named pipe, a device or a folder is refused, and
+so is a file over `common.reading.MAX_TEXT_BYTES`). The spec a sweep folder keeps
+(``sweep.json``, `SweepSpec.to_json`) is checked the same way when it is read back
+(`SweepSpec.from_json`): a damaged one is one line naming the file and what is wrong.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import math
@@ -49,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from ..common.reading import read_text
 from ..common.validation import InputError
 
 TRAINERS = ("ddpg", "sb3:td3", "sb3:sac", "sb3:ppo", "sb3:ddpg")
@@ -118,10 +124,41 @@ class SweepSpec:
         return self.curve_every_s > 0 or bool(self.curve_steps)
 
     @classmethod
-    def from_json(cls, text: str) -> SweepSpec:
-        d = json.loads(text)
-        d["curve_steps"] = tuple(d.get("curve_steps", ()))
-        return cls(**d)
+    def from_json(cls, text: str, source: str = "sweep.json") -> SweepSpec:
+        """The spec `to_json` wrote, checked as the sweep file was (`parse_spec`, without
+        building each trial's config): `InputError` naming `source` for text that is not
+        JSON, not an object, or has a missing, unknown or bad field."""
+        what = "the spec a sweep folder keeps (written by suspensionlab sweep --out)"
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as exc:
+            where = "empty" if not text.strip() else \
+                f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})"
+            raise InputError(f"{source}: {where}; must be {what}") from None
+        if not isinstance(d, dict):
+            raise InputError(f"{source}: a JSON {type(d).__name__}; must be {what} (an object)")
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - set(fields))
+        if unknown:
+            raise _fail(source, unknown[0], d[unknown[0]],
+                        f"absent (the keys are {', '.join(fields)})")
+        required = [n for n, f in fields.items() if f.default is dataclasses.MISSING
+                    and f.default_factory is dataclasses.MISSING]
+        missing = [n for n in required if n not in d]
+        if missing:
+            raise InputError(f"{source}: no {missing[0]!r}; must be {what}")
+        data = {"sweep": {k: d[k] for k in ("name", "trainer", "preset", "search", "samples",
+                                            "seed", "budget_s", "clock") if k in d},
+                "set": d.get("fixed", {}), "env": d.get("env", {}), "space": d.get("space", {}),
+                "evaluation": {k: d[k] for k in ("protocol", "k", "select", "curve_every_s",
+                                                 "curve_steps", "curve_k", "thresholds")
+                               if k in d},
+                "resources": {k: d[k] for k in ("cpus_per_trial",) if k in d}}
+        spec = parse_spec(data, source, check_configs=False)
+        saved = d.get("source", "")
+        if not isinstance(saved, str):
+            raise _fail(source, "source", saved, "a string (the sweep file's path)")
+        return dataclasses.replace(spec, source=saved)
 
 
 def _fail(source: str, name: str, value: object, allowed: str) -> InputError:
@@ -161,17 +198,18 @@ def load_spec(path: str | Path) -> SweepSpec:
                              "the tomli package (pip install tomli)") from None
     path = Path(path)
     src = str(path)
+    text = read_text(path, "a sweep file (TOML)")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{src}: not a valid TOML file ({exc})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{src}: not a UTF-8 text file") from None
     return parse_spec(data, src)
 
 
-def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
-    """A `SweepSpec` from the TOML's tables (see the module docstring)."""
+def parse_spec(data: dict[str, Any], src: str = "sweep file", check_configs: bool = True
+               ) -> SweepSpec:
+    """A `SweepSpec` from the TOML's tables (see the module docstring); with
+    `check_configs`, every trial's config is built and checked too."""
     unknown = sorted(set(data) - set(SECTIONS))
     if unknown:
         raise _fail(src, "section", unknown[0], f"one of {', '.join(SECTIONS)}")
@@ -256,8 +294,9 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
     n = len(trials(spec))
     if n > MAX_TRIALS:
         raise _fail(src, "space", f"{n} trials", f"at most {MAX_TRIALS} trials")
-    for t in trials(spec):          # every trial's config is checked before anything runs
-        check_params(spec, t["params"])
+    if check_configs:               # every trial's config is checked before anything runs
+        for t in trials(spec):
+            check_params(spec, t["params"])
     return spec
 
 

@@ -11,17 +11,24 @@ budget is spent (`DDPGConfig.minutes`), an SB3 trial its ``timesteps`` or until 
 budget. With a curve (``curve_every_s``, ``curve_steps``: `curve`) the result also holds
 ``curve`` (each kept policy on the ISO E roads), ``time_to`` (wall-clock to each
 threshold) and ``at_steps`` (the protocol metrics of the policy at each env-step mark).
+A ``result.json`` that cannot be used (`stored_result`: not JSON, not a result, not a
+regular file) counts as not finished: the trial resumes from its checkpoint and the
+file is rewritten, with a NOTICE on stderr.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from ..common.files import atomic_write_bytes
+from ..common.reading import read_json
+from ..common.validation import InputError
 from ..vehicle.threads import ENV_VAR
 from .curve import Curve, cached_baseline, time_to
 from .spec import SweepSpec, _tupled
@@ -116,6 +123,31 @@ def _curve_results(spec: SweepSpec, curve: Curve) -> dict[str, Any]:
             "at_steps": at_steps}
 
 
+def stored_result(folder: str | Path) -> dict[str, Any] | None:
+    """The result a finished trial stored in `folder`, or None if it has none or (with a
+    NOTICE on stderr) one that cannot be used: then the trial is run (resumed) again."""
+    path = Path(folder) / RESULT_FILE
+    if not os.path.lexists(path):
+        return None
+    try:
+        doc = read_json(path, "a trial's result (JSON)")
+        ok = (isinstance(doc, dict) and isinstance(doc.get("key"), str)
+              and isinstance(doc.get("group"), str) and isinstance(doc.get("params"), dict)
+              and isinstance(doc.get("metrics"), dict)
+              and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                      for v in doc["metrics"].values())
+              and isinstance(doc.get("wall_s"), (int, float))
+              and math.isfinite(doc["wall_s"]))
+        if not ok:
+            raise InputError(f"{path}: not a trial's result (key, group, params, metrics, "
+                             "wall_s)")
+    except (InputError, OSError) as exc:
+        print(f"NOTICE: {exc}; the trial is run again (resumed from its checkpoint)",
+              file=sys.stderr)
+        return None
+    return doc
+
+
 def run_trial(spec: SweepSpec, trial: dict[str, Any], root: str | Path) -> dict[str, Any]:
     """Train and evaluate one trial in ``root/<key>/`` (or return its stored result).
 
@@ -128,8 +160,9 @@ def run_trial(spec: SweepSpec, trial: dict[str, Any], root: str | Path) -> dict[
     """
     folder = Path(root) / trial["key"]
     done = folder / RESULT_FILE
-    if done.is_file():
-        return json.loads(done.read_text())
+    stored = stored_result(folder)
+    if stored is not None:
+        return stored
     _limit_threads(spec.cpus_per_trial)
     run = folder / RUN_DIR
     resumed = run.is_dir() and any(run.iterdir())
