@@ -34,7 +34,7 @@ from pathlib import Path
 
 from .._version import __version__
 from ..common.files import atomic_write_bytes
-from ..common.reading import read_json
+from ..common.reading import open_regular_file, read_json
 from ..common.validation import InputError
 from ..controllers.policy import PRETRAINED_DIR, SHIPPED_NAMES, MLPPolicy
 from .spec import ExportOptions, effective_scale, observation_table, output_table
@@ -50,9 +50,10 @@ def file_name(name: str) -> str:
 
 
 def sha256(path: str | Path) -> str:
-    """Hex SHA-256 of a file's bytes."""
+    """Hex SHA-256 of a regular file's bytes (`common.reading`: a pipe is refused, never
+    waited on)."""
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
+    with open_regular_file(path, "a file to hash", 2**62) as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
@@ -73,8 +74,8 @@ def source_entry(spec: str) -> dict:
     side = path.with_suffix(".json")
     if side.is_file():
         try:
-            meta = json.loads(side.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            meta = read_json(side, "a policy's provenance JSON")
+        except (OSError, ValueError):           # InputError is a ValueError
             meta = None
         if isinstance(meta, dict):
             entry["provenance"] = {k: meta[k] for k in _PROVENANCE_KEYS if k in meta}
