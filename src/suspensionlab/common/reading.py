@@ -62,7 +62,7 @@ def open_regular_file(path: str | os.PathLike[str], what: str, max_bytes: int,
     Returns
     -------
     BinaryIO
-        An open, unbuffered-at-the-OS-level file object (close it, or use ``with``).
+        The open file, binary and buffered (close it, or use ``with``).
 
     Raises
     ------
@@ -87,7 +87,7 @@ def open_regular_file(path: str | os.PathLike[str], what: str, max_bytes: int,
                 kind = kind_of(os.stat(os.fspath(path)).st_mode)
             except OSError:
                 kind = "a special file"
-            raise InputError(f"{label}: is {kind}; must be {what} (a regular file)") from None
+            raise InputError(f"{label}: is {kind}; must be {what}") from None
         if exc.errno == errno.ENOTDIR:
             raise FileNotFoundError(errno.ENOTDIR, "a file is in the way, not a folder",
                                     os.fspath(path)) from None
@@ -97,8 +97,7 @@ def open_regular_file(path: str | os.PathLike[str], what: str, max_bytes: int,
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
-            raise InputError(f"{label}: is {kind_of(st.st_mode)}; must be {what} (a regular "
-                             "file)")
+            raise InputError(f"{label}: is {kind_of(st.st_mode)}; must be {what}")
         if st.st_size > max_bytes:
             raise InputError(f"{label}: is {format_bytes(st.st_size)}, more than the "
                              f"{format_bytes(max_bytes)} read at most; must be {what}")
