@@ -151,3 +151,46 @@ def test_full_disk_leaves_old_file_and_no_temp(tmp_path, monkeypatch):
     with pytest.raises(OSError, match="No space"):
         atomic_write_bytes(path, b"new")
     assert path.read_bytes() == b"old" and [p.name for p in tmp_path.iterdir()] == ["f"]
+
+
+def test_pipe_with_no_reader_is_refused_before_work(tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(InputError, match=r"--json = '.*pipe': a named pipe that nothing reads"):
+        check_output_file(fifo, "--json")
+
+
+def test_checked_pipe_keeps_its_reader_until_written(tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()))
+    reader.start()
+    for _ in range(200):                         # the check needs the reader in place
+        try:
+            check_output_file(fifo, "--out")
+            break
+        except InputError:
+            threading.Event().wait(0.01)
+    threading.Event().wait(0.2)                  # a probe that closed the pipe would end it
+    assert reader.is_alive()
+    atomic_write_bytes(fifo, b"record")
+    reader.join(10)
+    assert got == [b"record"]
+
+
+def test_unchecked_pipe_with_no_reader_waits_a_bounded_time(tmp_path, monkeypatch):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    monkeypatch.setattr(files, "PIPE_WAIT_S", 0.2)
+    with pytest.raises(OSError, match="nothing read for 0.2 s") as info:
+        atomic_write_bytes(fifo, b"x")
+    assert info.value.errno == errno.ENXIO
+
+
+@pytest.mark.parametrize("path", ["", " ", "a\0b"])
+def test_empty_or_nul_output_path_is_refused(path):
+    with pytest.raises(InputError, match="--out = "):
+        check_output_file(path, "--out")
+    with pytest.raises(InputError, match="--out = "):
+        check_output_folder(path, "--out")

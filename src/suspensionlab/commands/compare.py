@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if args.k is not None:
         require(args.k >= 1, "--k", args.k, "an integer >= 1")
     for path, field in ((args.json, "--json"), (args.figure, "--figure")):
-        if path:
+        if path is not None:
             check_output_file(path, field)
     objectives = [o.strip() for o in args.oracle_objectives.split(",") if o.strip()]
     for o in objectives:

@@ -85,9 +85,9 @@ def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
 
 def _check_outputs(json_path: str | None, figures: str | None) -> None:
     """Before any computation: the JSON file and the figure folder can be written."""
-    if json_path:
+    if json_path is not None:
         check_output_file(json_path, "--json")
-    if figures:
+    if figures is not None:
         check_output_folder(figures, "--figures")
 
 

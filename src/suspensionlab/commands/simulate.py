@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
                          f"--speed {speed:g} m/s ({road_samples:.4g} road samples)")
     steps = int(round(n_steps))
     for path, field in ((args.out, "--out"), (args.plot, "--plot")):
-        if path:
+        if path is not None:
             check_output_file(path, field)
     from ..actuation.preview import PreviewModel
     from ..controllers.previewed import with_preview

@@ -15,6 +15,13 @@
 command computes anything): the path, or the nearest folder that exists above
 it, must be something this process can write. They create nothing.
 
+A named pipe is written only when something reads it: `check_output_file` opens its
+write end at once (without blocking) and keeps it open for the write, so a pipe with no
+reader is refused before any work, and a reader that is there keeps the pipe until the
+data arrives (a probe that closed it would end the reader's input). A pipe that was not
+checked first gets a bounded wait (`PIPE_WAIT_S`) for its reader, then an error: never a
+command that finishes its work and then blocks forever.
+
 `remove_stale_temps` removes the temp files a killed write left behind, and only
 those: names of the exact form `atomic_write_bytes` makes for the files a caller
 names, regular files only (a user's ``notes.tmp`` or a symlink is never touched).
@@ -27,6 +34,7 @@ import os
 import re
 import stat
 import tempfile
+import time
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -35,6 +43,10 @@ from .validation import InputError
 __all__ = ["atomic_write_bytes", "check_output_file", "check_output_folder", "fsync_dir",
            "kind_of", "real_target", "remove_stale_temps", "temp_pattern"]
 
+PIPE_WAIT_S = 10.0
+"""Longest wait for a reader of a named pipe that is written without a check first [s]."""
+_pipes: dict[str, int] = {}
+"""Write ends of the named pipes `check_output_file` opened, by real path, until written."""
 TEMP_SUFFIX = ".tmp"
 """Last part of a temp file's name: ``<target>.<8 random characters>.tmp``."""
 
@@ -78,9 +90,36 @@ def _make_parents(folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
 
 
+def _open_pipe(path: Path, wait_s: float) -> int | None:
+    """The write end of the named pipe `path`, waiting up to `wait_s` for a reader; None
+    if none came."""
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            return os.open(path, os.O_WRONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+        except OSError as exc:
+            if exc.errno != errno.ENXIO:        # ENXIO: no process has the pipe open to read
+                if exc.filename is None:
+                    exc.filename = str(path)
+                raise
+        if time.monotonic() >= deadline:
+            return None
+        time.sleep(0.05)
+
+
 def _write_stream(path: Path, data: bytes) -> None:
     """Write all of `data` to a FIFO or character device; errors are raised, not dropped."""
-    fd = os.open(path, os.O_WRONLY | getattr(os, "O_CLOEXEC", 0))
+    st = path.stat()
+    if stat.S_ISFIFO(st.st_mode):
+        fd = _pipes.pop(str(real_target(path)), None)
+        if fd is None:
+            fd = _open_pipe(path, PIPE_WAIT_S)
+        if fd is None:
+            raise OSError(errno.ENXIO, f"a named pipe that nothing read for {PIPE_WAIT_S:g} s; "
+                                       "start its reader first", str(path))
+        os.set_blocking(fd, True)
+    else:
+        fd = os.open(path, os.O_WRONLY | getattr(os, "O_CLOEXEC", 0))
     try:
         view = memoryview(data)
         while view:
@@ -173,13 +212,23 @@ def _writable_folder(folder: Path, field: str, value: object, what: str) -> None
                          f"{what}")
 
 
+def _require_path(path: str | os.PathLike[str], field: str, what: str) -> None:
+    text = os.fspath(path)
+    if not text.strip():
+        raise InputError(f"{field} = {text!r}: empty; must be {what}")
+    if "\0" in text:
+        raise InputError(f"{field} = {text!r}: holds a NUL byte; must be {what}")
+
+
 def check_output_file(path: str | os.PathLike[str], field: str) -> Path:
     """Raise `InputError` unless `path` can be written as a file (nothing is created).
 
-    Allowed: an existing writable regular file, named pipe or character device
-    (through any symlinks), or a new file whose nearest existing folder is writable.
+    Allowed: an existing writable regular file, named pipe with a reader or character
+    device (through any symlinks), or a new file whose nearest existing folder is
+    writable. A pipe's write end is opened here and kept for `atomic_write_bytes`.
     """
     what = "a file path in a writable folder"
+    _require_path(path, field, what)
     given = Path(path)
     try:
         mode = given.stat().st_mode
@@ -192,6 +241,15 @@ def check_output_file(path: str | os.PathLike[str], field: str) -> Path:
         if not os.access(given, os.W_OK):
             raise InputError(f"{field} = {os.fspath(path)!r}: the file is not writable; must "
                              f"be {what}")
+        if stat.S_ISFIFO(mode):
+            key = str(real_target(given))
+            if key not in _pipes:
+                fd = _open_pipe(given, 0.0)
+                if fd is None:
+                    raise InputError(f"{field} = {os.fspath(path)!r}: a named pipe that nothing "
+                                     "reads; start its reader first (cat PIPE &), or name a "
+                                     "file")
+                _pipes[key] = fd
         return given
     _writable_folder(real_target(given).parent, field, os.fspath(path), what)
     return given
@@ -200,6 +258,7 @@ def check_output_file(path: str | os.PathLike[str], field: str) -> Path:
 def check_output_folder(path: str | os.PathLike[str], field: str) -> Path:
     """Raise `InputError` unless `path` is (or can be created as) a writable folder."""
     what = "a folder (existing or new) in a writable place"
+    _require_path(path, field, what)
     target = real_target(path)
     if target.exists() and not target.is_dir():
         raise InputError(f"{field} = {os.fspath(path)!r}: is a file, not a folder; must be "

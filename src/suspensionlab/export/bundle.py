@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..common.files import check_output_folder
 from ..common.fileset import replace_set
 from ..common.validation import InputError, require
 from ..controllers.policy import MLPPolicy, load_policy
@@ -70,10 +71,9 @@ def export_policy(spec: str, fmt: str, directory: str | Path, name: str = "polic
     """
     require(fmt in FORMATS, "--format", fmt, " or ".join(FORMATS))
     check_name(name)
+    check_output_folder(directory, "--out")
     policy = load_exportable(spec)
     directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise InputError(f"--out = {str(directory)!r}: must be a folder (it is a file)")
     doc = f"suspensionlab policy {policy.name!r} exported by: {command or 'export_policy'}"
     index = manifest.file_name(name)
     old = manifest.unchanged_files(directory / index)

@@ -62,7 +62,7 @@ DEFAULT_OPTIONS = ExportOptions()
 
 def check_name(name: str) -> str:
     """A name usable as a file stem and a C identifier prefix."""
-    require(bool(_IDENT.match(name)), "--name", name,
+    require(isinstance(name, str) and bool(_IDENT.fullmatch(name)), "--name", name,
             "a C identifier: a letter or _, then letters, digits or _ (at most 63)")
     return name
 
