@@ -324,7 +324,8 @@ def test_report_cli_rejects_bad_input(tmp_path, capsys):
     bad.write_text('{"format": "x",\n "k": }')
     assert main(["report", str(bad), "--out", str(tmp_path / "r.html")]) == 2
     err = capsys.readouterr().err
-    assert "bad.json: line 2, column" in err and len(err.strip().splitlines()) == 1
+    assert "bad.json: not valid JSON (Expecting value at line 2 column" in err
+    assert len(err.strip().splitlines()) == 1
     assert main(["report", str(tmp_path / "none.json"), "--out", str(tmp_path / "r.html")]) == 2
     assert "not found" in capsys.readouterr().err
     (tmp_path / "list.json").write_text("[1, 2]")

@@ -28,15 +28,18 @@ from typing import Any, BinaryIO
 
 from .files import kind_of
 from .limits import format_bytes
+from .schema import depth
 from .validation import InputError
 
-__all__ = ["MAX_JSON_BYTES", "MAX_TEXT_BYTES", "open_regular_file", "read_json",
-           "read_regular_file", "read_text"]
+__all__ = ["MAX_JSON_BYTES", "MAX_JSON_DEPTH", "MAX_TEXT_BYTES", "open_regular_file",
+           "parse_json", "read_json", "read_regular_file", "read_text"]
 
 MAX_JSON_BYTES = 16 * 2**20
 """Largest JSON file of the tool's own that is read (run configs, caches, manifests) [B]."""
 MAX_TEXT_BYTES = 1 * 2**20
 """Largest hand-written input file (a TOML sweep file) [B]."""
+MAX_JSON_DEPTH = 100
+"""Deepest nesting of lists and objects accepted in a JSON file (the tool writes < 10)."""
 
 
 def _label(path: str | os.PathLike[str], field: str | None) -> str:
@@ -140,12 +143,23 @@ def read_text(path: str | os.PathLike[str], what: str, max_bytes: int = MAX_TEXT
 
 def read_json(path: str | os.PathLike[str], what: str, max_bytes: int = MAX_JSON_BYTES,
               field: str | None = None) -> Any:
-    """The JSON document in `path` (`read_text`); invalid or empty JSON is an
-    `InputError` naming the file, the line and the column."""
-    text = read_text(path, what, max_bytes, field)
+    """The JSON document in `path` (`read_text`); invalid or empty JSON, or JSON nested
+    deeper than `MAX_JSON_DEPTH`, is an `InputError` naming the file (and the line and
+    column of a syntax error)."""
+    return parse_json(read_text(path, what, max_bytes, field), _label(path, field), what)
+
+
+def parse_json(text: str, source: str, what: str) -> Any:
+    """`text` as JSON, with `read_json`'s checks; `source` names it in messages."""
+    deep = f"{source}: nested deeper than {MAX_JSON_DEPTH} levels; must be {what}"
     try:
-        return json.loads(text)
+        doc = json.loads(text)
     except json.JSONDecodeError as exc:
         where = "empty" if not text.strip() else \
             f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})"
-        raise InputError(f"{_label(path, field)}: {where}; must be {what}") from None
+        raise InputError(f"{source}: {where}; must be {what}") from None
+    except RecursionError:
+        raise InputError(deep) from None
+    if depth(doc) > MAX_JSON_DEPTH:
+        raise InputError(deep)
+    return doc

@@ -29,6 +29,7 @@ from __future__ import annotations
 import ast
 import base64
 import datetime as _dt
+import errno
 import hashlib
 import html
 import inspect
@@ -41,7 +42,9 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from .._version import __version__
-from ..common.files import atomic_write_bytes
+from ..common.files import atomic_write_bytes, check_output_file
+from ..common.reading import MAX_JSON_BYTES, parse_json, read_regular_file
+from ..common.schema import ANY, INT, NUM, STR, ListOf, MapOf, Obj, Opt, check
 from ..common.validation import InputError, require
 
 EVALUATION = "suspensionlab-evaluation"
@@ -78,21 +81,73 @@ class Source:
     """SHA-256 of its bytes."""
 
 
+_SCENARIO = {"label": Opt(STR), "road": Opt(STR), "speed": Opt(NUM), "dt": Opt(NUM),
+             "steps": Opt(INT), "substeps": Opt(INT), "k": Opt(INT),
+             "seeds": Opt(ListOf(INT))}
+
+
+def _settling_lengths(st: dict, path: str) -> str | None:
+    n = len(st.get("humps") or [])
+    for key in ("controller_s", "passive_s", "change_pct"):
+        if key in st and len(st[key] or []) != n:
+            return (f"{path}.{key} = <a list of {len(st[key] or [])}>: must have one value "
+                    f"per hump ({n})")
+    return None
+
+
+def _comfort_scale(defs: dict, path: str) -> str | None:
+    for i, row in enumerate(defs.get("comfort_scale") or []):
+        ok = (len(row) == 3 and NUM.test(row[0]) and (row[1] is None or NUM.test(row[1]))
+              and isinstance(row[2], str))
+        if not ok:
+            return (f"{path}.comfort_scale[{i}] = <a JSON list>: must be [from, to or null, "
+                    "label]")
+    return None
+
+
+_METRIC_CELL = Obj({"controller": Opt(NUM), "passive": Opt(NUM), "change_pct": Opt(NUM)})
+_DEFINITIONS = Obj({"change_pct": Opt(STR), "settling": Opt(STR), "oracle": Opt(STR),
+                    "comfort_scale": Opt(ListOf(ListOf(ANY))),
+                    "metrics": Opt(MapOf(Obj({"unit": Opt(STR), "definition": Opt(STR)})))},
+                   extra=_comfort_scale)
+_COMMON = {"controller": Opt(STR), "policy": Opt(STR), "protocol": Opt(STR), "k": Opt(INT),
+           "command": Opt(STR), "params": Opt(MapOf(ANY)), "definitions": Opt(_DEFINITIONS)}
+_SETTLING = Obj({"humps": Opt(ListOf(ANY)), "controller_s": Opt(ListOf(Opt(NUM))),
+                 "passive_s": Opt(ListOf(Opt(NUM))), "change_pct": Opt(ListOf(Opt(NUM)))},
+                extra=_settling_lengths)
+SCHEMAS = {
+    EVALUATION: Obj({**_COMMON, "scenarios": MapOf(Obj({
+        **_SCENARIO, "metrics": Opt(MapOf(_METRIC_CELL)),
+        "seed_change_pct": Opt(MapOf(Opt(NUM))),
+        "comfort": Opt(Obj({"controller": Opt(STR), "passive": Opt(STR)})),
+        "settling": Opt(_SETTLING), "figure": Opt(STR)}))}, required=("scenarios",)),
+    COMPARISON: Obj({**_COMMON, "controllers": Opt(ListOf(Obj(
+        {"name": STR, "kind": Opt(STR), "info": Opt(MapOf(ANY))}, required=("name",)))),
+        "scenarios": MapOf(Obj({**_SCENARIO, "rows": Opt(MapOf(Obj({
+            "metrics": Opt(MapOf(Opt(NUM))), "change_pct": Opt(MapOf(Opt(NUM)))})))}))},
+        required=("scenarios",)),
+}
+"""What the renderer reads of each format, checked when the file is loaded."""
+_GENERIC = Obj({"format": Opt(STR)})
+
+
 def load_result(path: str | Path) -> Source:
-    """Read a result JSON; errors name the file (and the line of a syntax error)."""
+    """Read a result JSON (`common.reading`: a regular file, size and nesting capped) and
+    check the fields the report reads (`SCHEMAS`); errors name the file and the field."""
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"result file not found: {path}")
-    raw = path.read_bytes()
+    what = "a suspensionlab result JSON file (evaluate --json, compare --json, ...)"
     try:
-        doc = json.loads(raw.decode("utf-8"))
+        raw = read_regular_file(path, what, MAX_JSON_BYTES, field="RESULTS")
+    except FileNotFoundError:
+        raise FileNotFoundError(errno.ENOENT, "result file not found", str(path)) from None
+    try:
+        text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: line {exc.lineno}, column {exc.colno}: not valid JSON "
-                         f"({exc.msg})") from exc
+        raise InputError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    doc = parse_json(text, str(path), what)
     require(isinstance(doc, dict), f"{path}: top level", type(doc).__name__,
             "a JSON object (a suspensionlab result)")
+    check(doc, SCHEMAS.get(doc.get("format"), _GENERIC), str(path))
     return Source(path, doc, hashlib.sha256(raw).hexdigest())
 
 
@@ -142,14 +197,27 @@ def _img(png: bytes, alt: str, caption: str) -> str:
             f"<figcaption>{_e(caption)}</figcaption></figure>")
 
 
-def _find_file(name: str | None, base: Path) -> Path | None:
-    """A figure path from a JSON: as written, beside the JSON, or in its figures/."""
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+MAX_FIGURE_BYTES = 64 * 2**20
+"""Largest figure embedded [B]."""
+
+
+def _find_file(name: str | None, base: Path) -> tuple[Path, bytes] | None:
+    """A figure a JSON names, and its bytes: as written, beside the JSON, or in its
+    figures/; only a regular ``.png`` file that is a PNG (`PNG_SIGNATURE`) is embedded, so
+    that a JSON cannot pull another file (a symlink to /etc/hostname) into the page."""
     if not name:
         return None
     p = Path(name)
     for cand in (p, base / p, base / p.name, base / "figures" / p.name):
-        if cand.is_file() and cand.suffix.lower() == ".png":
-            return cand
+        if cand.suffix.lower() != ".png" or not cand.is_file():
+            continue
+        try:
+            data = read_regular_file(cand, "a PNG figure", MAX_FIGURE_BYTES)
+        except (InputError, OSError):
+            continue
+        if data.startswith(PNG_SIGNATURE):
+            return cand, data
     return None
 
 
@@ -158,8 +226,9 @@ def _figure_or_note(name: str | None, base: Path, alt: str, caption: str) -> str
     if found is None:
         if not name:
             return f'<p class="muted">{_e(alt)}: no figure was written with this result.</p>'
-        return f'<p class="missing">{_e(alt)}: figure {_e(name)} not found.</p>'
-    return _img(found.read_bytes(), alt, f"{caption} ({found.name})")
+        return f'<p class="missing">{_e(alt)}: figure {_e(name)} not found (or not a PNG).</p>'
+    path, data = found
+    return _img(data, alt, f"{caption} ({path.name})")
 
 
 def _draw(fn) -> bytes:
@@ -230,6 +299,8 @@ def _definitions_block(defs: dict | None) -> str:
 def _seeds_text(seeds) -> str:
     if seeds is None:
         return "deterministic road"
+    if not isinstance(seeds, list):
+        return str(seeds)
     if not seeds:
         return "none"
     if all(isinstance(s, int) for s in seeds) and seeds == list(range(seeds[0],
@@ -344,9 +415,13 @@ def _wk_png(doc: dict) -> bytes | None:
     cells = {}
     for name, sc in (doc.get("scenarios") or {}).items():
         base, _, speed = name.partition("@")
-        if base.startswith("iso_") and speed:
+        try:
+            v = float(speed)
+        except ValueError:
+            continue
+        if base.startswith("iso_"):
             m = (sc.get("metrics") or {}).get("wk_rms_a_b") or {}
-            cells[(base[4:], float(speed))] = (m.get("controller"), m.get("passive"))
+            cells[(base[4:], v)] = (m.get("controller"), m.get("passive"))
     classes = [c for c in STANDARD_CLASSES if any(k[0] == c for k in cells)]
     speeds = [v for v in STANDARD_SPEEDS if any(k[1] == v for k in cells)]
     if not classes or not speeds:
@@ -570,5 +645,6 @@ def write_report(paths: Sequence[str | Path], out: str | Path, title: str | None
     require(len(paths) >= 1, "RESULTS", list(paths), "at least one JSON file")
     out = Path(out)
     require(out.suffix.lower() in (".html", ".htm"), "--out", str(out), "a .html file name")
+    check_output_file(out, "--out")
     sources = [load_result(p) for p in paths]
     return atomic_write_bytes(out, render(sources, title, command).encode("utf-8"))
