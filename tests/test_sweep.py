@@ -79,6 +79,17 @@ def test_random_search_is_seeded_and_in_bounds():
     ({"space": {"seed": [0]}, "evaluation": {"protocol": "road"}}, "evaluation.protocol"),
     ({"space": {"seed": [0]}, "resources": {"gpus": 1}}, "resources.gpus"),
     ({"space": {"seed": [0]}, "env": {"max_steps": 5}}, "env = .*empty for ddpg"),
+    ({"space": {"seed": [0]}, "evaluation": {"k": 100000}}, r"evaluation.k = 100000: .*1\.\.1000"),
+    ({"space": {"seed": [0]}, "evaluation": {"select": "iso_E.mean_abs_vb"}},
+     "evaluation.select = 'iso_E.mean_abs_vb': .*METRIC one of"),
+    ({"space": {"seed": [0]}, "evaluation": {"select": "iso_Z.mean_abs_v_b"}},
+     "evaluation.select = 'iso_Z.mean_abs_v_b': .*SCENARIO a paper scenario"),
+    ({"space": {"seed": [0]}, "resources": {"cpus_per_trial": 10**6}},
+     "resources.cpus_per_trial = 1000000"),
+    ({"space": {"seed": [0]}, "set": {"gamma": "abc"}}, r"s.toml: \[set\]: gamma = 'abc'"),
+    ({"space": {"gamma": [0.9, "abc"]}}, r"s.toml: \[space\] trial t0001 \(gamma=abc\): gamma"),
+    ({"sweep": {"search": "random", "samples": 10**12}, "space": {"seed": [0]}},
+     "space = '1e\\+12 trials': must be at most 10000"),
 ])
 def test_bad_sweep_files_name_the_field(data, match):
     with pytest.raises(InputError, match=match):
@@ -269,3 +280,30 @@ def test_algorithm_sweep_files_are_valid():
         assert 4 <= len(ts) <= 8 and len({t["group"] for t in ts}) == len(ts)
         assert spec.clock == "cpu" and spec.budget_s == 50.0
         assert spec.protocol == "paper" and spec.k == 50 and not spec.tracks_curve
+
+
+def test_a_huge_grid_is_refused_before_its_trials_are_built():
+    import time
+
+    values = [1e-4 + i * 1e-9 for i in range(1600)]
+    data = {"space": {"actor_lr": values, "critic_lr": values, "tau": values}}
+    start = time.perf_counter()
+    with pytest.raises(InputError, match="4.096e\\+09 trials"):
+        parse_spec(data, "s.toml")
+    assert time.perf_counter() - start < 5
+
+
+def test_cpus_per_trial_must_fit_the_machine(monkeypatch):
+    from suspensionlab.sweep.runner import check_cpus
+
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    monkeypatch.setattr("os.cpu_count", lambda: 2)
+    spec = parse_spec({"space": {"seed": [0]}, "resources": {"cpus_per_trial": 64}}, "s.toml")
+    with pytest.raises(InputError, match="s.toml: resources.cpus_per_trial = 64: must be at "
+                                         "most the 2 CPUs of the local Ray"):
+        check_cpus(spec)
+    with pytest.raises(InputError, match="--cpus = 3: must be an integer in 1..2"):
+        check_cpus(parse_spec({"space": {"seed": [0]}}), cpus=3)
+    check_cpus(spec, address="ray://cluster")            # a cluster: checked once joined
+    with pytest.raises(InputError, match="the 8 CPUs of the Ray cluster"):
+        check_cpus(spec, address="ray://cluster", cluster_cpus=8.0)

@@ -6,8 +6,6 @@ No Ray or torch at import time: everything heavy is imported inside `run`.
 from __future__ import annotations
 
 import argparse
-import json
-import shutil
 import sys
 from pathlib import Path
 
@@ -30,38 +28,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(DDPG: pretrained.safetensors and pretrained.json, as train --export)")
 
 
-def _export(summary: dict, out: Path) -> None:
-    best = summary.get("best_trial")
-    require(best is not None, "--export", str(out), "a sweep with at least one result")
-    trial = next(r for r in summary["results"] if r["key"] == best)
-    out.mkdir(parents=True, exist_ok=True)
-    from ..common.files import atomic_write_bytes
-
-    info = {"name": "pretrained", "sweep": summary["name"], "trainer": summary["trainer"],
-            "preset": summary["preset"], "configuration": trial["group"],
-            "params": trial["params"], "select": summary["select"],
-            "evaluation": {"protocol": summary["protocol"], "k": summary["k"],
-                           "metrics": trial["metrics"]},
-            "train_wall_clock_s": trial["wall_s"]}
-    if trial.get("policy"):
-        shutil.copyfile(trial["policy"], out / "pretrained.safetensors.tmp")
-        (out / "pretrained.safetensors.tmp").replace(out / "pretrained.safetensors")
-    atomic_write_bytes(out / "pretrained.json", (json.dumps(info, indent=2) + "\n").encode())
-
-
 def run(args: argparse.Namespace) -> int:
     from ..common.files import check_output_folder
     from ..common.lock import RunLock
-    from ..sweep.runner import SPEC_FILE, import_ray, run_sweep
-    from ..sweep.spec import SweepSpec, load_spec
+    from ..sweep.export import export_best
+    from ..sweep.runner import SPEC_FILE, check_cpus, import_ray, load_saved_spec, run_sweep
+    from ..sweep.spec import load_spec
 
     if args.resume is not None:
         require(args.file is None and args.out is None, "--resume", args.resume,
                 "given without a sweep file or --out (the sweep's file is in its folder)")
         out = Path(args.resume)
-        require((out / SPEC_FILE).is_file(), "--resume", str(out),
-                f"a sweep folder (with {SPEC_FILE})")
-        spec = SweepSpec.from_json((out / SPEC_FILE).read_text())
+        require(out.is_dir(), "--resume", str(out), f"a sweep folder (with {SPEC_FILE})")
+        try:
+            spec = load_saved_spec(out)
+        except FileNotFoundError:
+            raise InputError(f"--resume = {str(out)!r}: no {SPEC_FILE} there; must be a sweep "
+                             "folder") from None
     else:
         require(args.file is not None, "file", None, "a sweep file (or --resume DIR)")
         require(args.out is not None, "--out", None, "a sweep folder (or --resume DIR)")
@@ -74,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     if args.export is not None:
         check_output_folder(args.export, "--export")
     require(args.cpus is None or args.cpus >= 1, "--cpus", args.cpus, "an integer >= 1")
+    check_cpus(spec, args.address, args.cpus)
     import_ray()                       # says how to install Ray before any work
     with RunLock(out, create=args.resume is None,
                  field="--resume" if args.resume is not None else "--out"):
@@ -85,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"{summary['trials']} trials; sweep folder: {out} (results.txt, results.json, "
           "results.png, trials/)")
     if args.export is not None:
-        _export(summary, Path(args.export))
+        export_best(summary, args.export)
         print(f"exported the best trial ({summary['best_trial']}, {summary['best']}) to "
               f"{args.export}", file=sys.stdout)
     return 0

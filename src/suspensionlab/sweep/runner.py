@@ -61,6 +61,24 @@ def _init_ray(ray, address: str | None, cpus: int | None = None) -> None:
         ray.init(num_cpus=cpus or os.cpu_count() or 1, **common)
 
 
+def check_cpus(spec: SweepSpec, address: str | None = None, cpus: int | None = None,
+               cluster_cpus: float | None = None) -> None:
+    """`InputError` unless a trial's ``cpus_per_trial`` fits the Ray it runs on: a local
+    Ray's `cpus` (at most this machine's cores, the default), or a cluster's CPUs
+    (`cluster_cpus`, once joined). Ray would wait forever for a trial that cannot fit."""
+    cores = os.cpu_count() or 1
+    if cpus is not None and cpus > cores:
+        raise InputError(f"--cpus = {cpus}: must be an integer in 1..{cores} (this machine's "
+                         "cores)")
+    local = not (address or os.environ.get("RAY_ADDRESS"))
+    have = (cpus or cores) if local else cluster_cpus
+    if have is not None and spec.cpus_per_trial > have:
+        where = (f"the {have} CPUs of the local Ray" + ("" if cpus else " (this machine's cores)")
+                 if local else f"the {have:g} CPUs of the Ray cluster")
+        raise InputError(f"{spec.source}: resources.cpus_per_trial = {spec.cpus_per_trial}: "
+                         f"must be at most {where}; no trial could start")
+
+
 def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
               resume: bool = False, verbose: int = 0, cpus: int | None = None
               ) -> dict[str, Any]:
@@ -80,7 +98,9 @@ def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
     todo = trials(spec)
     pending = [t for t in todo if stored_result(root / t["key"]) is None]
     if pending:
+        check_cpus(spec, address, cpus)
         _init_ray(ray, address, cpus)
+        check_cpus(spec, address, cpus, ray.cluster_resources().get("CPU", 0.0))
         trainable = tune.with_resources(tune_trainable, {"cpu": spec.cpus_per_trial})
         space = {"spec": spec.to_json(), "root": str(root),
                  "trial": tune.grid_search(todo)}

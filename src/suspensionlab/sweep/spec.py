@@ -64,6 +64,9 @@ SECTIONS = ("sweep", "set", "env", "space", "evaluation", "resources")
 SB3_ENV_PRESETS = ("paper", "iso")
 DISTRIBUTIONS = ("uniform", "loguniform")
 MAX_TRIALS = 10_000
+MAX_CPUS_PER_TRIAL = 1024
+"""Most Ray CPUs one trial may ask for (the machine's or cluster's count is checked when
+the sweep starts, `runner.check_cpus`)."""
 """Most trials one sweep may expand to."""
 
 
@@ -271,15 +274,24 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file", check_configs: boo
     protocol = ev.get("protocol", "paper")
     if protocol not in ("paper", "standard"):
         raise _fail(src, "evaluation.protocol", protocol, "paper or standard")
+    from ..evaluation.protocols import MAX_K
+
     k = _int(src, "evaluation.k", ev.get("k", 10), 1)
+    if k > MAX_K:
+        raise _fail(src, "evaluation.k", k, f"an integer in 1..{MAX_K}")
     select = ev.get("select", "")
-    if not isinstance(select, str) or (select and "." not in select):
+    if not isinstance(select, str):
         raise _fail(src, "evaluation.select", select, "SCENARIO.METRIC, e.g. iso_E.mean_abs_v_b")
+    if select:
+        _check_select(src, select, protocol)
     res = dict(data.get("resources", {}))
     extra = sorted(set(res) - {"cpus_per_trial"})
     if extra:
         raise _fail(src, "resources." + extra[0], res[extra[0]], "cpus_per_trial")
     cpus = _int(src, "resources.cpus_per_trial", res.get("cpus_per_trial", 1), 1)
+    if cpus > MAX_CPUS_PER_TRIAL:
+        raise _fail(src, "resources.cpus_per_trial", cpus,
+                    f"an integer in 1..{MAX_CPUS_PER_TRIAL}")
     env = dict(data.get("env", {}))
     if env and trainer == "ddpg":
         raise _fail(src, "env", env, "empty for ddpg (set env_id, reward, w_v, w_a, steps "
@@ -291,13 +303,49 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file", check_configs: boo
                      curve_steps=curve_steps,
                      curve_k=curve_k, thresholds={str(n): float(v) for n, v in thresholds.items()},
                      source=src)
-    n = len(trials(spec))
+    n = trial_count(spec)               # counted before a single trial is built
     if n > MAX_TRIALS:
-        raise _fail(src, "space", f"{n} trials", f"at most {MAX_TRIALS} trials")
+        raise _fail(src, "space", f"{n:.4g} trials", f"at most {MAX_TRIALS} trials")
     if check_configs:               # every trial's config is checked before anything runs
+        try:
+            check_params(spec, spec.fixed)
+        except InputError as exc:
+            raise InputError(f"{src}: [set]: {_without(exc, src)}") from None
         for t in trials(spec):
-            check_params(spec, t["params"])
+            try:
+                check_params(spec, t["params"])
+            except InputError as exc:
+                raise InputError(f"{src}: [space] trial {t['key']} ({t['group']}): "
+                                 f"{_without(exc, src)}") from None
     return spec
+
+
+def _without(exc: InputError, src: str) -> str:
+    """The message of `exc` without a leading ``"<src>: "``."""
+    return str(exc).removeprefix(f"{src}: ")
+
+
+def _check_select(src: str, select: str, protocol: str) -> None:
+    """`InputError` unless `select` is SCENARIO.METRIC of a scenario of `protocol` and a
+    metric of the evaluation (a typo would run the whole sweep and pick no best)."""
+    from ..evaluation.metrics import METRICS
+    from ..evaluation.protocols import scenarios
+
+    names = [sc.name for sc in scenarios(protocol, 1)]
+    scenario, _, metric = select.partition(".")
+    if scenario not in names:
+        raise _fail(src, "evaluation.select", select,
+                    f"SCENARIO.METRIC with SCENARIO a {protocol} scenario: {', '.join(names)}")
+    if metric not in METRICS:
+        raise _fail(src, "evaluation.select", select,
+                    f"SCENARIO.METRIC with METRIC one of {', '.join(METRICS)}")
+
+
+def trial_count(spec: SweepSpec) -> int:
+    """How many trials `trials` builds, without building them."""
+    if spec.search != "grid":
+        return spec.samples
+    return math.prod(len(v) for v in spec.space.values())
 
 
 def _check_dimension(src: str, key: str, value: object, search: str) -> None:
