@@ -214,12 +214,15 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
             raise InputError(f"--out = {str(run_dir)!r}: holds a run already ({held[0]}); "
                              f"resume it with --resume {run_dir} or choose another folder")
         from ..agents.apg.config import APGConfig
+        from ..common.limits import require_threads
 
         overrides = parse_set(args.set, APGConfig)
         for flag in ("seed", "minutes"):
             if getattr(args, flag) is not None:
                 overrides[flag] = getattr(args, flag)
-        trainer = APGTrainer(preset(args.preset, **overrides), run_dir, progress=progress)
+        config = preset(args.preset, **overrides)
+        require_threads(config.torch_threads, "torch_threads")
+        trainer = APGTrainer(config, run_dir, progress=progress)
     require(until is None or until > trainer.iteration, "--until", until,
             f"an iteration after the run's current one ({trainer.iteration})")
     result = trainer.train(until=until)

@@ -61,6 +61,33 @@ def require_memory(estimate: float, what: str, limit: int | None = None) -> None
                          "of the memory available); make the problem smaller")
 
 
+def machine_cores() -> int:
+    """CPU cores this process may run on [-] (its affinity where the platform tells)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):           # pragma: no cover - macOS, Windows
+        return os.cpu_count() or 1
+
+
+def require_threads(threads: object, field: str) -> int:
+    """Raise `InputError` unless `threads` is an integer in [1, `machine_cores`]; return it.
+
+    A thread count beyond the cores only slows a run down, and torch aborts at start-up
+    on a count of many thousands, so a new run is refused one."""
+    cores = machine_cores()
+    ok = isinstance(threads, int) and not isinstance(threads, bool) and 1 <= threads <= cores
+    if not ok:
+        raise InputError(f"{field} = {threads!r}: must be an integer in 1..{cores} (this "
+                         "machine's cores)")
+    return threads
+
+
+def thread_count(threads: int) -> int:
+    """`threads`, at most `machine_cores`: what a resumed run whose config came from a larger
+    machine uses."""
+    return max(1, min(int(threads), machine_cores()))
+
+
 def require_seed(seed: object, field: str) -> int:
     """Raise `InputError` unless `seed` is an integer in [0, 2**63 − 1]; return it."""
     ok = isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed <= MAX_SEED

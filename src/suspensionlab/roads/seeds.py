@@ -16,6 +16,10 @@ TUNING_SEED_BASE = 3_000_000
 """Roads on which the classic controllers' gains are tuned (training roads, never evaluation)."""
 
 
+MAX_VALIDATION_ROADS = EVALUATION_SEED_BASE - VALIDATION_SEED_BASE
+"""Most validation roads: more would reach the evaluation seeds."""
+
+
 def validation_seeds(n: int) -> list[int]:
     """Seeds of the first n validation roads."""
     return [VALIDATION_SEED_BASE + i for i in range(n)]

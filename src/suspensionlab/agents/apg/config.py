@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields
 from ...common.limits import require_memory, require_seed
 from ...common.validation import InputError, require
 from ...roads.paper import PAPER_CLASSES
+from ...roads.seeds import MAX_VALIDATION_ROADS
 from ...rollout import observations
 from ..ddpg.presets import _integer, _is_seq, _real
 
@@ -119,6 +120,9 @@ class APGConfig:
         for name in ("steps", "roads", "iterations", "validate_every", "validation_roads",
                      "checkpoint_every", "torch_threads"):
             require(getattr(self, name) >= 1, name, getattr(self, name), "an integer >= 1")
+        require(self.validation_roads <= MAX_VALIDATION_ROADS, "validation_roads",
+                self.validation_roads, f"an integer in 1..{MAX_VALIDATION_ROADS} (more would "
+                "reach the evaluation roads' seeds)")
         require_seed(self.seed, "seed")
         require(self.init_from is None or (isinstance(self.init_from, str) and self.init_from),
                 "init_from", self.init_from, "None or an APG run folder")

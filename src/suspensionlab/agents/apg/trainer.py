@@ -34,6 +34,7 @@ import numpy as np
 import torch
 
 from ...common.files import atomic_write_bytes, remove_stale_temps
+from ...common.limits import thread_count
 from ...common.lock import RunLock
 from ...common.numbers import percent_change
 from ...common.reading import read_json
@@ -153,7 +154,7 @@ class APGTrainer:
         self.config = config
         self.run_dir = None if run_dir is None else Path(run_dir)
         self.progress = progress
-        torch.set_num_threads(config.torch_threads)
+        torch.set_num_threads(thread_count(config.torch_threads))
         self.car = CarMatrices.of(PAPER, PAPER_DT)
         self.n_ahead = observations_preview(config.observation)
         self.actor = PreviewActor(config.observation, config.hidden, config.scales,

@@ -12,8 +12,9 @@ import json
 import math
 from dataclasses import dataclass, field, fields
 
-from ...common.limits import format_bytes, require_memory, require_seed
+from ...common.limits import format_bytes, require_memory, require_seed, require_threads
 from ...common.validation import InputError, require
+from ...roads.seeds import MAX_VALIDATION_ROADS
 from ...rollout import observations
 from ...rollout.rewards import RewardConfig
 from .noise import NOISE_KINDS, check_schedule
@@ -227,8 +228,12 @@ class DDPGConfig:
             value = getattr(self, name)
             require(value >= 0, name, value, "a finite number >= 0")
         require(self.travel_limit > 0, "travel_limit", self.travel_limit, "a finite number > 0")
-        require(all(h >= 1 for h in self.actor_hidden + self.critic_hidden), "hidden",
-                (self.actor_hidden, self.critic_hidden), "one or more widths >= 1")
+        for name in ("actor_hidden", "critic_hidden"):
+            widths = list(getattr(self, name))
+            require(all(h >= 1 for h in widths), name, widths, "one or more widths >= 1")
+        require(self.validation_roads <= MAX_VALIDATION_ROADS, "validation_roads",
+                self.validation_roads, f"an integer in 1..{MAX_VALIDATION_ROADS} (more would "
+                "reach the evaluation roads' seeds)")
         require(0 <= self.gamma < 1, "gamma", self.gamma, "in [0, 1)")
         require(0 < self.tau <= 1, "tau", self.tau, "in (0, 1]")
         try:
@@ -349,8 +354,8 @@ PRESETS: dict[str, DDPGConfig] = {"paper": PAPER, "fast": FAST, "fast-half": FAS
 def memory_estimate(config: DDPGConfig, obs_dim: int = 6) -> float:
     """Bytes a run of `config` allocates, roughly: the replay ring (float32 rows of
     2·obs + 4), the networks with their targets and Adam moments (5 copies of each
-    parameter), a batch's activations, and per env its episode roads and state (~32
-    float64 per step; 10 m of paper road per episode)."""
+    parameter), a batch's activations, and per env and per validation road its
+    episode roads and state (~32 float64 per step; 10 m of paper road per episode)."""
     def params(sizes: list[int]) -> int:
         return sum((a + 1) * b for a, b in zip(sizes[:-1], sizes[1:], strict=True))
 
@@ -358,13 +363,17 @@ def memory_estimate(config: DDPGConfig, obs_dim: int = 6) -> float:
         [obs_dim + 2, *config.critic_hidden, 1])
     widest = max(config.actor_hidden + config.critic_hidden)
     return (4.0 * config.buffer_size * (2 * obs_dim + 4) + 4.0 * 5 * net
-            + 4.0 * 8 * config.batch_size * widest + 8.0 * 32 * config.envs * (config.steps + 1))
+            + 4.0 * 8 * config.batch_size * widest
+            + 8.0 * 32 * (config.envs + config.validation_roads) * (config.steps + 1))
 
 
 def check_size(config: DDPGConfig) -> None:
-    """Raise `InputError` if a run of `config` cannot fit in memory (before building it)."""
+    """Raise `InputError` if a new run of `config` cannot fit this machine: its memory
+    (before building it) and its torch threads (`common.limits.require_threads`)."""
+    require_threads(config.torch_threads, "torch_threads")
     require_memory(memory_estimate(config),
-                   f"buffer_size = {config.buffer_size}, envs = {config.envs}, steps = "
+                   f"buffer_size = {config.buffer_size}, envs = {config.envs}, validation_roads "
+                   f"= {config.validation_roads}, steps = "
                    f"{config.steps}, batch_size = {config.batch_size}, hidden widths "
                    f"{list(config.actor_hidden)}/{list(config.critic_hidden)} (replay buffer "
                    f"{format_bytes(4.0 * config.buffer_size * 16)})")

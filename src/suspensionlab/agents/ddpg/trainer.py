@@ -46,6 +46,7 @@ from tqdm import tqdm
 
 from ... import envs as _envs  # noqa: F401  (registers the env ids)
 from ...common.files import atomic_write_bytes, remove_stale_temps
+from ...common.limits import thread_count
 from ...common.lock import RunLock
 from ...common.reading import read_json
 from ...common.validation import InputError, require
@@ -174,7 +175,7 @@ class Trainer:
         self.run_dir = None if run_dir is None else Path(run_dir)
         self.progress = progress
         self.tensorboard = tensorboard and self.run_dir is not None
-        torch.set_num_threads(config.torch_threads)
+        torch.set_num_threads(thread_count(config.torch_threads))
         self.env = make_env(config)
         self.env_config = self.env.unwrapped.config
         self.obs_dim = int(self.env.single_observation_space.shape[0])
