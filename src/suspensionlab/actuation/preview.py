@@ -47,8 +47,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..common.limits import require_memory
+from ..common.limits import MAX_SEED, require_memory
 from ..common.validation import require
+from ..roads.measured import MAX_ABS_HEIGHT
 from ..roads.two_track import track_of
 
 BASES = ("time", "distance")
@@ -62,6 +63,10 @@ def _real(value: object) -> bool:
         value)
 
 
+MAX_ERROR = MAX_ABS_HEIGHT
+"""Largest preview noise or bias [m]: the largest height a road may have."""
+
+
 def validate(basis: object, spacing: object, noise: object, bias: object, range_: object,
              beyond: object, seed: object = 0, prefix: str = "") -> None:
     """Raise `InputError` naming ``<prefix>basis`` etc. unless the values are allowed."""
@@ -72,15 +77,16 @@ def validate(basis: object, spacing: object, noise: object, bias: object, range_
                 "distance basis]")
     require(basis == "time" or spacing is not None, f"{prefix}spacing", spacing,
             "a distance > 0 [m] for the distance basis")
-    require(_real(noise) and noise >= 0, f"{prefix}noise", noise,
-            "a finite standard deviation >= 0 [m]")
-    require(_real(bias), f"{prefix}bias", bias, "a finite number [m]")
+    require(_real(noise) and 0 <= noise <= MAX_ERROR, f"{prefix}noise", noise,
+            f"a standard deviation in [0, {MAX_ERROR:g}] [m]")
+    require(_real(bias) and abs(bias) <= MAX_ERROR, f"{prefix}bias", bias,
+            f"a number in [-{MAX_ERROR:g}, {MAX_ERROR:g}] [m]")
     if range_ is not None:
         require(_real(range_) and range_ > 0, f"{prefix}range", range_,
                 "None (unlimited) or a finite distance > 0 [m]")
     require(beyond in BEYOND, f"{prefix}beyond", beyond, " or ".join(BEYOND))
-    require(isinstance(seed, numbers.Integral) and not isinstance(seed, bool) and seed >= 0,
-            f"{prefix}seed", seed, "an integer >= 0")
+    require(isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
+            and 0 <= seed <= MAX_SEED, f"{prefix}seed", seed, "an integer in [0, 2**63 - 1]")
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,7 @@ def plant_from_args(vehicle, items: list[str]):
     """`vehicle` with the ``--set`` items applied; `InputError` naming a bad one."""
     import dataclasses
 
-    from ..common.validation import require
+    from ..common.validation import InputError, require
     from ..vehicle.model import QuarterCar
     from ..vehicle.nonlinear import Nonlinearities
 
@@ -69,8 +69,12 @@ def plant_from_args(vehicle, items: list[str]):
         else:
             top[key] = value
     p = vehicle.params
-    nonlinear = dataclasses.replace(p.nonlinear, **nl) if nl else p.nonlinear
-    return QuarterCar(dataclasses.replace(p, **top, nonlinear=nonlinear), force_max=force_max)
+    try:
+        nonlinear = dataclasses.replace(p.nonlinear, **nl) if nl else p.nonlinear
+        return QuarterCar(dataclasses.replace(p, **top, nonlinear=nonlinear),
+                          force_max=force_max)
+    except InputError as exc:
+        raise InputError(f"--set {exc}") from None
 
 
 def add_vehicle_argument(p, extra: str = "") -> None:

@@ -64,6 +64,8 @@ def run(args: argparse.Namespace) -> int:
         if path is not None:
             check_output_file(path, field)
     objectives = [o.strip() for o in args.oracle_objectives.split(",") if o.strip()]
+    require(bool(objectives), "--oracle-objectives", args.oracle_objectives,
+            "one or more comma-separated objectives: v_b, a_b, mix:W")
     for o in objectives:
         check_objective(o)
     from ..vehicle.registry import make_vehicle

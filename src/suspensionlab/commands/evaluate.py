@@ -94,13 +94,15 @@ def _check_outputs(json_path: str | None, figures: str | None) -> None:
 def run_evaluate(args: argparse.Namespace) -> int:
     _check_k(args.k)
     _check_outputs(args.json, args.figures)
-    from ..controllers.previewed import with_preview
+    from ..controllers.previewed import note_unused_preview, with_preview
     from ..controllers.registry import make_controller
     from ..vehicle.registry import make_vehicle
 
     vehicle = make_vehicle(args.vehicle)
     preview = preview_from_args(args)
-    controller = with_preview(make_controller(args.policy, vehicle=vehicle), preview)
+    plain = make_controller(args.policy, vehicle=vehicle)
+    note_unused_preview(preview, [plain], f"--policy {args.policy}")
+    controller = with_preview(plain, preview)
     if args.protocol == "robustness":
         _robustness_and_write(controller, args.policy, args.k, args.json, args.figures,
                               vehicle)

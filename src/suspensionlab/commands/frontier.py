@@ -51,7 +51,15 @@ def run(args: argparse.Namespace) -> int:
     require(k >= 1, "--k", k, "an integer >= 1")
     check_output_folder(args.out, "--out")
     out = Path(args.out)
-    train_dir = Path(args.train_dir) if args.train_dir else out / "train"
+    if args.train_dir is not None:
+        require(bool(args.train_dir.strip()), "--train-dir", args.train_dir,
+                "a folder of DDPG runs")
+        if args.train:
+            check_output_folder(args.train_dir, "--train-dir")
+        else:
+            require(Path(args.train_dir).is_dir(), "--train-dir", args.train_dir,
+                    "an existing folder of DDPG runs (or --train to train them)")
+    train_dir = Path(args.train_dir) if args.train_dir is not None else out / "train"
     progress = not args.no_progress
     start = time.perf_counter()
     if args.train:

@@ -6,7 +6,7 @@ import argparse
 
 from ..common.files import check_output_file
 from ..common.limits import require_memory, require_seed
-from ..common.validation import require, require_positive
+from ..common.validation import InputError, require, require_positive
 from . import (
     add_plant_argument,
     add_preview_arguments,
@@ -88,11 +88,13 @@ def run(args: argparse.Namespace) -> int:
         if path is not None:
             check_output_file(path, field)
     from ..actuation.preview import PreviewModel
-    from ..controllers.previewed import with_preview
+    from ..controllers.previewed import note_unused_preview, with_preview
     from ..rollout.observations import preview_length
 
     preview = preview_from_args(args)
-    controller = with_preview(_controller(args.controller, vehicle), preview)
+    plain = _controller(args.controller, vehicle)
+    note_unused_preview(preview, [plain], f"--controller {args.controller}")
+    controller = with_preview(plain, preview)
     n_ahead = preview_length(controller.observation)
     ahead = (preview or PreviewModel()).distances(n_ahead, args.dt, speed)
     look = float(ahead[-1]) if n_ahead else 0.0        # the road also covers the preview
@@ -100,6 +102,14 @@ def run(args: argparse.Namespace) -> int:
                           length=speed * args.duration + 1.0 + look)
     rec = simulate(vehicle, road, controller, dt=args.dt, steps=steps, speed=speed,
                    substeps=substeps)
+    bad = ~np.isfinite(rec.a_b).reshape(len(rec.a_b), -1).all(axis=1)
+    if bad.any():
+        at = int(np.argmax(bad))
+        raise InputError(f"the simulation diverged: the state is not finite from step {at} "
+                         f"(t = {at * args.dt:g} s) with --dt {args.dt:g} s and --substeps "
+                         f"{substeps}" + (f" and --set {' '.join(args.set)}" if args.set else "")
+                         + "; the plant is too stiff for the step (more --substeps) or not "
+                         "physical")
     rms_a = float(np.sqrt(np.mean(rec.a_b**2)))
     print(f"{vehicle.name} car on road {road.name}, {speed:g} m/s, {steps} steps of "
           f"{args.dt:g} s, controller {controller.name}")

@@ -7,10 +7,12 @@ attaches one without touching the controller. The metrics use the true road.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from ..actuation.preview import PreviewModel
-from ..common.validation import require
+from ..common.validation import InputError, require
 from ..rollout import observations
 
 
@@ -23,9 +25,13 @@ class WithPreview:
                 f"used only by a controller with a preview observation: "
                 f"{getattr(controller, 'name', controller)!r} observes "
                 f"{controller.observation!r}")
-        require(kind != "state-preview" or preview.on_grid, "preview", preview,
-                "the time basis, one control step apart, for the model-based preview laws "
-                "(preview-lqr, mpc read sample j as x_r(t + j·dt))")
+        if kind == "state-preview" and not preview.on_grid:
+            given = (f"--preview-basis {preview.basis}" if preview.basis != "time" else
+                     f"--preview-spacing {preview.spacing:g}")
+            raise InputError(f"{given}: {getattr(controller, 'name', controller)!r} needs the "
+                             "time basis with the default spacing (one control step): the "
+                             "model-based preview laws (preview-lqr, mpc) read sample j as "
+                             "x_r(t + j·dt)")
         self.controller = controller
         self.preview = preview
         """The preview sensor (`actuation.PreviewModel`)."""
@@ -40,6 +46,21 @@ class WithPreview:
 
     def __getattr__(self, name: str):
         return getattr(self.__dict__["controller"], name)
+
+
+UNUSED_PREVIEW = ("NOTICE: the --preview-* options have no effect here: {what} observes no "
+                  "preview (preview-lqr, mpc and preview policies do)")
+"""The warning when a preview sensor is given to controllers that cannot use it."""
+
+
+def note_unused_preview(preview: PreviewModel | None, controllers, what: str) -> bool:
+    """Warn once on stderr if `preview` reaches none of `controllers` (none observes a
+    preview); True if it was warned."""
+    if preview is None or any(observations.preview_length(c.observation)
+                              for c in controllers):
+        return False
+    print(UNUSED_PREVIEW.format(what=what), file=sys.stderr)
+    return True
 
 
 def with_preview(controller, preview: PreviewModel | None):

@@ -286,7 +286,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
         The preview sensor of every controller with a preview observation
         (`controllers.previewed.with_preview`); None: each one's own (error-free by default).
     """
-    from ..controllers.previewed import with_preview
+    from ..controllers.previewed import note_unused_preview, with_preview
     from .runner import baseline, evaluate
 
     vehicle = QuarterCar() if vehicle is None else vehicle
@@ -337,6 +337,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
                                                    for c, ms in r.corners.items()}
                                  for r in result.results}))
         del result                                          # records are large; keep metrics
+    note_unused_preview(preview, list(plain.values()), "no controller compared")
     return Comparison(protocol, passive.k, passive.scenarios, tuple(rows), vehicle)
 
 

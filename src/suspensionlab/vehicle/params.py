@@ -17,6 +17,17 @@ from ..common.validation import (
 )
 from .nonlinear import OFF, Nonlinearities
 
+ACTUATOR_RANGES = {"k_a_min": (-1e8, 1e8), "k_a_max": (-1e8, 1e8), "c_a_min": (-1e7, 1e7),
+                   "c_a_max": (-1e7, 1e7), "g": (0.1, 100.0)}
+"""Plausible values of the actuator bounds [N/m, N·s/m] and of g [m/s²] (the Moon's 1.6 to
+beyond Jupiter's 25): wide enough for any road vehicle, narrow enough that a typo
+(``1e308``, ``1e-300``) is refused instead of overflowing the physics to NaN."""
+QUARTER_CAR_RANGES = {**ACTUATOR_RANGES, "m_b": (1.0, 1e5), "m_w": (0.1, 1e4),
+                      "k_b": (1.0, 1e8), "c_b": (0.0, 1e7), "k_w": (1.0, 1e9),
+                      "c_w": (0.0, 1e7)}
+"""Plausible quarter-car parameters [kg, N/m, N·s/m]: from a scale model's corner to a
+heavy truck's (the seed's car: 450 kg, 45 kg, 15 kN/m, 1.5 kN·s/m, 150 kN/m, 0)."""
+
 
 @dataclass(frozen=True)
 class ActuatorBounds:
@@ -38,9 +49,11 @@ class ActuatorBounds:
     """Gravitational acceleration [m/s²], for the static tyre loads only."""
 
     def _validate(self, positive: tuple[str, ...], nonnegative: tuple[str, ...],
-                  springs: tuple[str, ...], dampers: tuple[str, ...]) -> None:
-        """Every field finite; the named ones positive or >= 0; the bounds ordered, and each
-        named passive spring and damper kept physical over the actuator's whole range."""
+                  springs: tuple[str, ...], dampers: tuple[str, ...],
+                  ranges: dict[str, tuple[float, float]] = ACTUATOR_RANGES) -> None:
+        """Every field finite; the named ones positive or >= 0, and in their plausible
+        `ranges`; the bounds ordered, and each named passive spring and damper kept
+        physical over the actuator's whole range."""
         for f in fields(self):
             if f.name != "nonlinear":
                 require_finite(getattr(self, f.name), f.name)
@@ -48,6 +61,9 @@ class ActuatorBounds:
             require_positive(getattr(self, name), name)
         for name in nonnegative:
             require_nonnegative(getattr(self, name), name)
+        for name, (lo, hi) in ranges.items():
+            v = getattr(self, name)
+            require(lo <= v <= hi, name, v, f"in [{lo:g}, {hi:g}] (a plausible value)")
         require(self.k_a_min <= self.k_a_max, "k_a_min", self.k_a_min,
                 f"<= k_a_max ({self.k_a_max})")
         require(self.c_a_min <= self.c_a_max, "c_a_min", self.c_a_min,
@@ -115,7 +131,7 @@ class QuarterCarParams:
     def __post_init__(self) -> None:
         coerce_nonlinear(self)
         self._validate(positive=("m_b", "m_w", "k_b", "k_w"), nonnegative=("c_b", "c_w"),
-                       springs=("k_b",), dampers=("c_b",))
+                       springs=("k_b",), dampers=("c_b",), ranges=QUARTER_CAR_RANGES)
 
     @property
     def static_tyre_load(self) -> float:
