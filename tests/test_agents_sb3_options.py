@@ -42,7 +42,8 @@ def test_bad_keywords_and_values_name_the_field(algo, options, match):
 def test_a_sweep_file_with_a_bad_sb3_value_fails_when_read():
     data = {"sweep": {"trainer": "sb3:sac"}, "set": {"learning_starts": 1000},
             "space": {"ent_coef": ["auto_0.01", "auto_x"], "seed": [0]}}
-    with pytest.raises(InputError, match="s.toml: ent_coef = 'auto_x'"):
+    with pytest.raises(InputError, match=r"s.toml: \[space\] trial t0001 \(ent_coef=auto_x\): "
+                                         "ent_coef = 'auto_x'"):
         parse_spec(data, "s.toml")
     data["space"]["ent_coef"] = ["auto_0.01", 0.001]
     assert parse_spec(data, "s.toml").space["ent_coef"] == ["auto_0.01", 0.001]

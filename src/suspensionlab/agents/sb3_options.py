@@ -13,6 +13,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from ..common.limits import require_seed, require_threads
 from ..common.validation import InputError
 
 Check = Callable[[str, Any], None]
@@ -36,6 +37,14 @@ def _int(lo: int) -> Check:
         if not (_is_int(value) and value >= lo):
             raise _fail(name, value, f"an integer >= {lo}")
     return check
+
+
+def _seed(name: str, value: Any) -> None:
+    require_seed(value, name)
+
+
+def _threads(name: str, value: Any) -> None:
+    require_threads(value, name)
 
 
 def _number(lo: float, hi: float = math.inf, open_lo: bool = False) -> Check:
@@ -140,8 +149,8 @@ ALGO_KEYS: dict[str, dict[str, Check]] = {
 }
 """Per algorithm: the SB3 keywords a run takes, each with its check."""
 TRAINER_KEYS: dict[str, Check] = {
-    "timesteps": _int(1), "n_envs": _int(1), "seed": _int(0), "chunk": _int(1),
-    "torch_threads": _int(1), "seconds": _number(0.0, open_lo=True), "obs_scale": _obs_scale,
+    "timesteps": _int(1), "n_envs": _int(1), "seed": _seed, "chunk": _int(1),
+    "torch_threads": _threads, "seconds": _number(0.0, open_lo=True), "obs_scale": _obs_scale,
     "noise_sigma": _number(0.0, open_lo=True)}
 """The run's own keywords (`train_sb3`), beside the algorithm's."""
 NOISE_ALGOS = ("td3", "ddpg", "sac")

@@ -15,15 +15,19 @@ Two file formats load here:
 
 from __future__ import annotations
 
+import errno
+import io
 import json
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from ..common.files import atomic_write_bytes
+from ..common.reading import read_regular_file
 from ..common.validation import InputError
 from ..rollout import observations
 
@@ -169,16 +173,15 @@ def _obs_scale(path: Path, text: str) -> list[float]:
 
 def load_policy_file(path: str | Path, name: str | None = None) -> MLPPolicy:
     """Load this project's safetensors policy file; any defect is an `InputError` naming it."""
-    from safetensors import SafetensorError, safe_open
+    from safetensors import SafetensorError
+    from safetensors.numpy import load
 
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"policy file not found: {path}")
+    data = _read_policy(path, "a .safetensors policy file")
     try:
-        with safe_open(str(path), framework="np") as fh:
-            meta = fh.metadata() or {}
-            tensors = {k: fh.get_tensor(k) for k in fh.keys()}
-    except (SafetensorError, OSError, ValueError, TypeError) as exc:
+        meta = _safetensors_metadata(data)
+        tensors = load(data)
+    except (SafetensorError, OSError, ValueError, TypeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a readable safetensors policy file ({exc})") from exc
     if meta.get("format") != FORMAT:
         raise InputError(f"{path}: metadata format = {meta.get('format')!r}: must be {FORMAT!r}")
@@ -198,6 +201,35 @@ def load_policy_file(path: str | Path, name: str | None = None) -> MLPPolicy:
                          vehicle=meta.get("vehicle", "quarter"))
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
+
+
+MAX_POLICY_BYTES = 256 * 2**20
+"""Largest policy file read [B] (the shipped ones are a few KiB)."""
+
+
+def _read_policy(path: Path, what: str) -> bytes:
+    """The bytes of a policy file (`common.reading`: a regular file of at most
+    `MAX_POLICY_BYTES`; a folder or a pipe is one line saying what it is)."""
+    try:
+        return read_regular_file(path, what, MAX_POLICY_BYTES)
+    except FileNotFoundError:
+        raise FileNotFoundError(errno.ENOENT, "policy file not found", str(path)) from None
+
+
+def _safetensors_metadata(data: bytes) -> dict:
+    """The ``__metadata__`` of a safetensors file's bytes (an 8-byte little-endian header
+    length, then the JSON header)."""
+    if len(data) < 8:
+        raise ValueError(f"{len(data)} bytes, shorter than the 8-byte header length")
+    n = int.from_bytes(data[:8], "little")
+    if n > len(data) - 8:
+        raise ValueError(f"header of {n} bytes in a file of {len(data)}")
+    header = json.loads(data[8:8 + n].decode("utf-8"))
+    meta = header.get("__metadata__") if isinstance(header, dict) else None
+    if meta is not None and not (isinstance(meta, dict)
+                                 and all(isinstance(v, str) for v in meta.values())):
+        raise ValueError("__metadata__ is not an object of strings")
+    return meta or {}
 
 
 def policy_from_authors_state_dict(state: dict, name: str = "authors") -> MLPPolicy:
@@ -231,15 +263,22 @@ def authors_actor_path() -> Path:
 def load_authors_actor(path: str | Path) -> MLPPolicy:
     """Load the authors' actor from a PyTorch state_dict file (``weights_only=True``)."""
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"policy file not found: {path}")
+    data = _read_policy(path, "a PyTorch state_dict file (.pt)")
+    import pickle
+
     import torch  # only to read the authors' file format
 
     try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():         # torch warns about pickle protocols: noise
+            warnings.simplefilter("ignore")
+            state = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError:
+        raise InputError(f"{path}: holds Python objects other than tensors, which are never "
+                         "loaded (only a state_dict of tensors is read)") from None
     except Exception as exc:  # torch raises many types for bad files
-        raise InputError(f"{path}: not a readable PyTorch state_dict ({type(exc).__name__}: "
-                         f"{str(exc).splitlines()[0] if str(exc) else ''})") from exc
+        first = str(exc).splitlines()[0].split(". ")[0] if str(exc).strip() else ""
+        raise InputError(f"{path}: not a readable PyTorch state_dict ({type(exc).__name__}"
+                         f"{': ' + first if first else ''})") from None
     if not isinstance(state, dict):
         raise InputError(f"{path}: holds a {type(state).__name__}, not a state_dict; save one "
                          "with torch.save(module.state_dict(), path)")

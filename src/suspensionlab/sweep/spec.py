@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from ..common.limits import MAX_SEED
 from ..common.reading import read_text
 from ..common.validation import InputError
 
@@ -238,6 +239,8 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file", check_configs: boo
         raise _fail(src, "sweep.search", search, " or ".join(SEARCHES))
     samples = _int(src, "sweep.samples", sw.get("samples", 1), 1)
     seed = _int(src, "sweep.seed", sw.get("seed", 0), 0)
+    if seed > MAX_SEED:
+        raise _fail(src, "sweep.seed", seed, "an integer in [0, 2**63 - 1]")
     budget_s = _number(src, "sweep.budget_s", sw.get("budget_s", 0.0))
     clock = sw.get("clock", "wall")
     if clock not in ("wall", "cpu"):
