@@ -26,6 +26,16 @@ COMMAND_MODULES = (
 )
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse's parser, whose error on a bad value is one line, as every other refusal
+    is (no usage block before it): ``suspensionlab simulate: error: argument --k: invalid
+    int value: 'x' (--help lists the options)``, exit 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (--help lists the "
+                     "options)\n")
+
+
 def build_parser(command: str | None = None, everything: bool = True
                  ) -> tuple[argparse.ArgumentParser, dict]:
     """The parser and {command: run}.
@@ -34,7 +44,7 @@ def build_parser(command: str | None = None, everything: bool = True
     heavy imports happen in its ``add_arguments``), so that ``suspensionlab --help`` and
     each command's run load only what they use.
     """
-    parser = argparse.ArgumentParser(prog="suspensionlab", description=__doc__.splitlines()[0])
+    parser = Parser(prog="suspensionlab", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"suspensionlab {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands = {}
@@ -63,7 +73,14 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     chosen = next((a for a in argv if not a.startswith("-")), None)
     parser, runners = build_parser(chosen, everything=False)
-    args = parser.parse_args(argv)
+    try:
+        args, extra = parser.parse_known_args(argv)
+    except SystemExit as exc:            # --help, --version, or a bad value (one line)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    if extra:                            # named by the command, not by the top parser
+        print(f"suspensionlab {args.command}: error: unrecognized arguments: "
+              f"{' '.join(extra)} (--help lists the options)", file=sys.stderr)
+        return 2
     try:
         return int(runners[args.command](args) or 0)
     except BrokenPipeError:          # output piped into `head` and closed early

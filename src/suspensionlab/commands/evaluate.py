@@ -83,12 +83,14 @@ def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
     add_preview_arguments(p)
 
 
-def _check_outputs(json_path: str | None, figures: str | None) -> None:
-    """Before any computation: the JSON file and the figure folder can be written."""
+def _check_outputs(json_path: str | None, figures: str | None, json_field: str = "--json",
+                   figures_field: str = "--figures") -> None:
+    """Before any computation: the JSON file and the figure folder can be written (the
+    messages name the option they came from)."""
     if json_path is not None:
-        check_output_file(json_path, "--json")
+        check_output_file(json_path, json_field)
     if figures is not None:
-        check_output_folder(figures, "--figures")
+        check_output_folder(figures, figures_field)
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
@@ -123,7 +125,8 @@ def add_reproduce_arguments(p: argparse.ArgumentParser) -> None:
 def run_reproduce(args: argparse.Namespace) -> int:
     _check_k(args.k)
     check_output_folder(args.out, "--out")
-    _check_outputs(str(Path(args.out) / "evaluation_paper.json"), str(Path(args.out) / "figures"))
+    _check_outputs(str(Path(args.out) / "evaluation_paper.json"), str(Path(args.out) / "figures"),
+                   "--out (its evaluation_paper.json)", "--out (its figures/)")
     start = time.perf_counter()
     policy = "pretrained"
     try:
