@@ -98,8 +98,11 @@ def run(args: argparse.Namespace) -> int:
     n_ahead = preview_length(controller.observation)
     ahead = (preview or PreviewModel()).distances(n_ahead, args.dt, speed)
     look = float(ahead[-1]) if n_ahead else 0.0        # the road also covers the preview
-    road = road_from_spec(args.road, np.random.default_rng(args.seed),
-                          length=speed * args.duration + 1.0 + look)
+    try:
+        road = road_from_spec(args.road, np.random.default_rng(args.seed),
+                              length=speed * args.duration + 1.0 + look)
+    except InputError as exc:
+        raise InputError(f"--road {args.road}: {exc}") from None
     rec = simulate(vehicle, road, controller, dt=args.dt, steps=steps, speed=speed,
                    substeps=substeps)
     bad = ~np.isfinite(rec.a_b).reshape(len(rec.a_b), -1).all(axis=1)

@@ -49,8 +49,8 @@ def run(args: argparse.Namespace) -> int:
         require(args.file is not None, "file", None, "a sweep file (or --resume DIR)")
         require(args.out is not None, "--out", None, "a sweep folder (or --resume DIR)")
         spec = load_spec(args.file)
+        check_output_folder(args.out, "--out")
         out = Path(args.out)
-        check_output_folder(out, "--out")
         if (out / SPEC_FILE).exists():
             raise InputError(f"--out = {str(out)!r}: holds a sweep already; resume it with "
                              f"--resume {out} or choose another folder")

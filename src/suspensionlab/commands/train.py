@@ -118,8 +118,8 @@ def run(args: argparse.Namespace) -> int:
         require(run_dir.is_dir(), "--resume", str(run_dir), "an existing run folder")
     else:
         require(args.out is not None, "--out", None, "a run folder (or use --resume RUN)")
+        check_output_folder(args.out, "--out")
         run_dir = Path(args.out)
-        check_output_folder(run_dir, "--out")
     if args.export is not None:
         check_output_folder(args.export, "--export")
     created = not run_dir.exists()

@@ -272,10 +272,12 @@ def load_authors_actor(path: str | Path) -> MLPPolicy:
         with warnings.catch_warnings():         # torch warns about pickle protocols: noise
             warnings.simplefilter("ignore")
             state = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
-    except pickle.UnpicklingError:
-        raise InputError(f"{path}: holds Python objects other than tensors, which are never "
-                         "loaded (only a state_dict of tensors is read)") from None
     except Exception as exc:  # torch raises many types for bad files
+        text = str(exc)
+        if isinstance(exc, pickle.UnpicklingError) and "WeightsUnpickler error:" in text:
+            detail = text.split("WeightsUnpickler error:", 1)[1].strip().split("\n\n")[0]
+            raise InputError(f"{path}: not a readable PyTorch state_dict of tensors ("
+                             f"{' '.join(detail.split())}); nothing in it was run") from None
         first = str(exc).splitlines()[0].split(". ")[0] if str(exc).strip() else ""
         raise InputError(f"{path}: not a readable PyTorch state_dict ({type(exc).__name__}"
                          f"{': ' + first if first else ''})") from None

@@ -290,6 +290,8 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     from .runner import baseline, evaluate
 
     vehicle = QuarterCar() if vehicle is None else vehicle
+    built = {spec: make_controller(spec, vehicle=vehicle) for spec in controllers  # bad
+             if isinstance(spec, str) and not spec.startswith(f"{ORACLE}:")}      # ones first
     passive = baseline(protocol, k, vehicle, progress)
     cache = None if cache_dir is None else Path(cache_dir)
     rows = []
@@ -316,7 +318,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
                                    warm_starts)
             kind = "oracle"
         else:
-            ctrl = make_controller(spec, vehicle=vehicle) if isinstance(spec, str) else spec
+            ctrl = built[spec] if isinstance(spec, str) else spec
             plain[spec] = ctrl
             ctrl = with_preview(ctrl, preview)
             name = getattr(ctrl, "name", str(spec))

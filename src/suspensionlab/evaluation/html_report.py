@@ -643,8 +643,8 @@ def write_report(paths: Sequence[str | Path], out: str | Path, title: str | None
                  command: str = "") -> Path:
     """Read the result JSON files and write the report atomically; returns its path."""
     require(len(paths) >= 1, "RESULTS", list(paths), "at least one JSON file")
+    check_output_file(out, "--out")
     out = Path(out)
     require(out.suffix.lower() in (".html", ".htm"), "--out", str(out), "a .html file name")
-    check_output_file(out, "--out")
     sources = [load_result(p) for p in paths]
     return atomic_write_bytes(out, render(sources, title, command).encode("utf-8"))

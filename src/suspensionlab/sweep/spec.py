@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from ..common.limits import MAX_SEED
-from ..common.reading import read_text
+from ..common.reading import parse_json, read_text
 from ..common.validation import InputError
 
 TRAINERS = ("ddpg", "sb3:td3", "sb3:sac", "sb3:ppo", "sb3:ddpg")
@@ -133,12 +133,7 @@ class SweepSpec:
         building each trial's config): `InputError` naming `source` for text that is not
         JSON, not an object, or has a missing, unknown or bad field."""
         what = "the spec a sweep folder keeps (written by suspensionlab sweep --out)"
-        try:
-            d = json.loads(text)
-        except json.JSONDecodeError as exc:
-            where = "empty" if not text.strip() else \
-                f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})"
-            raise InputError(f"{source}: {where}; must be {what}") from None
+        d = parse_json(text, source, what)
         if not isinstance(d, dict):
             raise InputError(f"{source}: a JSON {type(d).__name__}; must be {what} (an object)")
         fields = {f.name: f for f in dataclasses.fields(cls)}
