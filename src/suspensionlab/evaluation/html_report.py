@@ -147,6 +147,7 @@ def load_result(path: str | Path) -> Source:
     doc = parse_json(text, str(path), what)
     require(isinstance(doc, dict), f"{path}: top level", type(doc).__name__,
             "a JSON object (a suspensionlab result)")
+    check(doc, _GENERIC, str(path))
     check(doc, SCHEMAS.get(doc.get("format"), _GENERIC), str(path))
     return Source(path, doc, hashlib.sha256(raw).hexdigest())
 
