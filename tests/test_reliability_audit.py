@@ -466,6 +466,6 @@ def test_the_table_covers_every_command_and_class():
     assert {c for c, _ in COUNTS} == set(runners)
     for command in runners:
         classes = {cls for c, cls in COUNTS if c == command}
-        assert {"read", "value", "parse"} & classes and "path" in classes | {
-            "read"}, (command, classes)
+        assert classes & {"path", "read"} and classes & {"value", "parse"}, (command, classes)
+        assert "parse" in classes, command       # argparse's errors: one line too
     assert sum(COUNTS.values()) >= 300
