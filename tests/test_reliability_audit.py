@@ -469,3 +469,20 @@ def test_the_table_covers_every_command_and_class():
         assert classes & {"path", "read"} and classes & {"value", "parse"}, (command, classes)
         assert "parse" in classes, command       # argparse's errors: one line too
     assert sum(COUNTS.values()) >= 300
+
+
+def test_a_figure_is_embedded_only_if_it_is_a_png_file(tmp_path):
+    from suspensionlab.evaluation.html_report import PNG_SIGNATURE, _figure_or_note
+
+    secret = tmp_path / "secret.txt"
+    secret.write_text("not for the page")
+    (tmp_path / "link.png").symlink_to(secret)
+    (tmp_path / "real.png").write_bytes(PNG_SIGNATURE + b"rest")
+    os.mkfifo(tmp_path / "pipe.png")
+    import base64
+
+    for name in ("link.png", "pipe.png", "missing.png"):
+        html = _figure_or_note(name, tmp_path, "figure", "caption")
+        assert "data:image/png" not in html and "not found (or not a PNG)" in html, name
+    html = _figure_or_note("real.png", tmp_path, "figure", "caption")
+    assert base64.b64encode(PNG_SIGNATURE + b"rest").decode() in html
