@@ -350,3 +350,24 @@ def test_apg_checkpoint_with_wrong_content_falls_back(tmp_path):
     assert resumed.iteration == 2
     assert "field 'actor'" in resumed.resume_notice and "checkpoint.pt" in resumed.resume_notice
     assert (run / "notes.tmp").read_text() == "mine"
+
+
+def test_resume_rewrites_a_best_policy_newer_than_the_checkpoint(run_copy, capsys):
+    """A kill after a validation wrote best_policy.safetensors but before its checkpoint:
+    the resume makes the file the checkpoint's best actor again (file, checkpoint and
+    summary agree)."""
+    from suspensionlab.agents.ddpg.trainer import BEST_POLICY_FILE, Trainer
+    from suspensionlab.controllers.policy import load_policy_file
+
+    best = run_copy / BEST_POLICY_FILE
+    kept = load_policy_file(best)
+    newer = load_policy_file(best)
+    newer.weights[0][:] += 1.0                  # as a later validation's actor
+    newer.save(best, {"episode": "99"})
+    trainer = Trainer.resume(run_copy, progress=False, tensorboard=False)
+    back = load_policy_file(best)
+    assert all((a == b).all() for a, b in zip(back.weights, kept.weights, strict=True))
+    from safetensors import safe_open
+
+    with safe_open(str(best), framework="np") as fh:
+        assert fh.metadata()["episode"] == str(trainer.best_episode)

@@ -203,6 +203,8 @@ class APGTrainer:
         with RunLock(run_dir, create=False, field="--resume"):
             remove_stale_temps(run_dir, RUN_FILES, exact=[ckpt.link_temp_name(CHECKPOINT_FILE)])
             found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, use=restored)
+            if found is not None:
+                found[0].sync_best_policy()
         if found is None:
             return cls(config, run_dir, progress=progress)
         trainer, used, rejected = found
@@ -409,6 +411,13 @@ class APGTrainer:
     def policy(self, name: str = "apg") -> MLPPolicy:
         """The current actor as a numpy policy."""
         return self.actor.to_policy(name)
+
+    def sync_best_policy(self) -> None:
+        """Write the run folder's best policy file from the best actor of this state (on
+        resume: a kill after a validation's write but before its checkpoint left a newer
+        file than the state restored)."""
+        if self.run_dir is not None and self.best_actor is not None:
+            self.best_policy().save(self.run_dir / BEST_FILE, self.metadata())
 
     def best_policy(self, name: str = "apg") -> MLPPolicy:
         """The best validated actor (the current one before any validation)."""

@@ -241,6 +241,8 @@ class Trainer:
             remove_stale_temps(run_dir, RUN_FILES,   # a kill mid-write leaves its temp file
                                exact=[ckpt.link_temp_name(CHECKPOINT_FILE)])
             found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, use=restored)
+            if found is not None:
+                found[0].sync_best_policy()
         if found is None:
             return cls(config, run_dir, progress=progress, tensorboard=tensorboard)
         trainer, used, rejected = found
@@ -434,6 +436,15 @@ class Trainer:
             self.best_actor = {k: v.clone() for k, v in self.agent.actor.state_dict().items()}
             if self.run_dir is not None:
                 self.best_policy().save(self.run_dir / BEST_POLICY_FILE, self._metadata())
+
+    def sync_best_policy(self) -> None:
+        """Write the run folder's best policy file from the best actor of this state.
+
+        A kill between a validation's best-policy write and the next checkpoint leaves a
+        file newer than the checkpoint a resume restores; rewriting it on resume makes the
+        file, the checkpoint and the summary describe the same best actor again."""
+        if self.run_dir is not None and self.best_actor is not None:
+            self.best_policy().save(self.run_dir / BEST_POLICY_FILE, self._metadata())
 
     def best_policy(self) -> MLPPolicy:
         """The best validated actor as a numpy policy (the current one if none yet)."""
