@@ -11,8 +11,8 @@ command from the audit's classes:
 - ``read``: input files that are not what they must be (missing, a folder, a named pipe,
   a device, empty, random bytes, JSON of the right kind with wrong types, deep nesting);
 - ``value``: values out of range (NaN, infinity, negative, zero, huge, seeds beyond
-  2**63 − 1, implausible physics, thread and CPU counts beyond the machine);
-- ``size``: problems too big for memory, estimated before any work;
+  2**63 − 1, implausible physics, thread and CPU counts beyond the machine) and
+  problems too big for memory, estimated before any work;
 - ``parse``: values argparse refuses (a bad type or choice, an unknown option): one line
   without the usage block.
 
