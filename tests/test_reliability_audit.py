@@ -240,6 +240,7 @@ REPORT_IN = ["report", "--out", "r.html"]
 CASES: list[tuple[str, list[str], str]] = [
     # ---- simulate
     *_paths_for_a_file(SIM, "--out"), *_paths_for_a_file(SIM, "--plot"),
+    ("path", [*SIM, "--plot", "figure.out"], "--plot = 'figure.out': must be a figure file"),
     *_reads(SIM, "--road", {"csv:missing.csv": "missing.csv", "csv:adir": "adir: is a folder",
                             "csv:pipe.csv": "is a named pipe", "csv:/dev/zero": "character device",
                             "csv:empty.csv": "empty.csv", "csv:bytes.csv": "bytes.csv"}),
@@ -301,6 +302,7 @@ CASES: list[tuple[str, list[str], str]] = [
     *_parse(["reproduce"], [(["--k", "1.5"], "argument --k: invalid int value")]),
     # ---- compare
     *_paths_for_a_file(CMP, "--json"), *_paths_for_a_file(CMP, "--figure"),
+    ("path", [*CMP, "--figure", "f.txt"], "--figure = 'f.txt': must be a figure file"),
     *_paths_for_a_folder(["compare", "--k", "1", "--controllers", "passive,oracle"],
                          "--oracle-cache"),
     *_values(["compare", "--controllers", "passive"], "--k", {"0": "--k = 0", "-2": "--k = -2"}),

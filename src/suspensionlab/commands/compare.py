@@ -63,6 +63,10 @@ def run(args: argparse.Namespace) -> int:
     for path, field in ((args.json, "--json"), (args.figure, "--figure")):
         if path is not None:
             check_output_file(path, field)
+    if args.figure is not None:
+        from ..evaluation.plots import check_figure_path
+
+        check_figure_path(args.figure, "--figure")
     objectives = [o.strip() for o in args.oracle_objectives.split(",") if o.strip()]
     require(bool(objectives), "--oracle-objectives", args.oracle_objectives,
             "one or more comma-separated objectives: v_b, a_b, mix:W")

@@ -87,6 +87,10 @@ def run(args: argparse.Namespace) -> int:
     for path, field in ((args.out, "--out"), (args.plot, "--plot")):
         if path is not None:
             check_output_file(path, field)
+    if args.plot is not None:
+        from ..evaluation.plots import check_figure_path
+
+        check_figure_path(args.plot, "--plot")
     from ..actuation.preview import PreviewModel
     from ..controllers.previewed import note_unused_preview, with_preview
     from ..rollout.observations import preview_length

@@ -13,8 +13,25 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..common.files import atomic_write_bytes  # noqa: E402
+from ..common.validation import require  # noqa: E402
 from ..rollout.simulate import SimulationRecord  # noqa: E402
 from ..vehicle.params import PAPER, QuarterCarParams  # noqa: E402
+
+
+def figure_formats() -> list[str]:
+    """The file suffixes (without the dot) a figure can be saved as: matplotlib's."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return sorted(FigureCanvasBase.get_supported_filetypes())
+
+
+def check_figure_path(path: str | Path, field: str) -> None:
+    """`InputError` unless `path` ends in a figure format `save_figure` can write (none:
+    PNG), so that a typo is refused before the work, not after it."""
+    suffix = Path(path).suffix.lower().lstrip(".")
+    formats = figure_formats()
+    require(not suffix or suffix in formats, field, str(path),
+            f"a figure file ending in one of .{', .'.join(formats)}")
 
 
 def save_figure(fig: plt.Figure, path: str | Path, dpi: int = 120) -> Path:
