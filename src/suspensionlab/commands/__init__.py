@@ -44,7 +44,7 @@ def plant_from_args(vehicle, items: list[str]):
     """`vehicle` with the ``--set`` items applied; `InputError` naming a bad one."""
     import dataclasses
 
-    from ..common.validation import require
+    from ..common.validation import InputError, require
     from ..vehicle.nonlinear import Nonlinearities
     from ..vehicle.registry import VEHICLES
 
@@ -71,9 +71,12 @@ def plant_from_args(vehicle, items: list[str]):
         else:
             top[key] = value
     p = vehicle.params
-    nonlinear = dataclasses.replace(p.nonlinear, **nl) if nl else p.nonlinear
-    return type(vehicle)(dataclasses.replace(p, **top, nonlinear=nonlinear),
-                         force_max=force_max)
+    try:
+        nonlinear = dataclasses.replace(p.nonlinear, **nl) if nl else p.nonlinear
+        return type(vehicle)(dataclasses.replace(p, **top, nonlinear=nonlinear),
+                             force_max=force_max)
+    except InputError as exc:
+        raise InputError(f"--set {exc}") from None
 
 
 def add_vehicle_argument(p, extra: str = "") -> None:

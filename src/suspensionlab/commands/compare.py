@@ -61,9 +61,15 @@ def run(args: argparse.Namespace) -> int:
     if args.k is not None:
         require(args.k >= 1, "--k", args.k, "an integer >= 1")
     for path, field in ((args.json, "--json"), (args.figure, "--figure")):
-        if path:
+        if path is not None:
             check_output_file(path, field)
+    if args.figure is not None:
+        from ..evaluation.plots import check_figure_path
+
+        check_figure_path(args.figure, "--figure")
     objectives = [o.strip() for o in args.oracle_objectives.split(",") if o.strip()]
+    require(bool(objectives), "--oracle-objectives", args.oracle_objectives,
+            "one or more comma-separated objectives: v_b, a_b, mix:W")
     for o in objectives:
         check_objective(o)
     from ..vehicle.registry import make_vehicle

@@ -83,24 +83,28 @@ def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
     add_preview_arguments(p)
 
 
-def _check_outputs(json_path: str | None, figures: str | None) -> None:
-    """Before any computation: the JSON file and the figure folder can be written."""
-    if json_path:
-        check_output_file(json_path, "--json")
-    if figures:
-        check_output_folder(figures, "--figures")
+def _check_outputs(json_path: str | None, figures: str | None, json_field: str = "--json",
+                   figures_field: str = "--figures") -> None:
+    """Before any computation: the JSON file and the figure folder can be written (the
+    messages name the option they came from)."""
+    if json_path is not None:
+        check_output_file(json_path, json_field)
+    if figures is not None:
+        check_output_folder(figures, figures_field)
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
     _check_k(args.k)
     _check_outputs(args.json, args.figures)
-    from ..controllers.previewed import with_preview
+    from ..controllers.previewed import note_unused_preview, with_preview
     from ..controllers.registry import make_controller
     from ..vehicle.registry import make_vehicle
 
     vehicle = make_vehicle(args.vehicle)
     preview = preview_from_args(args)
-    controller = with_preview(make_controller(args.policy, vehicle=vehicle), preview)
+    plain = make_controller(args.policy, vehicle=vehicle)
+    note_unused_preview(preview, [plain], f"--policy {args.policy}")
+    controller = with_preview(plain, preview)
     if args.protocol == "robustness":
         _robustness_and_write(controller, args.policy, args.k, args.json, args.figures,
                               vehicle)
@@ -121,7 +125,8 @@ def add_reproduce_arguments(p: argparse.ArgumentParser) -> None:
 def run_reproduce(args: argparse.Namespace) -> int:
     _check_k(args.k)
     check_output_folder(args.out, "--out")
-    _check_outputs(str(Path(args.out) / "evaluation_paper.json"), str(Path(args.out) / "figures"))
+    _check_outputs(str(Path(args.out) / "evaluation_paper.json"), str(Path(args.out) / "figures"),
+                   "--out (its evaluation_paper.json)", "--out (its figures/)")
     start = time.perf_counter()
     policy = "pretrained"
     try:
@@ -142,8 +147,10 @@ def run_reproduce(args: argparse.Namespace) -> int:
 
 
 def _check_k(k: int | None) -> None:
+    from ..evaluation.protocols import MAX_K
+
     if k is not None:
-        require(k >= 1, "--k", k, "an integer >= 1")
+        require(1 <= k <= MAX_K, "--k", k, f"an integer in 1..{MAX_K}")
 
 
 COMMANDS = {

@@ -6,7 +6,7 @@ import argparse
 
 from ..common.files import check_output_file
 from ..common.limits import require_memory, require_seed
-from ..common.validation import require, require_positive
+from ..common.validation import InputError, require, require_positive
 from . import (
     add_plant_argument,
     add_preview_arguments,
@@ -85,21 +85,38 @@ def run(args: argparse.Namespace) -> int:
                          f"--speed {speed:g} m/s ({road_samples:.4g} road samples)")
     steps = int(round(n_steps))
     for path, field in ((args.out, "--out"), (args.plot, "--plot")):
-        if path:
+        if path is not None:
             check_output_file(path, field)
+    if args.plot is not None:
+        from ..evaluation.plots import check_figure_path
+
+        check_figure_path(args.plot, "--plot")
     from ..actuation.preview import PreviewModel
-    from ..controllers.previewed import with_preview
+    from ..controllers.previewed import note_unused_preview, with_preview
     from ..rollout.observations import preview_length
 
     preview = preview_from_args(args)
-    controller = with_preview(_controller(args.controller, vehicle), preview)
+    plain = _controller(args.controller, vehicle)
+    note_unused_preview(preview, [plain], f"--controller {args.controller}")
+    controller = with_preview(plain, preview)
     n_ahead = preview_length(controller.observation)
     ahead = (preview or PreviewModel()).distances(n_ahead, args.dt, speed)
     look = float(ahead[-1]) if n_ahead else 0.0        # the road also covers the preview
-    road = road_from_spec(args.road, np.random.default_rng(args.seed),
-                          length=speed * args.duration + 1.0 + look)
+    try:
+        road = road_from_spec(args.road, np.random.default_rng(args.seed),
+                              length=speed * args.duration + 1.0 + look)
+    except InputError as exc:
+        raise InputError(f"--road {args.road}: {exc}") from None
     rec = simulate(vehicle, road, controller, dt=args.dt, steps=steps, speed=speed,
                    substeps=substeps)
+    bad = ~np.isfinite(rec.a_b).reshape(len(rec.a_b), -1).all(axis=1)
+    if bad.any():
+        at = int(np.argmax(bad))
+        raise InputError(f"the simulation diverged: the state is not finite from step {at} "
+                         f"(t = {at * args.dt:g} s) with --dt {args.dt:g} s and --substeps "
+                         f"{substeps}" + (f" and --set {' '.join(args.set)}" if args.set else "")
+                         + "; the plant is too stiff for the step (more --substeps) or not "
+                         "physical")
     from ..evaluation.metrics import metrics
 
     values = metrics(rec, vehicle)

@@ -36,10 +36,15 @@
     cpus_per_trial = 1        # Ray CPUs per trial; the trial's kernel and torch threads
 
 Every field is checked when the file is read (`InputError`: file, field, value, allowed).
+The file is read by `common.reading` (a named pipe, a device or a folder is refused, and
+so is a file over `common.reading.MAX_TEXT_BYTES`). The spec a sweep folder keeps
+(``sweep.json``, `SweepSpec.to_json`) is checked the same way when it is read back
+(`SweepSpec.from_json`): a damaged one is one line naming the file and what is wrong.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import math
@@ -49,6 +54,8 @@ from typing import Any
 
 import numpy as np
 
+from ..common.limits import MAX_SEED
+from ..common.reading import parse_json, read_text
 from ..common.validation import InputError
 
 TRAINERS = ("ddpg", "sb3:td3", "sb3:sac", "sb3:ppo", "sb3:ddpg")
@@ -58,6 +65,9 @@ SECTIONS = ("sweep", "set", "env", "space", "evaluation", "resources")
 SB3_ENV_PRESETS = ("paper", "iso")
 DISTRIBUTIONS = ("uniform", "loguniform")
 MAX_TRIALS = 10_000
+MAX_CPUS_PER_TRIAL = 1024
+"""Most Ray CPUs one trial may ask for (the machine's or cluster's count is checked when
+the sweep starts, `runner.check_cpus`)."""
 """Most trials one sweep may expand to."""
 
 
@@ -118,10 +128,36 @@ class SweepSpec:
         return self.curve_every_s > 0 or bool(self.curve_steps)
 
     @classmethod
-    def from_json(cls, text: str) -> SweepSpec:
-        d = json.loads(text)
-        d["curve_steps"] = tuple(d.get("curve_steps", ()))
-        return cls(**d)
+    def from_json(cls, text: str, source: str = "sweep.json") -> SweepSpec:
+        """The spec `to_json` wrote, checked as the sweep file was (`parse_spec`, without
+        building each trial's config): `InputError` naming `source` for text that is not
+        JSON, not an object, or has a missing, unknown or bad field."""
+        what = "the spec a sweep folder keeps (written by suspensionlab sweep --out)"
+        d = parse_json(text, source, what)
+        if not isinstance(d, dict):
+            raise InputError(f"{source}: a JSON {type(d).__name__}; must be {what} (an object)")
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - set(fields))
+        if unknown:
+            raise _fail(source, unknown[0], d[unknown[0]],
+                        f"absent (the keys are {', '.join(fields)})")
+        required = [n for n, f in fields.items() if f.default is dataclasses.MISSING
+                    and f.default_factory is dataclasses.MISSING]
+        missing = [n for n in required if n not in d]
+        if missing:
+            raise InputError(f"{source}: no {missing[0]!r}; must be {what}")
+        data = {"sweep": {k: d[k] for k in ("name", "trainer", "preset", "search", "samples",
+                                            "seed", "budget_s", "clock") if k in d},
+                "set": d.get("fixed", {}), "env": d.get("env", {}), "space": d.get("space", {}),
+                "evaluation": {k: d[k] for k in ("protocol", "k", "select", "curve_every_s",
+                                                 "curve_steps", "curve_k", "thresholds")
+                               if k in d},
+                "resources": {k: d[k] for k in ("cpus_per_trial",) if k in d}}
+        spec = parse_spec(data, source, check_configs=False)
+        saved = d.get("source", "")
+        if not isinstance(saved, str):
+            raise _fail(source, "source", saved, "a string (the sweep file's path)")
+        return dataclasses.replace(spec, source=saved)
 
 
 def _fail(source: str, name: str, value: object, allowed: str) -> InputError:
@@ -161,17 +197,18 @@ def load_spec(path: str | Path) -> SweepSpec:
                              "the tomli package (pip install tomli)") from None
     path = Path(path)
     src = str(path)
+    text = read_text(path, "a sweep file (TOML)")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{src}: not a valid TOML file ({exc})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{src}: not a UTF-8 text file") from None
     return parse_spec(data, src)
 
 
-def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
-    """A `SweepSpec` from the TOML's tables (see the module docstring)."""
+def parse_spec(data: dict[str, Any], src: str = "sweep file", check_configs: bool = True
+               ) -> SweepSpec:
+    """A `SweepSpec` from the TOML's tables (see the module docstring); with
+    `check_configs`, every trial's config is built and checked too."""
     unknown = sorted(set(data) - set(SECTIONS))
     if unknown:
         raise _fail(src, "section", unknown[0], f"one of {', '.join(SECTIONS)}")
@@ -197,6 +234,8 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
         raise _fail(src, "sweep.search", search, " or ".join(SEARCHES))
     samples = _int(src, "sweep.samples", sw.get("samples", 1), 1)
     seed = _int(src, "sweep.seed", sw.get("seed", 0), 0)
+    if seed > MAX_SEED:
+        raise _fail(src, "sweep.seed", seed, "an integer in [0, 2**63 - 1]")
     budget_s = _number(src, "sweep.budget_s", sw.get("budget_s", 0.0))
     clock = sw.get("clock", "wall")
     if clock not in ("wall", "cpu"):
@@ -233,15 +272,24 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
     protocol = ev.get("protocol", "paper")
     if protocol not in ("paper", "standard"):
         raise _fail(src, "evaluation.protocol", protocol, "paper or standard")
+    from ..evaluation.protocols import MAX_K
+
     k = _int(src, "evaluation.k", ev.get("k", 10), 1)
+    if k > MAX_K:
+        raise _fail(src, "evaluation.k", k, f"an integer in 1..{MAX_K}")
     select = ev.get("select", "")
-    if not isinstance(select, str) or (select and "." not in select):
+    if not isinstance(select, str):
         raise _fail(src, "evaluation.select", select, "SCENARIO.METRIC, e.g. iso_E.mean_abs_v_b")
+    if select:
+        _check_select(src, select, protocol)
     res = dict(data.get("resources", {}))
     extra = sorted(set(res) - {"cpus_per_trial"})
     if extra:
         raise _fail(src, "resources." + extra[0], res[extra[0]], "cpus_per_trial")
     cpus = _int(src, "resources.cpus_per_trial", res.get("cpus_per_trial", 1), 1)
+    if cpus > MAX_CPUS_PER_TRIAL:
+        raise _fail(src, "resources.cpus_per_trial", cpus,
+                    f"an integer in 1..{MAX_CPUS_PER_TRIAL}")
     env = dict(data.get("env", {}))
     if env and trainer == "ddpg":
         raise _fail(src, "env", env, "empty for ddpg (set env_id, reward, w_v, w_a, steps "
@@ -253,12 +301,49 @@ def parse_spec(data: dict[str, Any], src: str = "sweep file") -> SweepSpec:
                      curve_steps=curve_steps,
                      curve_k=curve_k, thresholds={str(n): float(v) for n, v in thresholds.items()},
                      source=src)
-    n = len(trials(spec))
+    n = trial_count(spec)               # counted before a single trial is built
     if n > MAX_TRIALS:
-        raise _fail(src, "space", f"{n} trials", f"at most {MAX_TRIALS} trials")
-    for t in trials(spec):          # every trial's config is checked before anything runs
-        check_params(spec, t["params"])
+        raise _fail(src, "space", f"{n:.4g} trials", f"at most {MAX_TRIALS} trials")
+    if check_configs:               # every trial's config is checked before anything runs
+        try:
+            check_params(spec, spec.fixed)
+        except InputError as exc:
+            raise InputError(f"{src}: [set]: {_without(exc, src)}") from None
+        for t in trials(spec):
+            try:
+                check_params(spec, t["params"])
+            except InputError as exc:
+                raise InputError(f"{src}: [space] trial {t['key']} ({t['group']}): "
+                                 f"{_without(exc, src)}") from None
     return spec
+
+
+def _without(exc: InputError, src: str) -> str:
+    """The message of `exc` without a leading ``"<src>: "``."""
+    return str(exc).removeprefix(f"{src}: ")
+
+
+def _check_select(src: str, select: str, protocol: str) -> None:
+    """`InputError` unless `select` is SCENARIO.METRIC of a scenario of `protocol` and a
+    metric of the evaluation (a typo would run the whole sweep and pick no best)."""
+    from ..evaluation.metrics import METRICS
+    from ..evaluation.protocols import scenarios
+
+    names = [sc.name for sc in scenarios(protocol, 1)]
+    scenario, _, metric = select.partition(".")
+    if scenario not in names:
+        raise _fail(src, "evaluation.select", select,
+                    f"SCENARIO.METRIC with SCENARIO a {protocol} scenario: {', '.join(names)}")
+    if metric not in METRICS:
+        raise _fail(src, "evaluation.select", select,
+                    f"SCENARIO.METRIC with METRIC one of {', '.join(METRICS)}")
+
+
+def trial_count(spec: SweepSpec) -> int:
+    """How many trials `trials` builds, without building them."""
+    if spec.search != "grid":
+        return spec.samples
+    return math.prod(len(v) for v in spec.space.values())
 
 
 def _check_dimension(src: str, key: str, value: object, search: str) -> None:
