@@ -79,5 +79,8 @@ def test_no_restated_default(pattern, where):
     hits = [f"{p.relative_to(SRC)}:{i}" for p in sorted(SRC.rglob("*.py"))
             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
             if rule.search(line)]
-    allowed = {"vehicle/quarter_car.py"} if "steps_per_substep" in where else set()
+    # The plant FMUs' C restates the step rule (C cannot call Python); their FMPy tests pin
+    # it to the native model (tests/test_export_fmu_plant.py: every output equal).
+    allowed = ({"vehicle/quarter_car.py", "export/fmu_plant.py", "export/fmu_plant_car.py"}
+               if "steps_per_substep" in where else set())
     assert [h for h in hits if h.split(":")[0] not in allowed] == [], f"use {where}"

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common.validation import InputError
+from ..roads.paper import PAPER_DT, PAPER_STEPS
 from ..vehicle.params import PAPER
 
 TOLERANCE = 1e-12
@@ -59,7 +60,7 @@ def validate(path: str | Path) -> list[str]:
 class ControllerRun:
     """A controller FMU instantiated through FMPy, ready for `outputs` (use as a context)."""
 
-    def __init__(self, path: str | Path, dt: float = 0.01,
+    def __init__(self, path: str | Path, dt: float = PAPER_DT,
                  parameters: dict[str, float] | None = None) -> None:
         fmpy = require_fmpy()
         from fmpy.fmi2 import FMU2Slave
@@ -127,7 +128,7 @@ class PlantRun:
     """A plant FMU instantiated through FMPy, at rest on the road heights `x_r0` (one per
     ``x_r*`` input, in order), its parameters set at initialization (use as a context)."""
 
-    def __init__(self, path: str | Path, x_r0, dt: float = 0.01,
+    def __init__(self, path: str | Path, x_r0, dt: float = PAPER_DT,
                  parameters: dict[str, float] | None = None) -> None:
         fmpy = require_fmpy()
         from fmpy.fmi2 import FMU2Slave
@@ -198,7 +199,7 @@ def native_value(rec, name: str, corners: tuple[str, ...]) -> np.ndarray | None:
     return None
 
 
-def verify_plant(path: str | Path, vehicle, steps: int = 1000, seed: int = 0) -> dict:
+def verify_plant(path: str | Path, vehicle, steps: int = PAPER_STEPS, seed: int = 0) -> dict:
     """The plant FMU, driven in FMPy with the road and settings of a native closed loop
     (`plant_driver` on one class-E road), against the native record: the largest error of
     any output (every one has a native counterpart), relative to max(1, its size)."""
@@ -232,7 +233,7 @@ def verify_plant(path: str | Path, vehicle, steps: int = 1000, seed: int = 0) ->
             "tolerance": PLANT_TOLERANCE, "passed": bool(errors[worst] <= PLANT_TOLERANCE)}
 
 
-def run_controller(path: str | Path, obs: np.ndarray, dt: float = 0.01) -> np.ndarray:
+def run_controller(path: str | Path, obs: np.ndarray, dt: float = PAPER_DT) -> np.ndarray:
     """The controller FMU's (k_a, c_a) for each observation row, in FMPy: (n, 2)."""
     with ControllerRun(path, dt) as run:
         return run.outputs_for(obs)
