@@ -17,6 +17,8 @@ from suspensionlab.evaluation.metrics import METRICS
 
 REPO = Path(__file__).resolve().parents[1]
 KEYS_DOC = ("docs/formats.md", "Evaluation JSON")
+OPTIONAL_KEYS = {"vehicle_fmu.<field>"}
+"""Documented keys that only some results have (a vehicle FMU's paths)."""
 """Where the evaluation JSON's key table lives: (file, section heading)."""
 METRICS_DOC = ("docs/guide/evaluation.md", "Metrics")
 """Where the metrics table lives."""
@@ -67,7 +69,8 @@ def check_against_docs(doc: dict) -> None:
     leaves = list(leaf_paths(doc))
     unmatched = [p for p in leaves if not any(matches(p, q) for q in patterns)]
     assert not unmatched, f"JSON keys not documented in {KEYS_DOC[0]}: {unmatched[:5]}"
-    unused = [q for q in patterns if not any(matches(p, q) for p in leaves)]
+    unused = [q for q in patterns if q not in OPTIONAL_KEYS
+              and not any(matches(p, q) for p in leaves)]
     assert not unused, f"{KEYS_DOC[0]} documents keys the JSON lacks: {unused}"
     assert metric_names == set(METRICS)
     for sc in doc["scenarios"].values():
