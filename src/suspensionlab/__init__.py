@@ -4,9 +4,9 @@ Quarter-car physics validated against reference solutions, ISO 8608 roads,
 classic and learned controllers behind one interface, the seed paper's
 evaluation protocol plus the field's comfort and safety metrics.
 
-Importing the package registers the Gymnasium ids (cheap: Gymnasium only);
-every other public name is imported on first use, so that the command line
-(``suspensionlab --help``) does not pay for numba, scipy or torch.
+Importing the package imports none of gymnasium, numba, scipy, torch or matplotlib: it
+registers the Gymnasium ids when Gymnasium is imported (`envs.registration`), and every
+public name is imported on first use, so that the command line starts fast.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ import importlib
 from typing import Any
 
 from ._version import __version__  # noqa: F401  (public)
-from .envs.registration import register_envs
+from .envs.registration import register_when_imported
 
-register_envs()
+register_when_imported()
 
 _PUBLIC: dict[str, str] = {
     "CONTROLLER_NAMES": "controllers",

@@ -1,8 +1,10 @@
 """Gymnasium environments for active suspension: a single env and a natively batched vector env.
 
-Importing this package registers ``suspensionlab/QuarterCar-v0`` (ISO 8608
-roads, 20 m/s) and ``suspensionlab/QuarterCarPaper-v0`` (the seed's set-up);
-`gymnasium.make_vec` on either id returns a `QuarterCarVectorEnv`.
+Importing this package (or ``suspensionlab``) registers the ids of `ENV_IDS`
+(``suspensionlab/QuarterCar-v0``: ISO 8608 roads, 20 m/s; ``suspensionlab/QuarterCarPaper-v0``:
+the seed's set-up; the half and full car) with Gymnasium, at once if Gymnasium is imported,
+else when it is (`registration.register_when_imported`: no Gymnasium import of its own);
+`gymnasium.make_vec` on an id returns a `QuarterCarVectorEnv`.
 """
 
 from __future__ import annotations
@@ -10,9 +12,9 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from .registration import ENV_IDS, register_envs  # noqa: F401  (ENV_IDS is public)
+from .registration import ENV_IDS, register_envs, register_when_imported  # noqa: F401  (public)
 
-register_envs()
+register_when_imported()
 
 _PUBLIC: dict[str, str] = {
     "ISO_ENV": "config", "PAPER_ENV": "config", "PRESETS": "config", "EnvConfig": "config",
@@ -26,9 +28,9 @@ _PUBLIC: dict[str, str] = {
     "velocity_acceleration_reward": "..rollout.rewards",
 }
 """Public name → module (relative to this package) that defines it, imported on first use so
-that registering the ids (at package import) stays cheap."""
+that importing the package stays cheap."""
 
-__all__ = sorted([*_PUBLIC, "ENV_IDS", "register_envs"])
+__all__ = sorted([*_PUBLIC, "ENV_IDS", "register_envs", "register_when_imported"])
 
 
 def __getattr__(name: str) -> Any:
