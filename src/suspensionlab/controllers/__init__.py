@@ -1,17 +1,29 @@
-"""Controllers behind one batched protocol: passive, classic laws, learned policies."""
+"""Controllers behind one batched protocol: passive, classic laws, learned policies.
 
-from .actuator import FeedbackLaw, achievable_force_range, damping_for_force, realise_force
-from .add import ADD, SkyhookADD
-from .base import Controller, Passive
-from .groundhook import Groundhook, Hybrid
-from .lqr import ClippedLQR, lqr_gain, relative_state_space
-from .mpc import MPC
-from .oracle import ReplayController
-from .preview_lqr import PreviewLQR
-from .registry import CLASSIC_NAMES, CONTROLLER_NAMES, PREVIEW_NAMES, make_controller
-from .sb3 import SB3Policy
-from .skyhook import Skyhook, SkyhookOnOff, SkyhookStiffness
-from .tuned import TUNED_GAINS
+Each name is imported on first use, so that the names of `names` cost nothing.
+"""
+
+from ..common.lazy import lazy_exports
+
+_PUBLIC: dict[str, str] = {
+    **dict.fromkeys(("FeedbackLaw", "achievable_force_range", "damping_for_force",
+                     "realise_force"), "actuator"),
+    **dict.fromkeys(("ADD", "SkyhookADD"), "add"),
+    **dict.fromkeys(("Controller", "Passive"), "base"),
+    **dict.fromkeys(("Groundhook", "Hybrid"), "groundhook"),
+    **dict.fromkeys(("ClippedLQR", "lqr_gain", "relative_state_space"), "lqr"),
+    "MPC": "mpc",
+    "ReplayController": "oracle",
+    "PreviewLQR": "preview_lqr",
+    **dict.fromkeys(("CLASSIC_NAMES", "CONTROLLER_NAMES", "PREVIEW_NAMES"), "names"),
+    "make_controller": "registry",
+    "SB3Policy": "sb3",
+    **dict.fromkeys(("Skyhook", "SkyhookOnOff", "SkyhookStiffness"), "skyhook"),
+    "TUNED_GAINS": "tuned",
+}
+"""Public name → the module of this package that defines it, imported on first use."""
+
+__getattr__, __dir__ = lazy_exports(__name__, _PUBLIC)
 
 __all__ = [
     "ADD",

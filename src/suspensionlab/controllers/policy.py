@@ -26,16 +26,11 @@ import numpy as np
 from ..common.files import atomic_write_bytes
 from ..common.validation import InputError
 from ..rollout import observations
+from .names import PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME, SHIPPED_NAMES  # noqa: F401  (public)
 
 FORMAT = "suspensionlab-mlp-policy"
 PRETRAINED_DIR = Path(__file__).resolve().parent.parent / "data" / "pretrained"
-PRETRAINED_NAME = "pretrained"
-"""`load_policy("pretrained")` loads PRETRAINED_DIR / "pretrained.safetensors"."""
-PRETRAINED_PREVIEW_NAME = "pretrained-preview"
-"""`load_policy("pretrained-preview")` loads PRETRAINED_DIR / "pretrained-preview.safetensors":
-the shipped road-preview policy (its provenance in "pretrained-preview.json")."""
-SHIPPED_NAMES = (PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME)
-"""Names of the shipped policies."""
+"""The shipped policies, ``<name>.safetensors`` for each of `names.SHIPPED_NAMES`."""
 AUTHORS_KEYS = ("hidden1.weight", "hidden1.bias", "hidden2.weight", "hidden2.bias",
                 "output.weight", "output.bias")
 

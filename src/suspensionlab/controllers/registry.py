@@ -43,11 +43,20 @@ from .groundhook import Groundhook, Hybrid
 from .lqr import ClippedLQR
 from .modal_skyhook import ModalSkyhook
 from .mpc import MPC
+from .names import (  # noqa: F401  (public here too)
+    CAR_NAMES,
+    CLASSIC_NAMES,
+    CONTROLLER_NAMES,
+    POLICY_SUFFIXES,
+    PREVIEW_NAMES,
+    SHIPPED_NAMES,
+)
 from .per_corner import PerCorner
-from .policy import PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME, SHIPPED_NAMES, load_policy
+from .policy import load_policy
 from .preview_lqr import PreviewLQR
 from .skyhook import Skyhook, SkyhookOnOff, SkyhookStiffness
 
+# Keyed by `names.CLASSIC_NAMES` and `names.PREVIEW_NAMES`, in their order (a test pins it).
 _CLASSIC: dict[str, Callable[[QuarterCarParams], Controller]] = {
     "passive": lambda p: Passive(),
     "skyhook-onoff": lambda p: SkyhookOnOff(p),
@@ -65,19 +74,6 @@ _PREVIEW: dict[str, Callable[..., Controller]] = {
     "preview-lqr": lambda p, force_max=None: PreviewLQR(p, force_max=force_max),
     "mpc": lambda p, force_max=None: MPC(p, force_max=force_max),
 }
-
-CLASSIC_NAMES: tuple[str, ...] = tuple(_CLASSIC)
-"""Names of passive and the classic laws."""
-PREVIEW_NAMES: tuple[str, ...] = tuple(_PREVIEW)
-"""Names of the quarter car's road-preview laws (preview LQR, MPC)."""
-CAR_NAMES: tuple[str, ...] = ("modal-skyhook",)
-"""Laws of a car's body modes, for the half and full car only (`modal_skyhook`)."""
-CONTROLLER_NAMES: tuple[str, ...] = (*CLASSIC_NAMES, *PREVIEW_NAMES, *CAR_NAMES,
-                                     PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME)
-"""Every name `make_controller` accepts besides a policy file path."""
-POLICY_SUFFIXES = (".safetensors", ".pt", ".pth")
-"""File suffixes read as policy files."""
-
 
 def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
                     vehicle=None) -> Controller:

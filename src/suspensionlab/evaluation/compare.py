@@ -43,6 +43,7 @@ from ..controllers.registry import (
     make_controller,
 )
 from ..vehicle.model import QuarterCar, VehicleModel
+from .defaults import DEFAULT_FIGURE_SCENARIOS, DEFAULT_ORACLE_OBJECTIVES
 from .metrics import METRICS
 from .protocols import Scenario
 from .report import format_corner_table
@@ -50,8 +51,6 @@ from .report import format_corner_table
 FORMAT = "suspensionlab-comparison"
 FORMAT_VERSION = 2
 ORACLE = "oracle"
-DEFAULT_ORACLE_OBJECTIVES = ("v_b", "a_b")
-"""Objectives of the rows that ``oracle`` expands to."""
 ORACLE_ITERATIONS = {"paper": 150, "standard": 100}
 """L-BFGS-B iterations per continuation stage and start unless asked: the standard
 protocol's 10 road sub-steps per step make each evaluation ten times dearer, and 100
@@ -94,9 +93,6 @@ CAR_COLUMNS = (("wk_rms_a_seat", "seat a_w", 1.0, "m/s²"),
                ("vibration_total_value", "VTV", 1.0, "m/s²"))
 """Added for a half or full car (the seat, ISO 2631-1 rotational weighting, the point
 vibration total value); We roll only for a full car."""
-DEFAULT_FIGURE_SCENARIOS = {"paper": ("hump", "multihump", "iso_E"),
-                            "standard": ("iso_B@20", "iso_D@20", "hump@5")}
-"""Scenarios drawn in the trade-off figure unless chosen."""
 
 
 @dataclass(frozen=True)

@@ -50,16 +50,7 @@ from ..roads.profile import RoadProfile
 from ..roads.seeds import evaluation_seeds
 from ..rollout.simulate import SimulationRecord, simulate
 from ..vehicle.model import VehicleModel
-
-PROTOCOLS = ("paper", "standard")
-"""Names accepted by `scenarios`."""
-ALL_PROTOCOLS = (*PROTOCOLS, "robustness")
-"""What `evaluate` and `compare` accept: the scenario protocols and the robustness grid over
-its own road set (`robustness_scenarios`, `evaluation.robustness`)."""
-DEFAULT_K = {"paper": 50, "standard": 20, "robustness": 10}
-"""Runs per scenario of each protocol (the seed's K = 50)."""
-MAX_K = 1000
-"""Largest K: seed offsets of scenarios are 1000 apart, so their roads never share a seed."""
+from .defaults import ALL_PROTOCOLS, DEFAULT_K, MAX_K, PROTOCOLS  # noqa: F401  (public here too)
 
 STANDARD_CLASSES = ("A", "B", "C", "D", "E")
 STANDARD_SPEEDS = (10.0, 20.0, 30.0)

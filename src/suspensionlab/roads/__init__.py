@@ -4,34 +4,25 @@ A road is a `RoadProfile` (distance, height); `RoadProfile.sample` reads it at
 a vehicle speed. `road_from_spec` builds any of them from a short string.
 """
 
-from .events import bump, pothole, step
-from .fit import class_of_gd_n0, fit_gd_n0, iso_class, welch_psd
-from .iso8608 import (
-    DEFAULT_BAND,
-    ISO_CLASSES,
-    N0,
-    WAVINESS,
-    class_bounds,
-    gd_n0_of,
-    harmonic_heights,
-    harmonic_heights_on_grid,
-    iso8608_road,
-    psd,
-)
-from .measured import load_csv
-from .paper import (
-    HUMP_HEIGHT,
-    MULTIHUMP_STARTS,
-    PAPER_CLASSES,
-    PAPER_DT,
-    PAPER_SPEED,
-    PAPER_STEPS,
-    hump_height,
-    paper_hump_road,
-    paper_iso_road,
-)
-from .presets import SPECS, is_paper_spec, road_from_spec
-from .profile import RoadProfile
+from ..common.lazy import lazy_exports
+
+_PUBLIC: dict[str, str] = {
+    **dict.fromkeys(("bump", "pothole", "step"), "events"),
+    **dict.fromkeys(("class_of_gd_n0", "fit_gd_n0", "iso_class", "welch_psd"), "fit"),
+    **dict.fromkeys(("DEFAULT_BAND", "ISO_CLASSES", "N0", "WAVINESS", "class_bounds",
+                     "gd_n0_of", "harmonic_heights", "harmonic_heights_on_grid",
+                     "iso8608_road", "psd"), "iso8608"),
+    "load_csv": "measured",
+    **dict.fromkeys(("HUMP_HEIGHT", "MULTIHUMP_STARTS", "PAPER_CLASSES", "PAPER_DT",
+                     "PAPER_SPEED", "PAPER_STEPS", "hump_height", "paper_hump_road",
+                     "paper_iso_road"), "paper"),
+    **dict.fromkeys(("SPECS", "is_paper_spec", "road_from_spec"), "presets"),
+    "RoadProfile": "profile",
+}
+"""Public name → the module of this package that defines it, imported on first use (the
+ISO generator's numba and the two-track road's scipy only when a road needs them)."""
+
+__getattr__, __dir__ = lazy_exports(__name__, _PUBLIC)
 
 __all__ = [
     "DEFAULT_BAND",

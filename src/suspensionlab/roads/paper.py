@@ -22,7 +22,6 @@ from functools import lru_cache
 import numpy as np
 
 from ..common.validation import InputError
-from .iso8608 import N0
 from .profile import RoadProfile
 
 PAPER_CLASSES: dict[str, float] = {c: 32e-6 * 4.0**i for i, c in enumerate("ABCDEF")}
@@ -79,6 +78,8 @@ def paper_class_key(road_class: str) -> str:
 @lru_cache(maxsize=1)
 def _paper_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Distances x (1001,), cos and sin of 2π n_i x_j (500, 1001), and (n/n0)^−2·2Δn (500,)."""
+    from .iso8608 import N0  # here, not at import: the constants above stay numba-free
+
     n_min, n_max = PAPER_BAND
     n = np.linspace(n_min, n_max, PAPER_N_HARMONICS)
     dn = (n_max - n_min) / PAPER_N_HARMONICS
