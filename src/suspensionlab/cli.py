@@ -1,8 +1,12 @@
-"""The one entry point: `suspensionlab simulate | train | evaluate | reproduce | compare`.
+"""The one entry point, ``suspensionlab COMMAND``: the commands of `COMMAND_MODULES`.
 
-Each subcommand lives in its own module that exposes ``COMMANDS = {name: (help,
-add_arguments, run)}`` and imports nothing heavy (torch) at module level. Bad
-input prints one line and exits 2, without a traceback.
+Each command module exposes ``COMMANDS = {name: (help, add_arguments, run)}`` and imports
+nothing heavy at module level nor while adding its arguments (the constants its help
+shows come from light modules: `evaluation.defaults`, `controllers.names`); `run`
+imports what the command uses. So ``suspensionlab --help`` and every
+``suspensionlab COMMAND --help`` import none of numba, scipy, torch, gymnasium and
+matplotlib (tests/test_start.py). Bad input prints one line and exits 2, without a
+traceback.
 """
 
 from __future__ import annotations
@@ -34,12 +38,12 @@ def build_parser(command: str | None = None, everything: bool = True
     heavy imports happen in its ``add_arguments``), so that ``suspensionlab --help`` and
     each command's run load only what they use.
     """
-    parser = argparse.ArgumentParser(prog="suspensionlab", description=__doc__.splitlines()[0])
-    parser.add_argument("--version", action="version", version=f"suspensionlab {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands = {}
     for module_name in COMMAND_MODULES:
         commands.update(importlib.import_module(module_name).COMMANDS)
+    parser = argparse.ArgumentParser(prog="suspensionlab", description=describe(commands))
+    parser.add_argument("--version", action="version", version=f"suspensionlab {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     runners = {}
     for name, (help_text, add_arguments, run) in commands.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
@@ -47,6 +51,13 @@ def build_parser(command: str | None = None, everything: bool = True
             add_arguments(p)
         runners[name] = run
     return parser, runners
+
+
+def describe(commands: dict) -> str:
+    """The top-level ``--help`` description, built from the commands themselves."""
+    return (f"suspensionlab {__version__}, vehicle active-suspension control research: "
+            f"{len(commands)} commands ({', '.join(commands)}); "
+            "`suspensionlab COMMAND --help` shows the options of one.")
 
 
 def _one_line(exc: BaseException) -> str:

@@ -11,9 +11,13 @@ from . import add_preview_arguments, add_vehicle_argument, preview_from_args
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from ..controllers.registry import CONTROLLER_NAMES
-    from ..evaluation.compare import DEFAULT_FIGURE_SCENARIOS, DEFAULT_ORACLE_OBJECTIVES
-    from ..evaluation.protocols import ALL_PROTOCOLS, DEFAULT_K
+    from ..controllers.names import CONTROLLER_NAMES
+    from ..evaluation.defaults import (
+        ALL_PROTOCOLS,
+        DEFAULT_FIGURE_SCENARIOS,
+        DEFAULT_K,
+        DEFAULT_ORACLE_OBJECTIVES,
+    )
 
     add_vehicle_argument(p, "; 'all' then means every law a car has")
     p.add_argument("--protocol", default="paper", choices=ALL_PROTOCOLS,

@@ -62,7 +62,7 @@ def _robustness_and_write(controller, policy: str, k: int | None, json_path: str
 
 
 def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
-    from ..evaluation.protocols import ALL_PROTOCOLS, DEFAULT_K
+    from ..evaluation.defaults import ALL_PROTOCOLS, DEFAULT_K
 
     p.add_argument("--policy", default="pretrained",
                    help="pretrained | passive | a classic law (skyhook, lqr, ...) | PATH "
@@ -111,7 +111,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
 
 def add_reproduce_arguments(p: argparse.ArgumentParser) -> None:
-    from ..evaluation.protocols import DEFAULT_K
+    from ..evaluation.defaults import DEFAULT_K
 
     p.add_argument("--out", default="results", help="output folder (default results)")
     p.add_argument("--k", type=int, default=DEFAULT_K["paper"],
@@ -147,7 +147,8 @@ def _check_k(k: int | None) -> None:
 
 
 COMMANDS = {
-    "evaluate": ("evaluate a policy against passive on the paper's or the standard protocol",
+    "evaluate": ("evaluate a controller or policy against passive on the paper's, the "
+                 "standard or the robustness protocol",
                  add_evaluate_arguments, run_evaluate),
     "reproduce": ("reproduce the seed's Table II with the shipped pretrained policy",
                   add_reproduce_arguments, run_reproduce),

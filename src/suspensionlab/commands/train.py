@@ -248,5 +248,6 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
     return 0
 
 
-COMMANDS = {"train": ("train the DDPG agent (paper or fast preset), or resume a run",
+COMMANDS = {"train": ("train a policy: DDPG (the paper's or a fast preset) or APG "
+                      "(apg-preview), or resume a run",
                       add_arguments, run)}
