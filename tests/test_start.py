@@ -1,0 +1,141 @@
+"""A light start: what ``import suspensionlab`` and every ``--help`` import, and how the
+Gymnasium ids get registered without importing Gymnasium early.
+
+Each check runs in a fresh interpreter and looks at ``sys.modules`` at its end: a test of
+the import list, not of time (benchmarks/bench_start.py times it).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from suspensionlab.cli import build_parser
+from suspensionlab.envs.registration import ENV_IDS
+
+HEAVY = ("gymnasium", "numba", "scipy", "torch", "matplotlib")
+"""Packages that the start must not import (0.3–2 s each on a 2-core machine)."""
+COMMANDS = ("simulate", "evaluate", "reproduce", "train", "compare", "frontier", "export",
+            "report", "sweep")
+"""Every command of the CLI (pinned to the parser below, so a new one is covered)."""
+
+_REPORT = ("\nimport sys as _sys\n"
+           f"print('HEAVY:' + ','.join(sorted({{m.split('.')[0] for m in _sys.modules}} "
+           f"& set({HEAVY!r}))))\n")
+
+
+def _heavy_after(code: str) -> list[str]:
+    """The `HEAVY` packages in ``sys.modules`` after running `code` in a new interpreter."""
+    out = subprocess.run([sys.executable, "-c", code + _REPORT], capture_output=True,
+                         text=True, check=True).stdout
+    line = [ln for ln in out.splitlines() if ln.startswith("HEAVY:")][-1]
+    return [m for m in line.removeprefix("HEAVY:").split(",") if m]
+
+
+def _cli(argv: list[str]) -> str:
+    """Code that runs ``suspensionlab ARGV`` in-process (the help text swallowed)."""
+    return ("import contextlib, io\n"
+            "from suspensionlab.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    try:\n"
+            f"        main({argv!r})\n"
+            "    except SystemExit:\n"
+            "        pass\n")
+
+
+def test_the_command_list_is_the_parsers():
+    _, runners = build_parser(None, everything=False)
+    assert tuple(runners) == COMMANDS
+
+
+def test_import_suspensionlab_is_light():
+    assert _heavy_after("import suspensionlab\nsuspensionlab.__version__") == []
+
+
+def test_top_level_help_is_light():
+    assert _heavy_after(_cli(["--help"])) == []
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_command_help_is_light(command):
+    assert _heavy_after(_cli([command, "--help"])) == []
+
+
+def test_top_level_help_names_every_command():
+    parser, runners = build_parser(None, everything=False)
+    text = " ".join(parser.format_help().split())
+    assert f"{len(runners)} commands ({', '.join(runners)})" in text
+
+
+def test_the_light_name_lists_are_the_registrys():
+    from suspensionlab.controllers import names, registry
+
+    assert tuple(registry._CLASSIC) == names.CLASSIC_NAMES
+    assert tuple(registry._PREVIEW) == names.PREVIEW_NAMES
+    assert registry.CONTROLLER_NAMES is names.CONTROLLER_NAMES
+
+
+def test_the_light_protocol_constants_are_the_evaluations():
+    from suspensionlab.evaluation import compare, defaults, protocols
+
+    assert protocols.ALL_PROTOCOLS is defaults.ALL_PROTOCOLS
+    assert protocols.DEFAULT_K is defaults.DEFAULT_K and protocols.MAX_K == defaults.MAX_K
+    assert compare.DEFAULT_ORACLE_OBJECTIVES is defaults.DEFAULT_ORACLE_OBJECTIVES
+
+
+_MAKE_ALL = ("import gymnasium as gym\n"
+             f"ids = {sorted(ENV_IDS)!r}\n"
+             "missing = [i for i in ids if i not in gym.registry]\n"
+             "assert not missing, missing\n"
+             "env = gym.make('suspensionlab/QuarterCarPaper-v0')\n"
+             "assert type(env.unwrapped).__name__ == 'QuarterCarEnv'\n"
+             "vec = gym.make_vec('suspensionlab/QuarterCar-v0', num_envs=2)\n"
+             "assert type(vec).__name__ == 'QuarterCarVectorEnv'\n")
+
+
+@pytest.mark.parametrize("first", ["import suspensionlab", "import suspensionlab.envs",
+                                   "import gymnasium\nimport suspensionlab"],
+                         ids=["package-then-gymnasium", "envs-then-gymnasium",
+                              "gymnasium-then-package"])
+def test_the_ids_are_registered_whichever_is_imported_first(first):
+    assert "gymnasium" in _heavy_after(first + "\n" + _MAKE_ALL)
+
+
+def test_gymnasium_module_prefix_needs_no_import_of_ours():
+    code = ("import gymnasium as gym\n"
+            "env = gym.make('suspensionlab:suspensionlab/QuarterCar-v0')\n"
+            "assert type(env.unwrapped).__name__ == 'QuarterCarEnv'\n")
+    _heavy_after(code)
+
+
+def test_the_import_hook_is_one_shot():
+    code = ("import sys\n"
+            "import suspensionlab, suspensionlab.envs\n"
+            "from suspensionlab.envs.registration import _RegisterOnImport, "
+            "register_when_imported\n"
+            "register_when_imported()\n"
+            "hooks = lambda: sum(isinstance(f, _RegisterOnImport) for f in sys.meta_path)\n"
+            "assert hooks() == 1, hooks()\n"
+            "assert 'gymnasium' not in sys.modules\n"
+            "import gymnasium\n"
+            "assert hooks() == 0, hooks()\n"
+            "assert 'exec_module' not in vars(gymnasium.__spec__.loader)\n"
+            "register_when_imported()\n"
+            "assert hooks() == 0\n")
+    _heavy_after(code)
+
+
+def test_a_failing_registration_warns_and_leaves_gymnasium_importable():
+    code = ("import warnings\n"
+            "import suspensionlab.envs.registration as reg\n"
+            "def boom():\n"
+            "    raise RuntimeError('boom')\n"
+            "reg.register_envs = boom\n"
+            "with warnings.catch_warnings(record=True) as seen:\n"
+            "    warnings.simplefilter('always')\n"
+            "    import gymnasium\n"
+            "assert gymnasium.make is not None\n"
+            "assert any('boom' in str(w.message) for w in seen), seen\n")
+    _heavy_after(code)
