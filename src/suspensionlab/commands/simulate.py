@@ -29,7 +29,7 @@ def memory_estimate(steps: float, substeps: float, road_samples: float) -> float
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from ..roads.paper import PAPER_DT
+    from ..roads.paper_grid import PAPER_DT
 
     p.add_argument("--road", default="iso:C",
                    help="iso:A..H, paper:A..F, hump, multihump, bump, pothole, step, csv:PATH")

@@ -22,6 +22,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..common.validation import InputError
+from .paper_grid import PAPER_DT, PAPER_DX, PAPER_SPEED, PAPER_STEPS
 from .profile import RoadProfile
 
 PAPER_CLASSES: dict[str, float] = {c: 32e-6 * 4.0**i for i, c in enumerate("ABCDEF")}
@@ -30,14 +31,6 @@ PAPER_N_HARMONICS = 500
 """Number of cosines in the authors' generator."""
 PAPER_BAND = (0.0078, 40.0)
 """Spatial frequency band of the authors' generator [cycles/m]."""
-PAPER_DX = 0.01
-"""Spatial step [m]."""
-PAPER_DT = 0.01
-"""Control step [s]."""
-PAPER_STEPS = 1000
-"""Steps per episode."""
-PAPER_SPEED = PAPER_DX / PAPER_DT
-"""Implied vehicle speed [m/s] (one road sample per control step)."""
 HUMP_HEIGHT = 0.09
 """Height of the seed's speed hump [m]."""
 HUMP_DURATION = 0.5
@@ -78,7 +71,7 @@ def paper_class_key(road_class: str) -> str:
 @lru_cache(maxsize=1)
 def _paper_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Distances x (1001,), cos and sin of 2π n_i x_j (500, 1001), and (n/n0)^−2·2Δn (500,)."""
-    from .iso8608 import N0  # here, not at import: the constants above stay numba-free
+    from .iso8608 import N0  # here: importing this module needs no numba
 
     n_min, n_max = PAPER_BAND
     n = np.linspace(n_min, n_max, PAPER_N_HARMONICS)
