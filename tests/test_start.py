@@ -10,6 +10,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from suspensionlab.cli import build_parser
@@ -139,3 +140,13 @@ def test_a_failing_registration_warns_and_leaves_gymnasium_importable():
             "assert gymnasium.make is not None\n"
             "assert any('boom' in str(w.message) for w in seen), seen\n")
     _heavy_after(code)
+
+
+def test_the_fft_length_is_scipys():
+    scipy_fft = pytest.importorskip("scipy.fft")
+    from suspensionlab.rollout.iso2631 import _next_fast_len
+
+    rng = np.random.default_rng(0)
+    sizes = [*range(1, 5000), *rng.integers(5000, 10**9, 500).tolist()]
+    assert [_next_fast_len(n) for n in sizes] == [
+        int(scipy_fft.next_fast_len(n, real=True)) for n in sizes]

@@ -32,7 +32,6 @@ element's reach, so the continuous gain stays the law there (the tuned weights a
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve_continuous_are
 
 from ..common.validation import require_nonnegative, require_positive
 from ..roads.paper import PAPER_DT
@@ -61,6 +60,8 @@ def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
     P : ndarray, shape (n, n)
         The stabilising solution of AᵀP + PA − (PB + N)R⁻¹(BᵀP + Nᵀ) + Q = 0.
     """
+    from scipy.linalg import solve_continuous_are  # here: the registry imports this module
+
     A, B, Q, R = (np.atleast_2d(np.asarray(x, dtype=np.float64)) for x in (A, B, Q, R))
     N = np.zeros((A.shape[0], B.shape[1])) if N is None else np.atleast_2d(N)
     P = solve_continuous_are(A, B, Q, R, s=N)

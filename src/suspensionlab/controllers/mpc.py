@@ -49,7 +49,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..common.validation import InputError, require_positive
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_W
@@ -123,6 +122,8 @@ class MPC(FeedbackLaw):
 
     def _build(self) -> None:
         """Condensed prediction and the constant QP matrices."""
+        import scipy.sparse as sp  # here: the registry imports this module
+
         A, B, Q, R, N = self.lqr.A, self.lqr.B, self.lqr.Q, self.lqr.R, self.lqr.N
         H, n = self.horizon, A.shape[0]
         Sx = np.zeros(((H + 1) * n, n))           # X_i = Sx_i X_0 + Su_i F

@@ -52,7 +52,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm, solve_discrete_are
 
 from ..common.validation import InputError, require_positive
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_R, STATE_X_W, layout
@@ -125,6 +124,8 @@ def discretise(params: QuarterCarParams, dt: float, q_v: float, q_d: float, q_t:
     big[:6, :6] = -F.T
     big[:6, 6:] = W
     big[6:, 6:] = F
+    from scipy.linalg import expm  # here: the registry imports this module
+
     E = expm(big * dt)
     E22 = E[6:, 6:]
     W_d = E22.T @ E[:6, 6:]
@@ -160,6 +161,8 @@ def augmented(lq: DiscreteLQ, n_preview: int
 def dlqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
          N: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Discrete LQR: u = −K x minimising Σ xᵀQx + 2xᵀNu + uᵀRu; returns (K, P)."""
+    from scipy.linalg import solve_discrete_are
+
     N = np.zeros((A.shape[0], B.shape[1])) if N is None else N
     P = solve_discrete_are(A, B, Q, R, s=N)
     return _gain(A, B, R, N, P), P

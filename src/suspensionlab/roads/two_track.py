@@ -28,7 +28,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import k1
 
 from ..common.validation import require, require_positive
 from .iso8608 import iso8608_road
@@ -44,6 +43,8 @@ def isotropic_coherence(n: np.ndarray, track: float) -> np.ndarray:
     track : float, [m]
         Distance B between the two wheel paths.
     """
+    from scipy.special import k1  # here: every simulation imports this module, few draw roads
+
     x = 2 * np.pi * np.abs(np.asarray(n, dtype=np.float64)) * track
     out = np.ones_like(x)
     pos = x > 0

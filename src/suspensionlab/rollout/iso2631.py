@@ -6,13 +6,15 @@ Q4 = 0.63 (acceleration–velocity transition), f5 = 2.37 Hz, Q5 = 0.91,
 f6 = 3.35 Hz, Q6 = 0.91 (upward step). Published magnitudes: |Wk| = 0.4825 at
 1 Hz, 1.054 at 6.3 Hz, 0.405 at 31.5 Hz.
 
-Lower layers (the envs' comfort reward) and the evaluation both use this module.
+Lower layers (the envs' comfort reward) and the evaluation both use this module. Only the
+causal digital filters (`wk_sos`, `we_sos`, `wk_filter`: the comfort reward) need
+``scipy.signal``, which takes about a second to import; it is imported there, so that the
+offline weighting of the evaluation (`wk_weight`) costs numpy only.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 F1, F2, Q1, Q2 = 0.4, 100.0, 1 / np.sqrt(2), 1 / np.sqrt(2)
 F3, F4, Q4 = 12.5, 12.5, 0.63
@@ -84,6 +86,8 @@ def wk_sos(fs: float) -> np.ndarray:
     Near fs/2 the bilinear warping bends the response; for exact offline
     weighting use `wk_response` in the frequency domain.
     """
+    from scipy import signal
+
     b, a = wk_analog(band_limit=F2 < fs / 2)
     z, p, k = signal.tf2zpk(b, a)
     zd, pd, kd = signal.bilinear_zpk(z, p, k, fs)
@@ -93,6 +97,8 @@ def wk_sos(fs: float) -> np.ndarray:
 def we_sos(fs: float) -> np.ndarray:
     """A causal digital We (rotational; second-order sections) at sample rate fs [Hz], as
     `wk_sos` is for Wk."""
+    from scipy import signal
+
     b, a = we_analog(band_limit=F2 < fs / 2)
     z, p, k = signal.tf2zpk(b, a)
     zd, pd, kd = signal.bilinear_zpk(z, p, k, fs)
@@ -160,10 +166,29 @@ def wk_filter(a: np.ndarray, fs: float, axis: int = -1) -> np.ndarray:
     """
     if not (fs > 0 and np.isfinite(fs)):
         raise ValueError(f"fs = {fs!r}: must be a finite number > 0 [Hz]")
+    from scipy import signal
+
     return signal.sosfilt(wk_sos(fs), np.asarray(a, dtype=np.float64), axis=axis)
 
 
 def _next_fast_len(n: int) -> int:
-    from scipy.fft import next_fast_len
+    """The smallest 5-smooth number (2^a·3^b·5^c) >= n: the FFT length of `wk_weight`.
 
-    return int(next_fast_len(n, real=True))
+    What ``scipy.fft.next_fast_len(n, real=True)`` returns (a test pins it), without
+    importing scipy.fft for it.
+    """
+    n = int(n)
+    if n <= 1:
+        return 1
+    best = 1 << (n - 1).bit_length()           # the power of 2 at or above n
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            # the smallest p35·2^a >= n
+            q = -(-n // p35)
+            candidate = p35 * (1 << (q - 1).bit_length())
+            best = min(best, candidate)
+            p35 *= 3
+        p5 *= 5
+    return best
