@@ -94,13 +94,13 @@ def test_passive_baseline_is_simulated_once(monkeypatch):
     scs = short(k=1, steps=50)
     monkeypatch.setattr(evaluate_module, "scenarios", lambda protocol, k: scs)
     calls = []
-    real = evaluate_module.run_scenario
+    real = evaluate_module.run_scenarios
 
-    def counting(controller, scenario, params, rng=None):
-        calls.append(controller.name)
-        return real(controller, scenario, params, rng)
+    def counting(jobs, vehicle=None, done=None):
+        calls.extend(controller.name for controller, _, _ in jobs)
+        return real(jobs, vehicle, done)
 
-    monkeypatch.setattr(evaluate_module, "run_scenario", counting)
+    monkeypatch.setattr(evaluate_module, "run_scenarios", counting)
 
     class Half(Passive):
         name = "half"

@@ -150,3 +150,38 @@ def test_the_fft_length_is_scipys():
     sizes = [*range(1, 5000), *rng.integers(5000, 10**9, 500).tolist()]
     assert [_next_fast_len(n) for n in sizes] == [
         int(scipy_fft.next_fast_len(n, real=True)) for n in sizes]
+
+
+# --------------------------------------------------------------------------- reproduce's path
+# Its shortcuts (scenarios batched side by side, one figure redrawn) must change nothing.
+
+def _paper_jobs(k: int = 3):
+    from suspensionlab.controllers import Passive, Skyhook
+    from suspensionlab.controllers.policy import load_policy
+    from suspensionlab.evaluation.protocols import scenarios
+
+    scs = scenarios("paper", k)
+    policy = load_policy("pretrained")
+    jobs = [(Passive(), sc, None) for sc in scs] + [(policy, sc, None) for sc in scs]
+    return jobs + [(Skyhook(), scs[0], np.random.default_rng(0))]     # not stateless: alone
+
+
+def test_batched_scenarios_are_the_scenarios_run_one_by_one():
+    from suspensionlab.evaluation.protocols import _batch_key, run_scenario, run_scenarios
+
+    jobs = _paper_jobs()
+    assert len({_batch_key(c, sc) for c, sc, _ in jobs[:6]}) == 1      # one batch of six
+    assert _batch_key(*jobs[6][:2]) is None
+    done = []
+    got = run_scenarios(jobs, done=lambda n, label: done.append(n))
+    assert sorted(done) == [1, 6]
+    for (controller, sc, rng), rec in zip(jobs, got, strict=True):
+        ref = run_scenario(controller, sc, None, rng)
+        assert rec.names == ref.names and rec.dt == ref.dt
+        np.testing.assert_array_equal(rec.t, ref.t)
+        np.testing.assert_array_equal(rec.rewards, ref.rewards)
+        assert set(rec.signals) == set(ref.signals)
+        for name, value in ref.signals.items():
+            assert rec.signals[name].flags.c_contiguous
+            assert rec.signals[name].dtype == value.dtype
+            np.testing.assert_array_equal(rec.signals[name], value, err_msg=name)

@@ -20,6 +20,8 @@ class Passive:
 
     name = "passive"
     observation = "paper"
+    stateless = True
+    """No memory between steps, no coupling between cars (`rollout.protocols`)."""
 
     def __init__(self, n_actuators: int = 2) -> None:
         self.n_actuators = int(n_actuators)

@@ -93,6 +93,9 @@ class MLPPolicy:
                              f"must be ({d_obs},)")
         self.name = name
 
+    stateless = True
+    """No memory between steps, no coupling between cars (`rollout.protocols`)."""
+
     def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
         pass
 

@@ -28,6 +28,7 @@ parabola now 2.5 m long (a realistic speed cushion), crossed in the same
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,7 @@ from ..roads.paper import (
 )
 from ..roads.profile import RoadProfile
 from ..roads.seeds import evaluation_seeds
+from ..rollout.observations import parse as parse_observation
 from ..rollout.simulate import SimulationRecord, simulate
 from ..vehicle.model import VehicleModel
 from .defaults import ALL_PROTOCOLS, DEFAULT_K, MAX_K, PROTOCOLS  # noqa: F401  (public here too)
@@ -201,3 +203,98 @@ def run_scenario(controller: Controller, scenario: Scenario, vehicle: VehicleMod
     return simulate(vehicle, list(scenario.roads), controller, dt=scenario.dt,
                     steps=scenario.steps, speed=scenario.speed, substeps=scenario.substeps,
                     rng=rng, actuator=actuator, sensors=sensors)
+
+
+def run_scenarios(jobs: Sequence[tuple[Controller, Scenario, np.random.Generator | None]],
+                  vehicle: VehicleModel | None = None,
+                  done: Callable[[int, str], None] | None = None) -> list[SimulationRecord]:
+    """The record of each (controller, scenario, rng) job, as `run_scenario` makes it; jobs
+    that can share a batch share one `simulate`.
+
+    Jobs share a batch when their scenarios have the same timing (dt, steps, speed,
+    substeps) and their controllers read the same observation set, without a preview, and
+    are *stateless*: ``controller.stateless`` true (`Passive`, `MLPPolicy`), the promise
+    that row i of ``act(obs)`` depends on row i of obs alone and that ``reset`` keeps
+    nothing (nor draws from its rng). The batch drives every job's cars side by side
+    (`_SideBySide`: each controller acts on its own rows, at its job's batch size) and
+    hands each job a copy of its rows, so each record has the numbers, to the bit, and
+    the memory layout that its own `run_scenario` gives: the closed loop computes car by
+    car (tests/test_start.py pins the paper protocol's records). Any other job runs
+    alone. The seed's paper protocol is three scenarios of one timing: one batch instead
+    of three, six with passive's (the per-step cost of the loop is mostly per call, not
+    per car).
+
+    `done`, if given, is called after each simulation with the number of jobs it finished
+    and a label ("passive on hump"), for a progress bar.
+    """
+    records: list[SimulationRecord | None] = [None] * len(jobs)
+    batches: dict[tuple, list[int]] = {}
+    done = done or (lambda n, label: None)
+    alone = []
+    for i, (controller, sc, _) in enumerate(jobs):
+        key = _batch_key(controller, sc)
+        if key is None:
+            alone.append(i)
+        else:
+            batches.setdefault(key, []).append(i)
+    for members in batches.values():
+        if len(members) == 1:
+            alone.append(members[0])
+            continue
+        parts = [(jobs[i][0], jobs[i][1].k) for i in members]
+        sc = jobs[members[0]][1]
+        roads = [road for i in members for road in jobs[i][1].roads]
+        both = simulate(vehicle, roads, _SideBySide(parts), dt=sc.dt, steps=sc.steps,
+                        speed=sc.speed, substeps=sc.substeps)
+        start = 0
+        for i, (_, k) in zip(members, parts, strict=True):
+            records[i] = _rows(both, start, start + k)
+            start += k
+        names = dict.fromkeys(getattr(jobs[i][0], "name", "?") for i in members)
+        done(len(members), f"{', '.join(names)} on "
+                           f"{', '.join(dict.fromkeys(jobs[i][1].name for i in members))}")
+    for i in sorted(alone):
+        controller, sc, rng = jobs[i]
+        records[i] = run_scenario(controller, sc, vehicle, rng)
+        done(1, f"{getattr(controller, 'name', type(controller).__name__)} on {sc.name}")
+    return records
+
+
+def _batch_key(controller: Controller, sc: Scenario) -> tuple | None:
+    """What jobs must share to run in one batch (`run_scenarios`); None: run alone."""
+    if not getattr(controller, "stateless", False) or getattr(controller, "preview", None):
+        return None
+    if parse_observation(controller.observation)[1]:
+        return None
+    return (sc.dt, sc.steps, sc.speed, sc.substeps, controller.observation)
+
+
+def _rows(record: SimulationRecord, start: int, stop: int) -> SimulationRecord:
+    """Runs start..stop−1 of a record, as a record of its own (copies)."""
+    rewards = None if record.rewards is None else record.rewards[start:stop].copy()
+    return SimulationRecord(record.t.copy(),
+                            {name: v[start:stop].copy() for name, v in record.signals.items()},
+                            dt=record.dt, names=record.names[start:stop], rewards=rewards)
+
+
+class _SideBySide:
+    """Stateless controllers side by side in one batch: controller j acts on rows
+    ``offset_j … offset_j + rows_j − 1`` of each observation, at that batch size."""
+
+    stateless = True
+
+    def __init__(self, parts: Sequence[tuple[Controller, int]]) -> None:
+        self.parts = list(parts)
+        self.name = " | ".join(dict.fromkeys(c.name for c, _ in self.parts))
+        self.observation = self.parts[0][0].observation
+        bounds = np.cumsum([0] + [k for _, k in self.parts])
+        self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:],
+                                                             strict=True)]
+
+    def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
+        for controller, k in self.parts:
+            controller.reset(k)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.asarray(c.act(obs[s]), dtype=np.float64)
+                               for (c, _), s in zip(self.parts, self.slices, strict=True)])

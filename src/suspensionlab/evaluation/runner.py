@@ -20,7 +20,7 @@ from ..controllers.base import Controller, Passive
 from ..rollout.simulate import SimulationRecord
 from ..vehicle.model import QuarterCar, VehicleModel
 from .metrics import changes, corner_metrics, metrics, settling_times
-from .protocols import Scenario, run_scenario, scenarios
+from .protocols import Scenario, run_scenarios, scenarios
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,16 +126,27 @@ def baseline(protocol: str = "paper", k: int | None = None, vehicle: VehicleMode
     """
     vehicle = QuarterCar() if vehicle is None else vehicle
     scs = tuple(scenarios(protocol, k) if scenario_list is None else scenario_list)
-    records, values, settle = [], [], []
     with _bar(len(scs), progress) if bar is None else nullcontext(bar) as bar:
-        for sc in scs:
-            bar.set_postfix_str(f"passive on {sc.name}")
-            rec = run_scenario(Passive(vehicle.n_actuators), sc, vehicle)
-            records.append(rec)
-            values.append(metrics(rec, vehicle))
-            settle.append(settling_times(rec, sc.humps))
-            bar.update()
-    return Baseline(protocol, scs, tuple(records), tuple(values), tuple(settle), vehicle)
+        records = run_scenarios([(Passive(vehicle.n_actuators), sc, None) for sc in scs],
+                                vehicle, _advance(bar))
+    return _baseline_of(protocol, scs, records, vehicle)
+
+
+def _advance(bar) -> Callable[[int, str], None]:
+    """`run_scenarios`' ``done``: advance `bar` by the jobs finished, naming the last."""
+    def done(n: int, label: str) -> None:
+        bar.set_postfix_str(label if len(label) <= 60 else label[:57] + "...")
+        bar.update(n)
+    return done
+
+
+def _baseline_of(protocol: str, scs: Sequence[Scenario], records: Sequence[SimulationRecord],
+                 vehicle: VehicleModel) -> Baseline:
+    """The `Baseline` of passive's records on scenarios `scs`."""
+    return Baseline(protocol, tuple(scs), tuple(records),
+                    tuple(metrics(rec, vehicle) for rec in records),
+                    tuple(settling_times(rec, sc.humps)
+                          for rec, sc in zip(records, scs, strict=True)), vehicle)
 
 
 def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol: str = "paper",
@@ -173,22 +184,25 @@ def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol
                          f"{passive.k} (and its own vehicle): must match protocol "
                          f"{protocol!r}, K = {k} and vehicle")
     scs = passive.scenarios if passive is not None else tuple(scenarios(protocol, k))
+    ctrls = [controller(sc) if per_scenario else controller for sc in scs]
+    name = name or getattr(ctrls[0], "name", type(ctrls[0]).__name__)
+    jobs = [(ctrl, sc, _scenario_rng(seed, i))
+            for i, (ctrl, sc) in enumerate(zip(ctrls, scs, strict=True))]
+    if passive is None:          # passive's jobs too: all of them may share one batch
+        jobs = [(Passive(vehicle.n_actuators), sc, None) for sc in scs] + jobs
+    with _bar(len(jobs), progress) as bar:
+        records = run_scenarios(jobs, vehicle, _advance(bar))
+    if passive is None:
+        passive = _baseline_of(protocol, scs, records[:len(scs)], vehicle)
+        records = records[len(scs):]
     out = []
-    with _bar(len(scs) * (1 if passive is not None else 2), progress) as bar:
-        if passive is None:
-            passive = baseline(protocol, k, vehicle, scenario_list=scs, bar=bar)
-        for i, sc in enumerate(scs):
-            ctrl = controller(sc) if per_scenario else controller
-            name = name or getattr(ctrl, "name", type(ctrl).__name__)
-            bar.set_postfix_str(f"{name} on {sc.name}")
-            rec = run_scenario(ctrl, sc, vehicle, _scenario_rng(seed, i))
-            values = metrics(rec, vehicle)
-            out.append(ScenarioResult(
-                scenario=sc, record=rec, passive_record=passive.records[i], metrics=values,
-                passive_metrics=passive.metrics[i], change=changes(values, passive.metrics[i]),
-                settling=settling_times(rec, sc.humps), passive_settling=passive.settling[i],
-                corners=_corners(rec, passive.records[i], vehicle)))
-            bar.update()
+    for i, (sc, rec) in enumerate(zip(scs, records, strict=True)):
+        values = metrics(rec, vehicle)
+        out.append(ScenarioResult(
+            scenario=sc, record=rec, passive_record=passive.records[i], metrics=values,
+            passive_metrics=passive.metrics[i], change=changes(values, passive.metrics[i]),
+            settling=settling_times(rec, sc.humps), passive_settling=passive.settling[i],
+            corners=_corners(rec, passive.records[i], vehicle)))
     return EvaluationResult(name, protocol, passive.k, tuple(out), vehicle)
 
 

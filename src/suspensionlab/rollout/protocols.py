@@ -7,6 +7,11 @@ it needs (see `suspensionlab.rollout.observations`), is reset for n cars, and ma
 observation batch to normalized actions in [−1, 1]^A, A = the vehicle's
 ``n_actuators`` (the quarter car: a0 → c_a, a1 → k_a, see
 `suspensionlab.vehicle.action_to_actuator`).
+
+Optional: ``stateless = True`` promises that row i of ``act(obs)`` depends on row i of
+``obs`` alone and that ``reset`` keeps nothing and draws nothing from its rng, so that one
+instance may drive several batches side by side (`evaluation.protocols.run_scenarios`).
+A controller without the attribute is taken to have memory.
 """
 
 from __future__ import annotations
