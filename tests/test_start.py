@@ -185,3 +185,57 @@ def test_batched_scenarios_are_the_scenarios_run_one_by_one():
             assert rec.signals[name].flags.c_contiguous
             assert rec.signals[name].dtype == value.dtype
             np.testing.assert_array_equal(rec.signals[name], value, err_msg=name)
+
+
+def _six_panel_reference(records, labels, path, title, params):
+    """The six-panel figure drawn the plain way: a new figure, ``savefig`` (matplotlib's own
+    PNG writer), nothing reused."""
+    import matplotlib.pyplot as plt
+
+    from suspensionlab.evaluation import plots
+
+    fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True, dpi=plots.SIX_PANEL_DPI)
+    ax = axes.ravel()
+    ax[0].plot(records[0].t, records[0].x_r[0], color="0.3")
+    ax[0].set_ylabel("road $x_r$ [m]")
+    panels = [(1, "x_b", "body displacement $x_b$ [m]", 0.0),
+              (2, "v_b", "body velocity $\\dot x_b$ [m/s]", 0.0),
+              (3, "a_b", "body acceleration $\\ddot x_b$ [m/s²]", 0.0),
+              (4, "c_a", "damping $c_b + c_a$ [N·s/m]", params.c_b),
+              (5, "k_a", "stiffness $k_b + k_a$ [N/m]", params.k_b)]
+    for rec, label in zip(records, labels, strict=True):
+        for i, key, _, offset in panels:
+            ax[i].plot(rec.t, getattr(rec, key)[0] + offset, label=label, lw=1.0)
+    for i, _, ylabel, _ in panels:
+        ax[i].set_ylabel(ylabel)
+    for a in ax:
+        a.grid(alpha=0.3)
+    ax[1].legend(loc="best")
+    ax[4].set_xlabel("time [s]")
+    ax[5].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=plots.SIX_PANEL_DPI)
+    plt.close(fig)
+
+
+def test_six_panels_draws_the_plain_figure(tmp_path):
+    from PIL import Image
+
+    from suspensionlab.evaluation import plots
+    from suspensionlab.evaluation.protocols import run_scenarios
+    from suspensionlab.vehicle import PAPER
+
+    jobs = _paper_jobs(k=1)
+    recs = run_scenarios(jobs[:6])
+    titles = ["scenario 0", "scenario 1", ""]          # a title, the same again, none
+    figures = [([recs[i], recs[i + 3]], ["passive", "pretrained"], tmp_path / f"a{i}.png",
+                titles[i]) for i in range(3)]
+    figures.append(([recs[2]], ["passive"], tmp_path / "a3.png", "one record"))
+    plots.six_panels(figures)
+    for i, (records, labels, path, title) in enumerate(figures):
+        _six_panel_reference(records, labels, tmp_path / f"b{i}.png", title, PAPER)
+        a, b = (np.asarray(Image.open(p).convert("RGBA")) for p in (path, tmp_path / f"b{i}.png"))
+        assert a.shape == (960, 1320, 4)
+        np.testing.assert_array_equal(a, b, err_msg=str(path))

@@ -325,6 +325,7 @@ def write_figures(result: EvaluationResult, directory: str | Path, run: int = 0
     directory = Path(directory)
     out = {}
     car = result.vehicle.n_corners > 1
+    quarter = []
     for r in result.results:
         name = figure_name(r.scenario.name)
         records, labels = [r.passive_record, r.record], ["passive", result.controller]
@@ -333,9 +334,10 @@ def write_figures(result: EvaluationResult, directory: str | Path, run: int = 0
             plots.car_panels(records, labels, directory / name, result.vehicle, run=run,
                              title=title)
         else:
-            plots.six_panel(records, labels, directory / name, run=run,
-                            params=result.vehicle.params, title=title)
+            quarter.append((records, labels, directory / name, title))
         out[r.scenario.name] = name
+    if quarter:                 # one figure drawn in turn (`plots.six_panels`)
+        plots.six_panels(quarter, run=run, params=result.vehicle.params)
     classes, speeds, ours, ref = wk_grid(result)
     if classes and speeds:
         plots.wk_rms_figure(classes, speeds, ours, ref, directory / "wk_rms.png",
