@@ -21,6 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..common.blas import one_blas_thread
 from ..common.validation import InputError
 from .paper_grid import PAPER_DT, PAPER_DX, PAPER_SPEED, PAPER_STEPS
 from .profile import RoadProfile
@@ -97,7 +98,10 @@ def paper_iso_heights(road_class: str, phases: np.ndarray) -> np.ndarray:
 
     A_i·cos(2π n_i x + φ_i) = A_i cos φ_i · cos(2π n_i x) − A_i sin φ_i · sin(2π n_i x):
     the cosine and sine tables are shared by every road, so K roads cost two
-    (K, 500) × (500, 1001) matrix products.
+    (K, 500) × (500, 1001) matrix products, on one BLAS thread (`common.blas`): OpenBLAS's
+    split of a product between threads changes its last bits (up to 4e-16 m here), so the
+    heights would depend on the number of cores, and its threads cost 40 times the work on
+    a shared machine.
 
     Parameters
     ----------
@@ -109,7 +113,8 @@ def paper_iso_heights(road_class: str, phases: np.ndarray) -> np.ndarray:
     _, cos_t, sin_t, shape = _paper_tables()
     amplitude = np.sqrt(PAPER_CLASSES[paper_class_key(road_class)] * shape)
     phases = np.atleast_2d(phases)
-    return (amplitude * np.cos(phases)) @ cos_t - (amplitude * np.sin(phases)) @ sin_t
+    with one_blas_thread():
+        return (amplitude * np.cos(phases)) @ cos_t - (amplitude * np.sin(phases)) @ sin_t
 
 
 def hump_height(t: np.ndarray, start: float, height: float = HUMP_HEIGHT,

@@ -39,8 +39,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 from scipy.optimize import Bounds, minimize
-from threadpoolctl import threadpool_limits
 
+from ...common.blas import one_blas_thread
 from ...common.validation import require
 from ...vehicle.params import (
     PAPER,
@@ -273,10 +273,9 @@ def solve(prob: _Problem, bounds: ActuatorBounds, config: BoundConfig,
     """L-BFGS-B on one `_Problem` from passive and the given normalised action sequences
     (each (K, T, 2·nc), corner-major (c_a, k_a) pairs): the module docstring's method."""
     t0 = time.perf_counter() if t0 is None else t0
-    # scipy's L-BFGS-B calls BLAS on the (K·T·2·nc)-vector at every iteration; OpenBLAS's
-    # threads, idle-spinning against each other on a shared machine, cost ten times the
-    # work itself (benchmarks/bench_oracle.py): one BLAS thread.
-    with threadpool_limits(limits=1, user_api="blas"):
+    # scipy's L-BFGS-B calls BLAS on the (K·T·2·nc)-vector at every iteration: one BLAS
+    # thread (`common.blas`).
+    with one_blas_thread():
         return _solve(prob, bounds, config, initial, t0)
 
 
