@@ -194,7 +194,7 @@ def metrics(record: SimulationRecord, vehicle: VehicleModel | QuarterCarParams =
         "rms_tyre_load_ratio": float(np.sqrt(np.mean((record.tyre_force / static) ** 2))),
         **_contact_values(record, vehicle),
         "mean_actuator_power": float(np.mean(np.abs(record.actuator_power))),
-        **_seat_values(record, a, h),
+        **_seat_values(record, a, a_w, h),
     }
 
 
@@ -230,15 +230,19 @@ def _dense_or_zero(record: SimulationRecord, name: str, like: np.ndarray) -> np.
     return np.zeros_like(like) if dense is None else dense.reshape(dense.shape[0], -1)
 
 
-def _seat_values(record: SimulationRecord, a_heave: np.ndarray, h: float) -> dict[str, float]:
-    """The seat's comfort: Wk vertical, We pitch and roll, the point vibration total value."""
+def _seat_values(record: SimulationRecord, a_heave: np.ndarray, a_heave_w: np.ndarray,
+                 h: float) -> dict[str, float]:
+    """The seat's comfort: Wk vertical, We pitch and roll, the point vibration total value.
+    Without a seat signal the seat is the body (`a_heave`, Wk-weighted `a_heave_w`)."""
     seat = record.signals.get("a_seat_dense")
-    a_seat = a_heave if seat is None else seat.reshape(seat.shape[0], -1)
     rms = {}
-    for key, a, rot in (("z", a_seat, False),
+    for key, a, rot in (("z", None if seat is None else seat.reshape(seat.shape[0], -1), False),
                         ("pitch", _dense_or_zero(record, "a_pitch", a_heave), True),
                         ("roll", _dense_or_zero(record, "a_roll", a_heave), True)):
-        w = weighted_acceleration(a, h, rotational=rot) if np.any(a) else a
+        if a is None:
+            w = a_heave_w
+        else:
+            w = weighted_acceleration(a, h, rotational=rot) if np.any(a) else a
         rms[key] = float(np.sqrt(np.mean(w**2)))
     return {"wk_rms_a_seat": rms["z"], "we_rms_a_pitch": rms["pitch"],
             "we_rms_a_roll": rms["roll"],
