@@ -90,3 +90,18 @@ def test_multihump_five_humps():
 def test_hump_height_other_duration_peaks_midway():
     t = np.array([2.0, 2.5, 3.0, 3.5])
     np.testing.assert_allclose(hump_height(t, 2.0, 0.1, duration=1.0), [0, 0.1, 0, 0], atol=1e-15)
+
+
+def test_paper_roads_do_not_depend_on_the_blas_thread_count():
+    # OpenBLAS splits a product between its threads and the split changes the last bits; the
+    # generator runs on one thread (common.blas), so any outer limit gives the same heights.
+    from threadpoolctl import threadpool_limits
+
+    from suspensionlab.roads.seeds import evaluation_seeds
+
+    heights = {}
+    for threads in (1, 2):
+        with threadpool_limits(limits=threads, user_api="blas"):
+            heights[threads] = np.stack([paper_iso_road("E", np.random.default_rng(s)).height
+                                         for s in evaluation_seeds(20)])
+    np.testing.assert_array_equal(heights[1], heights[2])
