@@ -64,6 +64,30 @@ def test_command_help_is_light(command):
     assert _heavy_after(_cli([command, "--help"])) == []
 
 
+def test_main_with_argv_leaves_the_collector_alone(capsys):
+    import gc
+
+    from suspensionlab.cli import main
+
+    before = gc.get_freeze_count()
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert main(["report", "/nonexistent/evaluation.json", "--out", "/nonexistent/r.html"]) == 2
+    assert gc.get_freeze_count() == before
+
+
+def test_main_as_the_program_freezes_the_collector():
+    code = ("import gc, sys\n"
+            "sys.argv = ['suspensionlab', 'report', '/nonexistent/e.json',\n"
+            "            '--out', '/nonexistent/r.html']\n"
+            "from suspensionlab.cli import main\n"
+            "status = main()\n"
+            "print(status, gc.get_freeze_count() > 0)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.split() == ["2", "True"]
+
+
 def test_top_level_help_names_every_command():
     parser, runners = build_parser(None, everything=False)
     text = " ".join(parser.format_help().split())

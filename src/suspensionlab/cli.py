@@ -12,6 +12,7 @@ traceback.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 
@@ -71,7 +72,26 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """Run one command line (`argv`, else the process's own); the exit status: 0, 2 for bad
+    input, 130 when interrupted.
+
+    Called without `argv` this is the program (the ``suspensionlab`` script, ``python -m
+    suspensionlab``), which ends when it returns: it then freezes the garbage collector's
+    objects (`gc.freeze`), so that the interpreter's collections at exit skip them and the
+    system frees the memory. Those collections walk numba's typing tables and compiled
+    objects: after ``reproduce`` the exit took 0.43–0.55 CPU-s, frozen 0.04–0.07 (2 shared
+    cores, load 6). The commands close what they write (atomic writes), and atexit
+    handlers still run. A caller that passes `argv` (a test, a notebook) keeps its
+    collector as it was.
+    """
+    if argv is not None:
+        return _run(list(argv))
+    status = _run(sys.argv[1:])
+    gc.freeze()
+    return status
+
+
+def _run(argv: list[str]) -> int:
     chosen = next((a for a in argv if not a.startswith("-")), None)
     parser, runners = build_parser(chosen, everything=False)
     args = parser.parse_args(argv)
