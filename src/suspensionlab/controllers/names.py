@@ -26,3 +26,5 @@ CONTROLLER_NAMES: tuple[str, ...] = (*CLASSIC_NAMES, *PREVIEW_NAMES, *CAR_NAMES,
 """Every name `make_controller` accepts besides a policy file path."""
 POLICY_SUFFIXES = (".safetensors", ".pt", ".pth")
 """File suffixes read as policy files."""
+PER_CORNER_PREFIX = "per-corner:"
+"""``per-corner:P``: the quarter-car policy P on each corner of a car (`PerCorner`)."""

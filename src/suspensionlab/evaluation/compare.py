@@ -42,10 +42,13 @@ from ..controllers.registry import (
     PREVIEW_NAMES,
     make_controller,
 )
-from ..vehicle.model import QuarterCar, VehicleModel
+from ..rollout.protocols import check_fits
+from ..vehicle.fmu_map import fmu_fields
+from ..vehicle.model import VehicleModel
+from ..vehicle.registry import resolve_vehicle
 from .defaults import DEFAULT_FIGURE_SCENARIOS, DEFAULT_ORACLE_OBJECTIVES
 from .metrics import METRICS
-from .protocols import Scenario
+from .protocols import DEFAULT_K, Scenario
 from .report import format_corner_table
 
 FORMAT = "suspensionlab-comparison"
@@ -285,7 +288,14 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     from ..controllers.previewed import with_preview
     from .runner import baseline, evaluate
 
-    vehicle = QuarterCar() if vehicle is None else vehicle
+    vehicle = resolve_vehicle(vehicle)
+    built = {}                           # every controller checked before the first run
+    for spec in controllers:
+        if not (isinstance(spec, str) and spec.startswith(f"{ORACLE}:")):
+            ctrl = make_controller(spec, vehicle=vehicle) if isinstance(spec, str) else spec
+            check_fits(with_preview(ctrl, preview), vehicle,
+                       DEFAULT_K.get(protocol, 1) if k is None else k)
+            built[id(spec)] = ctrl
     passive = baseline(protocol, k, vehicle, progress)
     cache = None if cache_dir is None else Path(cache_dir)
     rows = []
@@ -293,6 +303,9 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     # The oracle's warm starts: a causal row's sequences when it ran as the oracle would
     # run it (by name, no preview sensor swapped in; deterministic, so the same sequences).
     oracle = any(isinstance(c, str) and c.startswith(f"{ORACLE}:") for c in controllers)
+    if oracle and getattr(vehicle, "fmu_map", None) is not None:
+        raise InputError("controllers: the oracle rows optimise the project's own equations, "
+                         "not a vehicle FMU; leave them out")
     warm = set(warm_start_names(vehicle.n_corners > 1)) if oracle else set()
     plain: dict = {}
     for spec in controllers:
@@ -312,7 +325,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
                                    warm_starts)
             kind = "oracle"
         else:
-            ctrl = make_controller(spec, vehicle=vehicle) if isinstance(spec, str) else spec
+            ctrl = built[id(spec)]
             plain[spec] = ctrl
             ctrl = with_preview(ctrl, preview)
             name = getattr(ctrl, "name", str(spec))
@@ -432,6 +445,7 @@ def comparison_json(comp: Comparison) -> dict:
         "k": comp.k,
         "vehicle": comp.vehicle.name,
         "params": asdict(comp.vehicle.params),
+        **fmu_fields(comp.vehicle),
         "controllers": [{"name": r.name, "kind": r.kind, "info": r.info} for r in comp.rows],
         "definitions": {
             "change_pct": "100·(controller − passive)/passive on the same roads [%]",

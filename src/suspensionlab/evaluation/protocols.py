@@ -50,8 +50,10 @@ from ..roads.paper import (
 from ..roads.profile import RoadProfile
 from ..roads.seeds import evaluation_seeds
 from ..rollout.observations import parse as parse_observation
+from ..rollout.protocols import check_fits
 from ..rollout.simulate import SimulationRecord, simulate
 from ..vehicle.model import VehicleModel
+from ..vehicle.registry import resolve_vehicle
 from .defaults import ALL_PROTOCOLS, DEFAULT_K, MAX_K, PROTOCOLS  # noqa: F401  (public here too)
 
 STANDARD_CLASSES = ("A", "B", "C", "D", "E")
@@ -242,6 +244,8 @@ def run_scenarios(jobs: Sequence[tuple[Controller, Scenario, np.random.Generator
             alone.append(members[0])
             continue
         parts = [(jobs[i][0], jobs[i][1].k) for i in members]
+        for controller, k in parts:     # `simulate` checks the batch, not each controller
+            check_fits(controller, resolve_vehicle(vehicle), k, probe=False)
         sc = jobs[members[0]][1]
         roads = [road for i in members for road in jobs[i][1].roads]
         both = simulate(vehicle, roads, _SideBySide(parts), dt=sc.dt, steps=sc.steps,
