@@ -1,13 +1,18 @@
-"""The one entry point: `suspensionlab simulate | train | evaluate | reproduce | compare`.
+"""The one entry point, ``suspensionlab COMMAND``: the commands of `COMMAND_MODULES`.
 
-Each subcommand lives in its own module that exposes ``COMMANDS = {name: (help,
-add_arguments, run)}`` and imports nothing heavy (torch) at module level. Bad
-input prints one line and exits 2, without a traceback.
+Each command module exposes ``COMMANDS = {name: (help, add_arguments, run)}`` and imports
+nothing heavy at module level nor while adding its arguments (the constants its help
+shows come from light modules: `evaluation.defaults`, `controllers.names`); `run`
+imports what the command uses. So ``suspensionlab --help`` and every
+``suspensionlab COMMAND --help`` import none of numba, scipy, torch, gymnasium and
+matplotlib (tests/test_start.py). Bad input prints one line and exits 2, without a
+traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 
@@ -44,12 +49,12 @@ def build_parser(command: str | None = None, everything: bool = True
     heavy imports happen in its ``add_arguments``), so that ``suspensionlab --help`` and
     each command's run load only what they use.
     """
-    parser = Parser(prog="suspensionlab", description=__doc__.splitlines()[0])
-    parser.add_argument("--version", action="version", version=f"suspensionlab {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands = {}
     for module_name in COMMAND_MODULES:
         commands.update(importlib.import_module(module_name).COMMANDS)
+    parser = Parser(prog="suspensionlab", description=describe(commands))
+    parser.add_argument("--version", action="version", version=f"suspensionlab {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     runners = {}
     for name, (help_text, add_arguments, run) in commands.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
@@ -57,6 +62,13 @@ def build_parser(command: str | None = None, everything: bool = True
             add_arguments(p)
         runners[name] = run
     return parser, runners
+
+
+def describe(commands: dict) -> str:
+    """The top-level ``--help`` description, built from the commands themselves."""
+    return (f"suspensionlab {__version__}, vehicle active-suspension control research: "
+            f"{len(commands)} commands ({', '.join(commands)}); "
+            "`suspensionlab COMMAND --help` shows the options of one.")
 
 
 def _one_line(exc: BaseException) -> str:
@@ -70,7 +82,26 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    """Run one command line (`argv`, else the process's own); the exit status: 0, 2 for bad
+    input, 130 when interrupted.
+
+    Called without `argv` this is the program (the ``suspensionlab`` script, ``python -m
+    suspensionlab``), which ends when it returns: it then freezes the garbage collector's
+    objects (`gc.freeze`), so that the interpreter's collections at exit skip them and the
+    system frees the memory. Those collections walk numba's typing tables and compiled
+    objects: after ``reproduce`` the exit took 0.43–0.55 CPU-s, frozen 0.04–0.07 (2 shared
+    cores, load 6). The commands close what they write (atomic writes), and atexit
+    handlers still run. A caller that passes `argv` (a test, a notebook) keeps its
+    collector as it was.
+    """
+    if argv is not None:
+        return _run(list(argv))
+    status = _run(sys.argv[1:])
+    gc.freeze()
+    return status
+
+
+def _run(argv: list[str]) -> int:
     chosen = next((a for a in argv if not a.startswith("-")), None)
     parser, runners = build_parser(chosen, everything=False)
     try:

@@ -21,8 +21,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..common.blas import one_blas_thread
 from ..common.validation import InputError
-from .iso8608 import N0
+from .paper_grid import PAPER_DT, PAPER_DX, PAPER_SPEED, PAPER_STEPS
 from .profile import RoadProfile
 
 PAPER_CLASSES: dict[str, float] = {c: 32e-6 * 4.0**i for i, c in enumerate("ABCDEF")}
@@ -31,14 +32,6 @@ PAPER_N_HARMONICS = 500
 """Number of cosines in the authors' generator."""
 PAPER_BAND = (0.0078, 40.0)
 """Spatial frequency band of the authors' generator [cycles/m]."""
-PAPER_DX = 0.01
-"""Spatial step [m]."""
-PAPER_DT = 0.01
-"""Control step [s]."""
-PAPER_STEPS = 1000
-"""Steps per episode."""
-PAPER_SPEED = PAPER_DX / PAPER_DT
-"""Implied vehicle speed [m/s] (one road sample per control step)."""
 HUMP_HEIGHT = 0.09
 """Height of the seed's speed hump [m]."""
 HUMP_DURATION = 0.5
@@ -79,6 +72,8 @@ def paper_class_key(road_class: str) -> str:
 @lru_cache(maxsize=1)
 def _paper_tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Distances x (1001,), cos and sin of 2π n_i x_j (500, 1001), and (n/n0)^−2·2Δn (500,)."""
+    from .iso8608 import N0  # here: importing this module needs no numba
+
     n_min, n_max = PAPER_BAND
     n = np.linspace(n_min, n_max, PAPER_N_HARMONICS)
     dn = (n_max - n_min) / PAPER_N_HARMONICS
@@ -103,7 +98,10 @@ def paper_iso_heights(road_class: str, phases: np.ndarray) -> np.ndarray:
 
     A_i·cos(2π n_i x + φ_i) = A_i cos φ_i · cos(2π n_i x) − A_i sin φ_i · sin(2π n_i x):
     the cosine and sine tables are shared by every road, so K roads cost two
-    (K, 500) × (500, 1001) matrix products.
+    (K, 500) × (500, 1001) matrix products, on one BLAS thread (`common.blas`): OpenBLAS's
+    split of a product between threads changes its last bits (up to 4e-16 m here), so the
+    heights would depend on the number of cores, and its threads cost 40 times the work on
+    a shared machine.
 
     Parameters
     ----------
@@ -115,7 +113,8 @@ def paper_iso_heights(road_class: str, phases: np.ndarray) -> np.ndarray:
     _, cos_t, sin_t, shape = _paper_tables()
     amplitude = np.sqrt(PAPER_CLASSES[paper_class_key(road_class)] * shape)
     phases = np.atleast_2d(phases)
-    return (amplitude * np.cos(phases)) @ cos_t - (amplitude * np.sin(phases)) @ sin_t
+    with one_blas_thread():
+        return (amplitude * np.cos(phases)) @ cos_t - (amplitude * np.sin(phases)) @ sin_t
 
 
 def hump_height(t: np.ndarray, start: float, height: float = HUMP_HEIGHT,
