@@ -70,8 +70,7 @@ def test_main_with_argv_leaves_the_collector_alone(capsys):
     from suspensionlab.cli import main
 
     before = gc.get_freeze_count()
-    with pytest.raises(SystemExit):
-        main(["--help"])
+    assert main(["--help"]) == 0                 # --help returns its status, no SystemExit
     assert main(["report", "/nonexistent/evaluation.json", "--out", "/nonexistent/r.html"]) == 2
     assert gc.get_freeze_count() == before
 

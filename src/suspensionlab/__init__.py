@@ -38,6 +38,7 @@ _PUBLIC: dict[str, str] = {
     "QuarterCarEnv": "envs",
     "QuarterCarVectorEnv": "envs",
     "evaluate": "evaluation",
+    "compare": "evaluation.compare",
     "scenarios": "evaluation",
     "RoadProfile": "roads",
     "iso8608_road": "roads",
@@ -50,6 +51,9 @@ _PUBLIC: dict[str, str] = {
     "QuarterCar": "vehicle",
     "QuarterCarParams": "vehicle",
     "VehicleModel": "vehicle",
+    "HalfCar": "vehicle.corner_car",
+    "FullCar": "vehicle.corner_car",
+    "make_vehicle": "vehicle.registry",
     "state_space": "vehicle",
     "step": "vehicle",
 }
