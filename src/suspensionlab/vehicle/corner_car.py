@@ -5,7 +5,7 @@ The setting has two columns per corner in the action's order, corner-major:
 normalised action exactly as the quarter car's (`params.action_setting`, the
 seed's asymmetric map with the params' bounds). With ``force_max`` the fully active
 force actuator instead: one column per corner, u_c = F_max·clip(a_c) [N] on the body
-(−u_c on the wheel), named ``u_<corner>``.
+(−u_c on the wheel), named ``u_<corner>`` (`params.force_setting`).
 
 The nominal car (its own parameters, every nonlinear term off, the (c_a, k_a) actuator)
 runs `vehicle.car`'s kernels; per-car parameters (``rows=``, the envs' parameter
@@ -22,7 +22,7 @@ import numpy as np
 from ..common.validation import require
 from . import car, car_general, full_car, half_car
 from .linear import linear_plant
-from .params import action_setting, actuator_to_action
+from .params import action_setting, actuator_to_action, force_setting
 
 
 class CornerCar:
@@ -126,14 +126,9 @@ class CornerCar:
         return s
 
     def actuator(self, action: np.ndarray) -> np.ndarray:
-        a = np.asarray(action, dtype=np.float64)
         if self.force_max is not None:
-            if a.shape[-1:] != (self.n_actuators,):
-                raise ValueError(f"action has shape {a.shape}: must be (..., "
-                                 f"{self.n_actuators}) (force actuator)")
-            if not np.isfinite(a).all():
-                raise ValueError(f"action contains non-finite values: {a[~np.isfinite(a)][:3]}")
-            return self.force_max * np.clip(a, -1.0, 1.0)
+            return force_setting(action, self.force_max, self.n_actuators)
+        a = np.asarray(action, dtype=np.float64)
         return action_setting(a.reshape(a.shape[0], -1, 2), self.params).reshape(a.shape)
 
     def action(self, setting: np.ndarray) -> np.ndarray:

@@ -26,7 +26,7 @@ from ..common.validation import require
 from . import quarter_car
 from .jit_cache import kernel_array, read_only
 from .linear import linear_plant
-from .params import PAPER, QuarterCarParams, action_setting, actuator_to_action
+from .params import PAPER, QuarterCarParams, action_setting, actuator_to_action, force_setting
 
 
 @runtime_checkable
@@ -184,12 +184,7 @@ class QuarterCar:
     def actuator(self, action: np.ndarray) -> np.ndarray:
         if self.force_max is None:
             return action_setting(action, self.params)
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape[-1:] != (1,):
-            raise ValueError(f"action has shape {a.shape}: must be (..., 1) (force actuator)")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action contains non-finite values: {a[~np.isfinite(a)][:3]}")
-        return self.force_max * np.clip(a, -1.0, 1.0)
+        return force_setting(action, self.force_max, 1)
 
     def action(self, setting: np.ndarray) -> np.ndarray:
         setting = np.asarray(setting, dtype=np.float64)

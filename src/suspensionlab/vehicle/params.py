@@ -127,13 +127,42 @@ PAPER = QuarterCarParams()
 """The seed's Table I."""
 
 
-@numba.njit(inline="always", cache=True)
-def setting_of(a0, a1, c_lo, c_hi, k_lo, k_hi):
-    """(c_a, k_a) of one finite action (a0, a1), clipped to [−1, 1]: the one statement of the
-    action map (`action_setting`; the envs' fused step, `rollout.fused`)."""
-    a0 = min(max(a0, -1.0), 1.0)
-    a1 = min(max(a1, -1.0), 1.0)
-    return (c_hi * a0 if a0 > 0 else -c_lo * a0), (k_hi * a1 if a1 > 0 else -k_lo * a1)
+def make_action_map(clip, select):
+    """The actuator's action map, written once: (setting_of, force_of) on the given operations.
+
+    ``clip(a)`` clips to [−1, 1] and ``select(cond, x, y)`` picks x where cond holds, else y;
+    the map is built from them for numba scalars (`setting_of`, `force_of`: the numpy path
+    through `action_setting`, the envs' fused step `rollout.fused`), numpy arrays
+    (`NUMPY_MAP`) and torch tensors (`rollout.differentiable`), so every closed loop runs
+    the same statement. With the seed's actuator, per corner
+
+        c_a = c_a_max·a0 if a0 > 0 else −c_a_min·a0,   k_a = k_a_max·a1 if a1 > 0 else −k_a_min·a1
+
+    (a0 → damping, a1 → stiffness, each side of 0 to its own bound; Table I: c_a = 600·a0,
+    k_a = 5000·a1 or 2500·a1); with the force actuator u = F_max·a. Actions are clipped
+    first.
+    """
+
+    def setting_of(a0, a1, c_lo, c_hi, k_lo, k_hi):
+        """(c_a, k_a) [N·s/m, N/m] of the action (a0, a1), bounds c_lo..c_hi, k_lo..k_hi."""
+        a0 = clip(a0)
+        a1 = clip(a1)
+        return select(a0 > 0, c_hi * a0, -c_lo * a0), select(a1 > 0, k_hi * a1, -k_lo * a1)
+
+    def force_of(a, f_max):
+        """The force actuator's u = F_max·a [N] of the action a."""
+        return f_max * clip(a)
+
+    return setting_of, force_of
+
+
+_njit_inline = numba.njit(inline="always", cache=True)
+_clip_nb = _njit_inline(lambda a: min(max(a, -1.0), 1.0))
+_select_nb = _njit_inline(lambda cond, x, y: x if cond else y)
+setting_of, force_of = (_njit_inline(f) for f in make_action_map(_clip_nb, _select_nb))
+"""`make_action_map` on numba scalars (compiled into the kernels that call them)."""
+NUMPY_MAP = make_action_map(lambda a: np.clip(a, -1.0, 1.0), np.where)
+"""`make_action_map` on numpy arrays: (setting_of, force_of)."""
 
 
 @numba.njit(cache=True)
@@ -166,6 +195,18 @@ def action_setting(action: np.ndarray, params: QuarterCarParams = PAPER) -> np.n
     if not _action_map(flat, p.c_a_min, p.c_a_max, p.k_a_min, p.k_a_max, out):
         raise ValueError(f"action contains non-finite values: {a[~np.isfinite(a)][:3]}")
     return out.reshape(a.shape)
+
+
+def force_setting(action: np.ndarray, force_max: float, n_actuators: int) -> np.ndarray:
+    """The force actuator's settings u = F_max·clip(a) [N] of actions (..., n_actuators)
+    (`make_action_map`); a wrong width or a non-finite entry raises ValueError."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape[-1:] != (n_actuators,):
+        raise ValueError(f"action has shape {a.shape}: must be (..., {n_actuators}) "
+                         "(force actuator)")
+    if not np.isfinite(a).all():
+        raise ValueError(f"action contains non-finite values: {a[~np.isfinite(a)][:3]}")
+    return NUMPY_MAP[1](a, force_max)
 
 
 def action_to_actuator(action: np.ndarray, params: QuarterCarParams = PAPER
