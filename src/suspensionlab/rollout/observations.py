@@ -126,7 +126,11 @@ def preview_length(name: str) -> int:
 
 
 def build(name: str, s: Signals) -> np.ndarray:
-    """The named observation, float64, shape (n, dimension(name, S, C))."""
+    """The named observation, float64, shape (n, dimension(name, S, C)).
+
+    The signals may be numpy arrays (`rollout.Rollout`) or torch tensors (its differentiable
+    twin, `rollout.differentiable`, on the autograd graph): one layout for both.
+    """
     kind, n_ahead = parse(name)
     if kind == "state":
         return _columns([s.state, s.x_r, s.v_r])
@@ -145,9 +149,11 @@ def build(name: str, s: Signals) -> np.ndarray:
 
 def _columns(parts: list[np.ndarray]) -> np.ndarray:
     """Blocks (n, w_i) side by side, (n, Σ w_i): written column-wise into one array (faster
-    than concatenate for the narrow blocks of a quarter car)."""
-    n = parts[0].shape[0]
-    out = np.empty((n, sum(p.shape[1] for p in parts)))
+    than concatenate for the narrow blocks of a quarter car); torch tensors alike (autograd
+    follows the column writes)."""
+    n, width = parts[0].shape[0], sum(p.shape[1] for p in parts)
+    out = np.empty((n, width)) if isinstance(parts[0], np.ndarray) else parts[0].new_empty(
+        (n, width))
     j = 0
     for p in parts:
         out[:, j:j + p.shape[1]] = p
