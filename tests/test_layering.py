@@ -3,7 +3,8 @@
 common → vehicle, roads → rollout → controllers, envs, export → agents → evaluation →
 commands → cli: a module may import its own layer or those below, never above. Inside
 functions too (a lazy import is still a dependency). Nothing imports the package root
-from inside the package; torch only under agents/, matplotlib only in evaluation/plots.py.
+from inside the package; torch only under agents/ (and `TORCH_ALLOWED`), matplotlib only in
+evaluation/plots.py.
 """
 
 import ast
@@ -47,8 +48,9 @@ def _layer(module: str) -> str | None:
     return parts[1] if len(parts) > 1 else ""
 
 
-TORCH_ALLOWED = {"controllers/policy.py"}
-"""Outside agents/, torch is imported lazily only to read the authors' .pt file format."""
+TORCH_ALLOWED = {"controllers/policy.py", "rollout/differentiable.py"}
+"""Outside agents/, torch is imported lazily only to read the authors' .pt file format, and by
+the closed loop's differentiable twin (DESIGN: rollout/)."""
 
 FILES = sorted(p for p in SRC.rglob("*.py") if "__pycache__" not in p.parts)
 

@@ -1,0 +1,301 @@
+"""The closed loop of `rollout.Rollout` in torch, differentiable through the controller.
+
+The same loop, assembled from the same definitions, on the autograd graph (float64): for
+any vehicle whose plant is linear (`vehicle.linear.linear_plant`: the quarter, half and full
+car, with or without tyre damping), the seed's (c_a, k_a) actuator or the force actuator,
+and every observation set (`rollout.observations`). Per control step k, as `Rollout.step`:
+
+1. the action a_k = actor(o_k) is mapped to the setting by the one action map
+   (`vehicle.params.make_action_map`, here on tensors; per corner (c_a, k_a) in the
+   action's corner-major order, or u = F_max·a): each corner's total stiffness K_c =
+   k_s,c + k_a,c and damping C_c = c_s,c + c_a,c, held over the step;
+2. the outputs of the step at the state of t_k with that setting: the heave velocity v_b,
+   the deflections d = D·s and the seed-sampled heave acceleration a_b = A(K, C)[h]·s +
+   B_force[h]·u;
+3. the plant: with the setting and one road sub-step's force held, one RK4 step of length
+   h on ṡ = A·s + b is exactly s' = M·s + h·P·b, M = I + hA·P,
+   P = I + hA/2·(I + hA/3·(I + hA/4)) (RK4 on a linear system with a held input), so the
+   step's `internal_steps` RK4 steps per sub-step are matrix maps; the road force of
+   sub-step j is k_t·x_r,j (+ c_t·ẋ_r,j where the tyre damps, ẋ_r,j the sub-step's
+   difference quotient), b = B_road·f_r + B_force·u. The true-time heave acceleration of
+   each internal step is taken at its cubic Hermite midpoint ½(s + s') + h/8·A·(s − s'),
+   as `vehicle.quarter_car.midpoint_a_b` and the cars' dense kernels take it;
+4. the sensors read the state of t_{k+1} with the setting of step k (per corner the body
+   point's velocity and acceleration, the wheel's velocity, the deflection: rows read off
+   the linear plant), the road of t_{k+1} and the ideal preview x_r(t + j·dt) − x_r(t) off
+   the same road grid, and `observations.build` lays out the next observation.
+
+The road heights are `rollout.engine.sample_roads`' (the grid `Rollout.reset` takes), so the
+same heights feed both loops; tests/test_rollout_differentiable.py pins the states, v_b, both
+a_b and the deflections to a `Rollout` run driven by the same actor for every vehicle ×
+actuator × observation set (and tyre damping, road sub-steps), and the gradients to finite
+differences.
+
+Torch, not a numpy adjoint: autograd gives the exact gradient of every output with respect to
+the actor's weights for every configuration above with no second derivation
+to keep in step with the loop; a hand-written adjoint is worth its upkeep only where a
+trainer needs the speed (the quarter car's APG trainer has one).
+
+Not yet (refused with an InputError, never approximated): actuator dynamics (a non-ideal
+`ActuatorModel`: lag, delay, rate limit), sensor models (noise, bias, delay), a preview
+sensor other than the ideal one, a nonlinear plant (``params.nonlinear``), parameters per
+car (the envs' parameter spread); the rewards, terminations (stroke) and the comfort
+reward's filter are not computed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from ..actuation import ActuatorModel, SensorModel
+from ..actuation.preview import PreviewModel
+from ..common.validation import InputError
+from ..vehicle.linear import linear_plant
+from ..vehicle.params import make_action_map
+from ..vehicle.quarter_car import internal_steps
+from . import observations
+from .engine import road_rows
+
+TORCH_MAP = make_action_map(lambda a: a.clamp(-1.0, 1.0), torch.where)
+"""The one action map on torch tensors: (setting_of, force_of)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """One batched episode of n cars over T steps (float64 tensors on the autograd graph)."""
+
+    state: torch.Tensor
+    """(n, T + 1, S): the state at t_0 … t_T, in the model's `state_names` order."""
+    setting: torch.Tensor
+    """(n, T, n_actuators): the setting of each step, in the model's `actuator_names` order."""
+    obs: torch.Tensor
+    """(n, T, d): the observation the actor read at t_k."""
+    v_b: torch.Tensor
+    """(n, T): heave velocity at t_k [m/s] (`SimulationRecord.v_b`)."""
+    a_b: torch.Tensor
+    """(n, T): heave acceleration at t_k with step k's setting [m/s²], the seed's sample
+    (`SimulationRecord.a_b`)."""
+    a_b_dense: torch.Tensor
+    """(n, T, q): heave acceleration in true time, at the middle of each internal RK4 step
+    [m/s²] (`SimulationRecord.a_b_dense`)."""
+    deflection: torch.Tensor
+    """(n, T, C): suspension deflection of each corner at t_k [m]."""
+
+
+class TorchController:
+    """A torch actor (obs (n, d) float64 → action (n, n_actuators) in [−1, 1]) as a
+    `Controller`, to drive `Rollout`/`simulate` with the actor the twin differentiates."""
+
+    name = "torch-actor"
+
+    def __init__(self, actor: Callable[[torch.Tensor], torch.Tensor], observation: str) -> None:
+        self.actor = actor
+        self.observation = observation
+
+    def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
+        """Stateless: nothing to clear."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return self.actor(torch.as_tensor(obs, dtype=torch.float64)).numpy()
+
+
+def _ideal(spec, kind: type, what: str) -> None:
+    """InputError unless `spec` is None or an ideal spec of type `kind`."""
+    if spec is None or (isinstance(spec, kind) and spec.ideal):
+        return
+    raise InputError(f"{what} = {spec!r}: the differentiable closed loop supports only the "
+                     f"ideal {what} (not yet: {what} models)")
+
+
+class DifferentiableRollout:
+    """`Rollout`'s closed loop for one vehicle and configuration, in torch.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        `QuarterCar`, `HalfCar` or `FullCar`, the linear plant (every nonlinear term off),
+        either actuator.
+    dt : float, [s]
+        Control step.
+    steps : int
+        Control steps per episode T.
+    substeps : int
+        Road samples per control step fed to the integrator (`Rollout`'s ``substeps``).
+    observation : str
+        Observation set (`observations`).
+    actuator, preview, sensors : optional
+        As `Rollout` takes them; only None or an ideal spec (anything else: InputError).
+    car_params : sequence, optional
+        Parameters per car (`Rollout.set_params`): not yet, must be None.
+    """
+
+    def __init__(self, model, dt: float, steps: int, substeps: int = 1,
+                 observation: str = "paper", actuator: ActuatorModel | None = None,
+                 preview: PreviewModel | None = None, sensors: SensorModel | None = None,
+                 car_params: Sequence | None = None) -> None:
+        _ideal(actuator, ActuatorModel, "actuator")
+        _ideal(sensors, SensorModel, "sensors")
+        _ideal(preview, PreviewModel, "preview")
+        if car_params is not None:
+            raise InputError("car_params: the differentiable closed loop has one parameter "
+                             "set for every car (not yet: parameters per car)")
+        params = getattr(model, "params", None)
+        nl = getattr(params, "nonlinear", None)
+        if nl is not None and nl.active:
+            raise InputError(f"nonlinear = {nl}: the differentiable closed loop needs the "
+                             "linear plant (not yet: nonlinear terms)")
+        if not (int(steps) >= 1 and int(substeps) >= 1 and float(dt) > 0 and np.isfinite(dt)):
+            raise InputError(f"steps = {steps}, substeps = {substeps}, dt = {dt}: need "
+                             "steps >= 1, substeps >= 1, dt > 0")
+        self.model = model
+        self.dt, self.steps, self.m = float(dt), int(steps), int(substeps)
+        self.observation = observation
+        self.kind, self.n_ahead = observations.parse(observation)
+        self.n_road = road_rows(self.steps, self.m, self.n_ahead)
+        """Road rows per car and corner the episode reads (`Rollout.n_road`)."""
+        self.n_int = internal_steps(self.dt, self.m)
+        self.h = self.dt / self.m / self.n_int
+        plant = linear_plant(model)
+        self.plant = plant
+        t = lambda a: torch.tensor(np.asarray(a), dtype=torch.float64)  # noqa: E731
+        self.A0, self.AK, self.AC = t(plant.A0), t(plant.AK), t(plant.AC)
+        self.B_road, self.B_force = t(plant.B_road), t(plant.B_force)
+        self.D = t(plant.deflection)
+        self.k_s, self.c_s, self.k_t, self.c_t = (t(x) for x in (plant.k_s, plant.c_s,
+                                                                 plant.k_t, plant.c_t))
+        self.heave = plant.heave
+        self.wheel_v = _wheel_velocities(plant)
+        """Index of each corner's wheel velocity in the state (where its road force acts)."""
+        V = plant.deflection @ plant.A0                  # ḋ_c = d_c·ṡ: velocity rows
+        V[np.arange(plant.n_corners), self.wheel_v] += 1.0      # + ż_w: the body point's
+        self.V = t(V)
+        """(C, S): each corner's body-point velocity as a row over s."""
+        self.force_max = getattr(model, "force_max", None)
+        self.uses_road_velocity = bool(model.uses_road_velocity)
+
+    def _setting(self, action: torch.Tensor):
+        """(setting (n, n_actuators), K (n, C), C (n, C), u (n, C) or None) of actions."""
+        n, nc = action.shape[0], self.plant.n_corners
+        if not bool(torch.isfinite(action).all()):
+            raise ValueError("action contains non-finite values")
+        if self.force_max is not None:
+            u = TORCH_MAP[1](action, self.force_max)
+            return u, self.k_s.expand(n, nc), self.c_s.expand(n, nc), u
+        p = self.model.params
+        a = action.reshape(n, nc, 2)
+        c_a, k_a = TORCH_MAP[0](a[..., 0], a[..., 1], p.c_a_min, p.c_a_max, p.k_a_min,
+                                p.k_a_max)
+        setting = torch.stack([c_a, k_a], 2).reshape(n, 2 * nc)
+        return setting, self.k_s + k_a, self.c_s + c_a, None
+
+    def _A(self, K: torch.Tensor, C: torch.Tensor) -> torch.Tensor:
+        """A(K, C) (n, S, S) of each car (`LinearPlant.A_at`)."""
+        return (self.A0 + torch.einsum("nc,cij->nij", K, self.AK)
+                + torch.einsum("nc,cij->nij", C, self.AC))
+
+    def _sensed(self, s, A, u) -> dict[str, torch.Tensor]:
+        """What `VehicleModel.sensors` reads at state s with the setting of A and u."""
+        VA = torch.einsum("cs,nst->nct", self.V, A)
+        a_b = (VA * s[:, None, :]).sum(2)
+        if u is not None:
+            a_b = a_b + u @ (self.V @ self.B_force).T
+        return {"v_b": s @ self.V.T, "v_w": s[:, self.wheel_v], "deflection": s @ self.D.T,
+                "a_b": a_b}
+
+    def run(self, actor: Callable[[torch.Tensor], torch.Tensor],
+            heights: np.ndarray | torch.Tensor) -> Trajectory:
+        """Drive `actor` over n roads for `steps` steps from rest; the episode on the graph.
+
+        Parameters
+        ----------
+        actor : callable
+            obs (n, d) float64 tensor → action (n, n_actuators) in [−1, 1] (a torch module).
+        heights : ndarray or Tensor, shape (n, C, n_road), [m]
+            Road under each corner at the sub-step grid, `rollout.engine.sample_roads` with
+            ``n_samples = n_road`` (what `Rollout.reset` takes).
+        """
+        model, m, dt, h = self.model, self.m, self.dt, self.h
+        nc, S = self.plant.n_corners, self.plant.n_states
+        H = torch.as_tensor(heights, dtype=torch.float64)
+        if H.ndim != 3 or H.shape[1] != nc or H.shape[2] < self.n_road:
+            raise InputError(f"heights of shape {tuple(H.shape)}: need (n, {nc}, >= "
+                             f"{self.n_road}) for {self.steps} steps of {m} sub-steps and "
+                             f"{self.n_ahead} samples ahead (sample_roads)")
+        n = H.shape[0]
+        eye = torch.eye(S, dtype=torch.float64)
+        s = torch.as_tensor(model.initial_state(H[:, :, 0].detach().numpy()),
+                            dtype=torch.float64)
+        A = self._A(self.k_s.expand(n, nc), self.c_s.expand(n, nc))     # setting 0: passive
+        x_r, v_r, prev_v_r = H[:, :, 0], H.new_zeros(n, nc), H.new_zeros(n, nc)
+        sensed = self._sensed(s, A, None)
+        prev_v_b, prev_v_w = sensed["v_b"], sensed["v_w"]
+        bh_road, bh_force = self.B_road[self.heave], self.B_force[self.heave]
+        states, settings, obs_seen, v_b, a_b, dense, defl = [s], [], [], [], [], [], []
+        for k in range(self.steps):
+            preview = None
+            if self.n_ahead:
+                rows = (k + torch.arange(1, self.n_ahead + 1)) * m
+                preview = H[:, :, rows] - x_r[:, :, None]
+            obs = observations.build(self.observation, observations.Signals(
+                state=s, v_b=sensed["v_b"], v_w=sensed["v_w"], deflection=sensed["deflection"],
+                a_b=sensed["a_b"], x_r=x_r, v_r=v_r, prev_v_b=prev_v_b, prev_v_w=prev_v_w,
+                prev_v_r=prev_v_r, preview=preview))
+            setting, K, C, u = self._setting(actor(obs))
+            A = self._A(K, C)
+            a_row = A[:, self.heave]                                    # (n, S)
+            force_h = 0.0 if u is None else u @ bh_force
+            obs_seen.append(obs)
+            settings.append(setting)
+            v_b.append(s[:, self.heave])
+            defl.append(s @ self.D.T)
+            a_b.append((a_row * s).sum(1) + force_h)
+            hA = h * A
+            P = eye + hA / 2 @ (eye + hA / 3 @ (eye + hA / 4))
+            M = eye + hA @ P
+            aA = torch.einsum("ns,nst->nt", a_row, hA) / 8.0            # h/8·A[h]·A
+            w0, w1 = 0.5 * a_row + aA, 0.5 * a_row - aA
+            window = H[:, :, k * m:k * m + m + 2]
+            f_r = self.k_t[:, None] * window[:, :, :m]
+            if self.uses_road_velocity:
+                f_r = f_r + self.c_t[:, None] * (torch.diff(window, dim=2)[:, :, :m] / (dt / m))
+            b = torch.einsum("sc,ncj->nsj", self.B_road, f_r)           # (n, S, m)
+            if u is not None:
+                b = b + (u @ self.B_force.T)[:, :, None]
+            g = h * (P @ b)
+            acc_in = torch.einsum("c,ncj->nj", bh_road, f_r)     # ṡ[h]'s inputs (n, m)
+            if u is not None:
+                acc_in = acc_in + force_h[:, None]
+            step_dense = []
+            for j in range(m):
+                for _ in range(self.n_int):
+                    s1 = (M @ s[:, :, None])[:, :, 0] + g[:, :, j]
+                    step_dense.append((w0 * s).sum(1) + (w1 * s1).sum(1) + acc_in[:, j])
+                    s = s1
+            dense.append(torch.stack(step_dense, 1))
+            states.append(s)
+            x_r_next = window[:, :, m]
+            prev_v_r, v_r = v_r, (x_r_next - x_r) / dt
+            x_r = x_r_next
+            prev_v_b, prev_v_w = sensed["v_b"], sensed["v_w"]
+            sensed = self._sensed(s, A, u)
+        return Trajectory(torch.stack(states, 1), torch.stack(settings, 1),
+                          torch.stack(obs_seen, 1), torch.stack(v_b, 1), torch.stack(a_b, 1),
+                          torch.stack(dense, 1), torch.stack(defl, 1))
+
+
+def _wheel_velocities(plant) -> np.ndarray:
+    """Per corner the state index of its wheel's velocity: the one row its road force
+    enters (InputError for a plant where it is not one row)."""
+    out = []
+    for c in range(plant.n_corners):
+        rows = np.flatnonzero(plant.B_road[:, c])
+        if rows.size != 1:
+            raise InputError(f"corner {c}: its road force enters {rows.size} state rows; the "
+                             "differentiable closed loop needs one (the wheel's velocity)")
+        out.append(int(rows[0]))
+    return np.array(out)
