@@ -28,6 +28,32 @@ import numpy as np
 from .base import Actuator
 
 
+def lag_gain(dt: float, tau: float) -> float:
+    """The lag's gain per step, 1 − e^(−dt/τ) (exact discretisation, u held over dt)."""
+    return -math.expm1(-dt / tau)
+
+
+def lag_update(y, command, alpha):
+    """The lag's output after one step: y + α·(u − y) (numpy arrays or torch tensors)."""
+    return y + alpha * (command - y)
+
+
+def rate_update(y, command, step, clip):
+    """The rate limit's output after one step: y moved towards u by at most ``step``
+    (``clip(x, lo, hi)`` the array library's clip)."""
+    return y + clip(command - y, -step, step)
+
+
+def semi_active_update(setting, damping, stiffness, c_min, c_max, clip, copy):
+    """The semi-active damper's setting: the `damping` columns clipped to [c_min, c_max],
+    the `stiffness` columns 0, in a copy (numpy arrays or torch tensors: ``clip(x, lo, hi)``
+    and ``copy(x)`` the array library's)."""
+    out = copy(setting)
+    out[:, damping] = clip(out[:, damping], c_min, c_max)
+    out[:, stiffness] = 0.0
+    return out
+
+
 class _Stage:
     """Shape checks shared by the stages."""
 
@@ -61,8 +87,8 @@ class Lag(_Stage):
     def apply(self, command: np.ndarray, dt: float) -> np.ndarray:
         command = self._check(command)
         if dt != self._dt:
-            self._dt, self._alpha = dt, -math.expm1(-dt / self.tau)
-        self.y += self._alpha * (command - self.y)
+            self._dt, self._alpha = dt, lag_gain(dt, self.tau)
+        self.y = lag_update(self.y, command, self._alpha)
         return self.y.copy()
 
 
@@ -115,8 +141,7 @@ class RateLimit(_Stage):
 
     def apply(self, command: np.ndarray, dt: float) -> np.ndarray:
         command = self._check(command)
-        step = self.rate * dt
-        self.y += np.clip(command - self.y, -step, step)
+        self.y = rate_update(self.y, command, self.rate * dt, np.clip)
         return self.y.copy()
 
 
@@ -169,7 +194,5 @@ class SemiActive(_Stage):
         pass                                                    # no state
 
     def apply(self, command: np.ndarray, dt: float) -> np.ndarray:
-        out = self._check(command).copy()
-        out[:, self.damping] = np.clip(out[:, self.damping], self.c_min, self.c_max)
-        out[:, self.stiffness] = 0.0
-        return out
+        return semi_active_update(self._check(command), self.damping, self.stiffness,
+                                  self.c_min, self.c_max, np.clip, np.copy)

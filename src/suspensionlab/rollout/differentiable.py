@@ -5,10 +5,13 @@ any vehicle whose plant is linear (`vehicle.linear.linear_plant`: the quarter, h
 car, with or without tyre damping), the seed's (c_a, k_a) actuator or the force actuator,
 and every observation set (`rollout.observations`). Per control step k, as `Rollout.step`:
 
-1. the action a_k = actor(o_k) is mapped to the setting by the one action map
+1. the action a_k = actor(o_k) is mapped to the commanded setting by the one action map
    (`vehicle.params.make_action_map`, here on tensors; per corner (c_a, k_a) in the
-   action's corner-major order, or u = F_max·a): each corner's total stiffness K_c =
-   k_s,c + k_a,c and damping C_c = c_s,c + c_a,c, held over the step;
+   action's corner-major order, or u = F_max·a); an actuator model (`ActuatorModel`:
+   delay → lag → rate limit → semi-active range) turns it into the realised setting with
+   the stages `ActuatorModel.build` makes and their update statements
+   (`actuation.dynamics`); each corner's total stiffness K_c = k_s,c + k_a,c and damping
+   C_c = c_s,c + c_a,c, held over the step;
 2. the outputs of the step at the state of t_k with that setting: the heave velocity v_b,
    the deflections d = D·s and the seed-sampled heave acceleration a_b = A(K, C)[h]·s +
    B_force[h]·u;
@@ -22,8 +25,11 @@ and every observation set (`rollout.observations`). Per control step k, as `Roll
    as `vehicle.quarter_car.midpoint_a_b` and the cars' dense kernels take it;
 4. the sensors read the state of t_{k+1} with the setting of step k (per corner the body
    point's velocity and acceleration, the wheel's velocity, the deflection: rows read off
-   the linear plant), the road of t_{k+1} and the ideal preview x_r(t + j·dt) − x_r(t) off
-   the same road grid, and `observations.build` lays out the next observation.
+   the linear plant), the road of t_{k+1} and the preview (the ideal one off the same road
+   grid on the graph; any other `PreviewModel` by its own `PreviewSensor`, the same draws
+   in the same order: it does not depend on the actor), `observations.build` lays out the
+   observation, and a sensor model (`SensorModel`) adds its bias and the noise table its
+   `Sensor` draws, read `delay` steps late, to the measured columns.
 
 The road heights are `rollout.engine.sample_roads`' (the grid `Rollout.reset` takes), so the
 same heights feed both loops; tests/test_rollout_differentiable.py pins the states, v_b, both
@@ -36,11 +42,13 @@ the actor's weights for every configuration above with no second derivation
 to keep in step with the loop; a hand-written adjoint is worth its upkeep only where a
 trainer needs the speed (the quarter car's APG trainer has one).
 
-Not yet (refused with an InputError, never approximated): actuator dynamics (a non-ideal
-`ActuatorModel`: lag, delay, rate limit), sensor models (noise, bias, delay), a preview
-sensor other than the ideal one, a nonlinear plant (``params.nonlinear``), parameters per
-car (the envs' parameter spread); the rewards, terminations (stroke) and the comfort
-reward's filter are not computed.
+The plant is linear by construction, so it equals `Rollout` wherever `Rollout`'s model is
+linear: every `Nonlinearities` term off (the default: the tyre then pulls when unloaded,
+in both loops alike). Refused with one InputError line, never approximated: a nonlinear
+plant (``params.nonlinear`` active), sensor quantisation (its gradient is zero almost
+everywhere), parameters per car (the envs' parameter spread), built `Actuator`/`Sensor`
+objects instead of specs; the rewards, terminations (stroke) and the comfort reward's
+filter are not computed here (the trainer's objective is).
 """
 
 from __future__ import annotations
@@ -51,7 +59,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ..actuation import ActuatorModel, SensorModel
+from ..actuation import ActuatorModel, Chain, Delay, Lag, RateLimit, SemiActive, SensorModel
+from ..actuation.dynamics import lag_gain, lag_update, rate_update, semi_active_update
 from ..actuation.preview import PreviewModel
 from ..common.validation import InputError
 from ..vehicle.linear import linear_plant
@@ -104,12 +113,45 @@ class TorchController:
             return self.actor(torch.as_tensor(obs, dtype=torch.float64)).numpy()
 
 
-def _ideal(spec, kind: type, what: str) -> None:
-    """InputError unless `spec` is None or an ideal spec of type `kind`."""
-    if spec is None or (isinstance(spec, kind) and spec.ideal):
-        return
-    raise InputError(f"{what} = {spec!r}: the differentiable closed loop supports only the "
-                     f"ideal {what} (not yet: {what} models)")
+def _clip(x, lo, hi):
+    """np.clip's min(max(x, lo), hi) on tensors (bounds tensors or numbers)."""
+    return torch.minimum(torch.maximum(x, torch.as_tensor(lo, dtype=x.dtype)),
+                         torch.as_tensor(hi, dtype=x.dtype))
+
+
+class _Actuation:
+    """The stages of a built `Actuator` (`ActuatorModel.build`) on tensors, in its order:
+    the same stage parameters and the same update statements (`actuation.dynamics`)."""
+
+    def __init__(self, built, n: int) -> None:
+        self.stages = built.stages if isinstance(built, Chain) else (built,)
+        self.n, self.n_actuators = n, built.n_actuators
+        for st in self.stages:
+            if not isinstance(st, (Delay, Lag, RateLimit, SemiActive)):
+                raise InputError(f"actuator stage {type(st).__name__}: the differentiable "
+                                 "closed loop takes Delay, Lag, RateLimit and SemiActive")
+
+    def start(self) -> list:
+        """Each stage's state at rest (the passive setting 0)."""
+        zero = torch.zeros(self.n, self.n_actuators, dtype=torch.float64)
+        return [[zero] * st.steps if isinstance(st, Delay) else zero for st in self.stages]
+
+    def apply(self, state: list, command: torch.Tensor, dt: float) -> torch.Tensor:
+        """One control step: the realised setting of `command`; `state` advanced."""
+        for i, st in enumerate(self.stages):
+            if isinstance(st, Delay):
+                buffer = state[i]
+                state[i] = buffer[1:] + [command]
+                command = buffer[0]
+            elif isinstance(st, Lag):
+                command = state[i] = lag_update(state[i], command, lag_gain(dt, st.tau))
+            elif isinstance(st, RateLimit):
+                step = torch.as_tensor(st.rate * dt, dtype=torch.float64)
+                command = state[i] = rate_update(state[i], command, step, _clip)
+            else:
+                command = semi_active_update(command, st.damping, st.stiffness, st.c_min,
+                                             st.c_max, _clip, torch.clone)
+        return command
 
 
 class DifferentiableRollout:
@@ -138,9 +180,19 @@ class DifferentiableRollout:
                  observation: str = "paper", actuator: ActuatorModel | None = None,
                  preview: PreviewModel | None = None, sensors: SensorModel | None = None,
                  car_params: Sequence | None = None) -> None:
-        _ideal(actuator, ActuatorModel, "actuator")
-        _ideal(sensors, SensorModel, "sensors")
-        _ideal(preview, PreviewModel, "preview")
+        for spec, kind, what in ((actuator, ActuatorModel, "actuator"),
+                                 (sensors, SensorModel, "sensors"),
+                                 (preview, PreviewModel, "preview")):
+            if spec is not None and not isinstance(spec, kind):
+                raise InputError(f"{what} = {spec!r}: the differentiable closed loop takes "
+                                 f"a {kind.__name__} spec or None")
+        if sensors is not None and not all(q == 0 for q in np.ravel(sensors.quantum)):
+            raise InputError(f"sensor quantum = {sensors.quantum}: the differentiable closed "
+                             "loop does not quantise (not yet: its gradient is zero almost "
+                             "everywhere)")
+        self.actuator_spec = None if actuator is None or actuator.ideal else actuator
+        self.sensor_spec = None if sensors is None or sensors.ideal else sensors
+        self.preview_spec = None if preview is None or preview.ideal else preview
         if car_params is not None:
             raise InputError("car_params: the differentiable closed loop has one parameter "
                              "set for every car (not yet: parameters per car)")
@@ -178,20 +230,28 @@ class DifferentiableRollout:
         self.force_max = getattr(model, "force_max", None)
         self.uses_road_velocity = bool(model.uses_road_velocity)
 
-    def _setting(self, action: torch.Tensor):
-        """(setting (n, n_actuators), K (n, C), C (n, C), u (n, C) or None) of actions."""
+    def _setting(self, action: torch.Tensor) -> torch.Tensor:
+        """The commanded setting (n, n_actuators) of actions (n, n_actuators), in the
+        model's `actuator_names` order (`VehicleModel.actuator`)."""
         n, nc = action.shape[0], self.plant.n_corners
         if not bool(torch.isfinite(action).all()):
             raise ValueError("action contains non-finite values")
         if self.force_max is not None:
-            u = TORCH_MAP[1](action, self.force_max)
-            return u, self.k_s.expand(n, nc), self.c_s.expand(n, nc), u
+            return TORCH_MAP[1](action, self.force_max)
         p = self.model.params
         a = action.reshape(n, nc, 2)
         c_a, k_a = TORCH_MAP[0](a[..., 0], a[..., 1], p.c_a_min, p.c_a_max, p.k_a_min,
                                 p.k_a_max)
-        setting = torch.stack([c_a, k_a], 2).reshape(n, 2 * nc)
-        return setting, self.k_s + k_a, self.c_s + c_a, None
+        return torch.stack([c_a, k_a], 2).reshape(n, 2 * nc)
+
+    def _split(self, setting: torch.Tensor):
+        """(K (n, C), C (n, C), u (n, C) or None): each corner's total stiffness and
+        damping and the actuator force of a (realised) setting."""
+        n, nc = setting.shape[0], self.plant.n_corners
+        if self.force_max is not None:
+            return self.k_s.expand(n, nc), self.c_s.expand(n, nc), setting
+        a = setting.reshape(n, nc, 2)
+        return self.k_s + a[..., 1], self.c_s + a[..., 0], None
 
     def _A(self, K: torch.Tensor, C: torch.Tensor) -> torch.Tensor:
         """A(K, C) (n, S, S) of each car (`LinearPlant.A_at`)."""
@@ -207,8 +267,35 @@ class DifferentiableRollout:
         return {"v_b": s @ self.V.T, "v_w": s[:, self.wheel_v], "deflection": s @ self.D.T,
                 "a_b": a_b}
 
+    def _preview_table(self, H: torch.Tensor, roads, speeds, rngs) -> torch.Tensor | None:
+        """What the preview sensor reads at t_0 … t_{T−1}, (n, T, C, N) [m], with the same
+        sensor, draws and order as `Rollout` (a constant of the actor: the road's); None
+        for the ideal preview (read off the grid on the graph)."""
+        if self.preview_spec is None or not self.n_ahead:
+            return None
+        n, m = H.shape[0], self.m
+        if speeds is None:
+            raise InputError("a preview sensor needs the roads and speeds: run(..., roads, "
+                             "speeds)")
+        sensor = self.preview_spec.build(n, self.model, self.dt, self.steps, self.n_ahead)
+        cars = np.arange(n)
+        sensor.reset(cars, roads, speeds, rngs)
+        h = H.detach().numpy()
+        out = np.empty((n, self.steps, self.plant.n_corners, self.n_ahead))
+        for k in range(self.steps):
+            t = np.full(n, k)
+            if sensor.needs_roads:
+                ahead = sensor.true_ahead(cars, t)
+            else:
+                ahead = h[:, :, (k + np.arange(1, self.n_ahead + 1)) * m]
+            out[:, k] = sensor.measure(ahead - h[:, :, k * m][:, :, None], cars)
+        return torch.as_tensor(out, dtype=torch.float64)
+
     def run(self, actor: Callable[[torch.Tensor], torch.Tensor],
-            heights: np.ndarray | torch.Tensor) -> Trajectory:
+            heights: np.ndarray | torch.Tensor, roads: Sequence | None = None,
+            speeds: Sequence[float] | None = None,
+            preview_rngs: Sequence[np.random.Generator] | None = None,
+            sensor_rngs: Sequence[np.random.Generator] | None = None) -> Trajectory:
         """Drive `actor` over n roads for `steps` steps from rest; the episode on the graph.
 
         Parameters
@@ -218,6 +305,12 @@ class DifferentiableRollout:
         heights : ndarray or Tensor, shape (n, C, n_road), [m]
             Road under each corner at the sub-step grid, `rollout.engine.sample_roads` with
             ``n_samples = n_road`` (what `Rollout.reset` takes).
+        roads, speeds, preview_rngs : optional
+            As `Rollout.reset` takes them, for a preview sensor (its range, the road off the
+            grid, its noise: by default car i's from SeedSequence([seed, i])).
+        sensor_rngs : sequence of numpy.random.Generator, optional
+            One per car: its sensor noise (`Rollout.reset`); by default a fresh sensor's own
+            generator, the draws of a new `Rollout`'s first reset.
         """
         model, m, dt, h = self.model, self.m, self.dt, self.h
         nc, S = self.plant.n_corners, self.plant.n_states
@@ -227,6 +320,21 @@ class DifferentiableRollout:
                              f"{self.n_road}) for {self.steps} steps of {m} sub-steps and "
                              f"{self.n_ahead} samples ahead (sample_roads)")
         n = H.shape[0]
+        table = self._preview_table(H, roads, speeds, preview_rngs)
+        built = None if self.actuator_spec is None else self.actuator_spec.build(n, model)
+        actuation = None if built is None else _Actuation(built, n)
+        act_state = None if actuation is None else actuation.start()
+        blocks = observations.layout(self.observation, S, nc)
+        d = max(b.stop for b in blocks.values())
+        n_measured = blocks["preview"].start if "preview" in blocks else d
+        sensor = (None if self.sensor_spec is None
+                  else self.sensor_spec.build(n, d, self.steps, n_measured))
+        if sensor is not None:
+            sensor.reset(np.arange(n), sensor_rngs)
+            bias = torch.as_tensor(sensor.bias, dtype=torch.float64)
+            noise = (None if sensor.noise is None
+                     else torch.as_tensor(sensor.noise, dtype=torch.float64))
+        readings: list[torch.Tensor] = []
         eye = torch.eye(S, dtype=torch.float64)
         s = torch.as_tensor(model.initial_state(H[:, :, 0].detach().numpy()),
                             dtype=torch.float64)
@@ -238,14 +346,26 @@ class DifferentiableRollout:
         states, settings, obs_seen, v_b, a_b, dense, defl = [s], [], [], [], [], [], []
         for k in range(self.steps):
             preview = None
-            if self.n_ahead:
+            if table is not None:
+                preview = table[:, k]
+            elif self.n_ahead:
                 rows = (k + torch.arange(1, self.n_ahead + 1)) * m
                 preview = H[:, :, rows] - x_r[:, :, None]
             obs = observations.build(self.observation, observations.Signals(
                 state=s, v_b=sensed["v_b"], v_w=sensed["v_w"], deflection=sensed["deflection"],
                 a_b=sensed["a_b"], x_r=x_r, v_r=v_r, prev_v_b=prev_v_b, prev_v_w=prev_v_w,
                 prev_v_r=prev_v_r, preview=preview))
-            setting, K, C, u = self._setting(actor(obs))
+            if sensor is not None:           # y = x + b + σ·ε on the measured columns, read D late
+                y = obs[:, :n_measured] + bias
+                if noise is not None:
+                    y = y + noise[:, k]
+                readings.append(y)
+                obs = torch.cat([readings[max(k - sensor.spec.delay, 0)],
+                                 obs[:, n_measured:]], 1)
+            setting = self._setting(actor(obs))
+            if actuation is not None:
+                setting = actuation.apply(act_state, setting, dt)
+            K, C, u = self._split(setting)
             A = self._A(K, C)
             a_row = A[:, self.heave]                                    # (n, S)
             force_h = 0.0 if u is None else u @ bh_force
