@@ -4,10 +4,11 @@ For every configuration it supports (vehicle quarter/half/full × actuator (c_a,
 × observation set, road sub-steps, tyre damping; and each realism feature: actuator lag,
 delay, rate limit, semi-active range, sensor noise/bias/delay, the preview sensor's noise,
 bias, range, spacing and distance basis) a `Rollout` run driven by the same torch actor
-gives the same states, observations, v_b, seed-sampled and true-time a_b and deflections
-to 1e-9 (absolute, or of the signal's largest value where it exceeds 1; the settings to
-1e-8 of their scale); its gradients are Richardson-extrapolated central differences to
-1e-6; the action map's three instantiations (numba, numpy, torch) are its specification's
+gives the same states, observations, v_b, seed-sampled and true-time a_b, the body's
+true-time accelerations (seat, pitch, roll), deflections and tyre forces to 1e-9
+(absolute, or of the signal's largest value where it exceeds 1; the settings to 1e-8 of
+their scale); its gradients are Richardson-extrapolated central differences to 1e-6; the
+action map's three instantiations (numba, numpy, torch) are its specification's
 values; every other configuration is refused with one InputError line.
 
 The plant is linear: `Rollout`'s models here have every `Nonlinearities` term off (the
@@ -86,7 +87,8 @@ def _reference(model, actor, observation, steps, substeps, roads, speeds, **real
     obs = loop.reset(np.arange(len(roads)), heights, roads, speeds)
     ctl = TorchController(actor, observation)
     ctl.reset(len(roads))
-    rec = {k: [] for k in ("obs", "action", "setting", "v_b", "a_b", "a_b_dense", "deflection")}
+    rec = {k: [] for k in ("obs", "action", "setting", "v_b", "a_b", "a_b_dense", "deflection",
+                           "tyre_force", "body_dense", "a_seat_dense")}
     states = [loop.state.copy()]
     for _ in range(steps):
         action = ctl.act(obs)
@@ -97,9 +99,12 @@ def _reference(model, actor, observation, steps, substeps, roads, speeds, **real
                                         for name in ("c_a", "k_a")], 2).reshape(len(roads), -1)
                               if model.force_max is None else
                               np.reshape(res.outputs["u"], (len(roads), -1)))
-        for name in ("v_b", "a_b", "deflection"):
+        for name in ("v_b", "a_b", "deflection", "tyre_force"):
             rec[name].append(np.reshape(res.outputs[name], (len(roads), -1)))
         rec["a_b_dense"].append(res.dense["a_b"])
+        rec["body_dense"].append(np.stack([res.dense[k] for k in ("a_b", "a_pitch", "a_roll")
+                                           if k in res.dense], 2))
+        rec["a_seat_dense"].append(res.dense.get("a_seat", res.dense["a_b"]))
         states.append(loop.state.copy())
         obs = res.obs
     out = {k: np.stack(v, 1) for k, v in rec.items()}
@@ -120,7 +125,9 @@ def _compare(vehicle, kind, observation, substeps=2, tyre_damping=False, steps=5
     with torch.no_grad():
         tr = twin.run(actor, heights, roads, speeds)
     got = {"state": tr.state, "obs": tr.obs, "setting": tr.setting, "v_b": tr.v_b,
-           "a_b": tr.a_b, "a_b_dense": tr.a_b_dense, "deflection": tr.deflection}
+           "a_b": tr.a_b, "a_b_dense": tr.a_b_dense, "deflection": tr.deflection,
+           "tyre_force": tr.tyre_force, "body_dense": tr.body_dense,
+           "a_seat_dense": tr.a_seat_dense}
     # The pin has power only where the actions act: both signs of every column, so both
     # sides of the action map (each bound) are exercised.
     a = ref["action"].reshape(-1, model.n_actuators)
@@ -136,8 +143,10 @@ def _compare(vehicle, kind, observation, substeps=2, tyre_damping=False, steps=5
         # saturating: the action map's both sides are reached) turns the two loops'
         # different rounding of the same arithmetic (~1e-13 after 50 steps) into up to
         # ~3e-7 N, so to 1e-8 of their scale. A wrong term is of the order of the signal.
+        # The tyre force [N] is k_t (~2e5 N/m) times a tyre deflection: to 1e-9 of its scale.
         scale = float(np.abs(want).max())
-        atol = 1e-8 * scale if name == "setting" else 1e-9 * max(1.0, scale)
+        atol = (1e-8 * scale if name == "setting"
+                else 1e-9 * max(1.0, scale))
         np.testing.assert_allclose(value.numpy(), want, rtol=0, atol=atol, err_msg=name)
     return dev
 

@@ -93,6 +93,20 @@ class Trajectory:
     [m/s²] (`SimulationRecord.a_b_dense`)."""
     deflection: torch.Tensor
     """(n, T, C): suspension deflection of each corner at t_k [m]."""
+    tyre_force: torch.Tensor
+    """(n, T, C): dynamic tyre force k_t·(x_r − x_w) + c_t·(ẋ_r − ẋ_w) of each corner at t_k
+    [N] (the road of t_k, the first sub-step's road velocity: `VehicleModel.outputs`)."""
+    body_dense: torch.Tensor
+    """(n, T, q, B): the body's accelerations in true time, per body DOF (heave [m/s²],
+    pitch, roll [rad/s²]; B = 1 on the quarter car), where `a_b_dense` is heave's."""
+    seat_lever: np.ndarray
+    """(B,): the seat's displacement per body DOF (`params.seat_lever`; [1.0] on the quarter
+    car): a_seat = body_dense @ seat_lever (`SimulationRecord`'s ``a_seat_dense``)."""
+
+    @property
+    def a_seat_dense(self) -> torch.Tensor:
+        """(n, T, q): the seat's vertical acceleration in true time [m/s²]."""
+        return self.body_dense @ torch.as_tensor(self.seat_lever, dtype=torch.float64)
 
 
 class TorchController:
@@ -227,6 +241,13 @@ class DifferentiableRollout:
         V[np.arange(plant.n_corners), self.wheel_v] += 1.0      # + ż_w: the body point's
         self.V = t(V)
         """(C, S): each corner's body-point velocity as a row over s."""
+        lever = getattr(getattr(model, "params", None), "seat_lever", None)
+        self.seat_lever = np.array([1.0]) if lever is None else np.asarray(lever, float)
+        self.body = plant.heave + np.arange(self.seat_lever.size)
+        """State indices of the body DOFs' velocities (heave first; their rows of ṡ are
+        the body's accelerations)."""
+        self.wheel_x = self.wheel_v - _velocity_offset(plant)
+        """Index of each corner's wheel position (the state: positions, then velocities)."""
         self.force_max = getattr(model, "force_max", None)
         self.uses_road_velocity = bool(model.uses_road_velocity)
 
@@ -342,8 +363,11 @@ class DifferentiableRollout:
         x_r, v_r, prev_v_r = H[:, :, 0], H.new_zeros(n, nc), H.new_zeros(n, nc)
         sensed = self._sensed(s, A, None)
         prev_v_b, prev_v_w = sensed["v_b"], sensed["v_w"]
-        bh_road, bh_force = self.B_road[self.heave], self.B_force[self.heave]
+        body = torch.as_tensor(self.body)
+        bb_road, bb_force = self.B_road[body], self.B_force[body]            # (B, C)
+        bh_force = self.B_force[self.heave]
         states, settings, obs_seen, v_b, a_b, dense, defl = [s], [], [], [], [], [], []
+        tyre = []
         for k in range(self.steps):
             preview = None
             if table is not None:
@@ -377,24 +401,30 @@ class DifferentiableRollout:
             hA = h * A
             P = eye + hA / 2 @ (eye + hA / 3 @ (eye + hA / 4))
             M = eye + hA @ P
-            aA = torch.einsum("ns,nst->nt", a_row, hA) / 8.0            # h/8·A[h]·A
-            w0, w1 = 0.5 * a_row + aA, 0.5 * a_row - aA
+            rows_b = A[:, body]                                         # (n, B, S)
+            aA = torch.einsum("nbs,nst->nbt", rows_b, hA) / 8.0         # h/8·A[body]·A
+            w0, w1 = 0.5 * rows_b + aA, 0.5 * rows_b - aA
             window = H[:, :, k * m:k * m + m + 2]
+            v_sub = torch.diff(window, dim=2)[:, :, :m] / (dt / m)
             f_r = self.k_t[:, None] * window[:, :, :m]
             if self.uses_road_velocity:
-                f_r = f_r + self.c_t[:, None] * (torch.diff(window, dim=2)[:, :, :m] / (dt / m))
+                f_r = f_r + self.c_t[:, None] * v_sub
+            tyre.append(self.k_t * (window[:, :, 0] - s[:, self.wheel_x])
+                        + self.c_t * ((v_sub[:, :, 0] if self.uses_road_velocity else 0.0)
+                                      - s[:, self.wheel_v]))
             b = torch.einsum("sc,ncj->nsj", self.B_road, f_r)           # (n, S, m)
             if u is not None:
                 b = b + (u @ self.B_force.T)[:, :, None]
             g = h * (P @ b)
-            acc_in = torch.einsum("c,ncj->nj", bh_road, f_r)     # ṡ[h]'s inputs (n, m)
+            acc_in = torch.einsum("bc,ncj->nbj", bb_road, f_r)   # ṡ[body]'s inputs (n, B, m)
             if u is not None:
-                acc_in = acc_in + force_h[:, None]
+                acc_in = acc_in + (u @ bb_force.T)[:, :, None]
             step_dense = []
             for j in range(m):
                 for _ in range(self.n_int):
                     s1 = (M @ s[:, :, None])[:, :, 0] + g[:, :, j]
-                    step_dense.append((w0 * s).sum(1) + (w1 * s1).sum(1) + acc_in[:, j])
+                    step_dense.append(torch.einsum("nbs,ns->nb", w0, s)
+                                      + torch.einsum("nbs,ns->nb", w1, s1) + acc_in[:, :, j])
                     s = s1
             dense.append(torch.stack(step_dense, 1))
             states.append(s)
@@ -403,9 +433,16 @@ class DifferentiableRollout:
             x_r = x_r_next
             prev_v_b, prev_v_w = sensed["v_b"], sensed["v_w"]
             sensed = self._sensed(s, A, u)
+        body_dense = torch.stack(dense, 1)
         return Trajectory(torch.stack(states, 1), torch.stack(settings, 1),
                           torch.stack(obs_seen, 1), torch.stack(v_b, 1), torch.stack(a_b, 1),
-                          torch.stack(dense, 1), torch.stack(defl, 1))
+                          body_dense[..., 0], torch.stack(defl, 1), torch.stack(tyre, 1),
+                          body_dense, self.seat_lever)
+
+
+def _velocity_offset(plant) -> int:
+    """Offset of the velocities in the state (positions first, then their rates)."""
+    return plant.n_states // 2
 
 
 def _wheel_velocities(plant) -> np.ndarray:
