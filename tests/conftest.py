@@ -28,7 +28,7 @@ if not Path(suspensionlab.__file__).resolve().is_relative_to(REPO / "src"):
 # commands ("report": once, not once per worker).
 GROUPS = {
     "car": ("test_actuation_cars.py", "test_car_plant.py", "test_cli_vehicles.py",
-            "test_rollout_differentiable.py",
+            "test_rollout_differentiable.py", "test_apg_cars.py",
             "test_controllers_car_lqr.py", "test_controllers_modal_skyhook.py",
             "test_controllers_per_corner.py", "test_evaluation_seat_comfort.py",
             "test_oracle_cars.py", "test_preview_sensing.py", "test_roads_two_track.py",

@@ -144,7 +144,7 @@ def wk_weight(a: np.ndarray, fs: float, axis: int = -1, response=None) -> np.nda
     response = wk_response if response is None else response
     a = np.moveaxis(np.asarray(a, dtype=np.float64), axis, -1)
     n = a.shape[-1]
-    n_fft = _next_fast_len(n + max(n, int(np.ceil(20.0 * fs))))
+    n_fft = fft_length(n, fs)
     spectrum = np.fft.rfft(a, n=n_fft, axis=-1)
     spectrum *= response(np.fft.rfftfreq(n_fft, d=1.0 / fs))
     out = np.fft.irfft(spectrum, n=n_fft, axis=-1)[..., :n]
@@ -161,6 +161,12 @@ def wk_filter(a: np.ndarray, fs: float, axis: int = -1) -> np.ndarray:
     if not (fs > 0 and np.isfinite(fs)):
         raise ValueError(f"fs = {fs!r}: must be a finite number > 0 [Hz]")
     return signal.sosfilt(wk_sos(fs), np.asarray(a, dtype=np.float64), axis=axis)
+
+
+def fft_length(n: int, fs: float) -> int:
+    """FFT length `wk_weight` pads a signal of n samples at fs [Hz] to: at least 2n and at
+    least n + 20 s, so that the weighting's impulse response does not wrap around."""
+    return _next_fast_len(n + max(n, int(np.ceil(20.0 * fs))))
 
 
 def _next_fast_len(n: int) -> int:

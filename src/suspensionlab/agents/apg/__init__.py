@@ -13,6 +13,8 @@ module             job
 ``closed_loop``    the closed loop in torch (autograd reference), `CarMatrices`
 ``adjoint``        the same closed loop in numpy and its hand-written adjoint
 ``policy_net``     the actor (fixed input map, ReLU MLP, tanh) and its export
+``cars``           APG on the half and full car through `rollout.differentiable`
+``comfort``        the car trainer's objective: seat Wk, We pitch/roll, deflection, tyre
 ``trainer``        iterations, validation, checkpoints, resume
 ``export``         the shipped ``pretrained-preview`` file and its JSON
 =================  ==========================================================
@@ -29,6 +31,7 @@ _EXPORTS = {
     "CarMatrices": "closed_loop", "episode": "closed_loop", "run": "adjoint",
     "PreviewActor": "policy_net", "input_map": "policy_net", "APGTrainer": "trainer",
     "TrainResult": "trainer", "write_pretrained_preview": "export",
+    "CarAPGConfig": "cars", "CarAPGTrainer": "cars",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -1,0 +1,212 @@
+"""APG on the half and full car: Adam steps on the comfort objective through the
+differentiable closed loop (`rollout.differentiable`), on a road mix like the standard
+protocol's.
+
+Each iteration draws `CarAPGConfig.roads` training roads, road i of iteration k from
+``default_rng([seed, CAR_ROAD_STREAM, k, i])`` (entropy lists, so never the stream of an
+evaluation or validation road, whose seeds are single integers, `roads.seeds`): with
+probability `hump_fraction` the standard protocol's hump or multi-hump at 5 m/s, else an
+ISO 8608 road of a class drawn from A–E at a speed drawn from {10, 20, 30} m/s, two tracks
+1.4 m apart (`iso8608_two_track`, the protocol's generator; a half car reads the left one).
+It runs the batch passive and with the actor, and takes one Adam step on `comfort.loss`
+(each term over passive on the same road), the gradient norm clipped to `grad_clip`.
+
+The actor reads the observation scaled per column by 1/RMS of that column on the passive
+run of iteration 0's roads (fixed thereafter, a function of the seed), then a ReLU MLP with
+tanh out; `policy` exports it as an `MLPPolicy` (scale folded in as ``obs_scale``) that
+`evaluate --vehicle half|full` reads. Budgets are iterations; the same config gives the
+same policy on any machine load.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from ...common.validation import require
+from ...controllers.policy import MLPPolicy
+from ...roads.paper import MULTIHUMP_STARTS, PAPER_DT, paper_hump_road
+from ...roads.presets import TWO_TRACK_WIDTH
+from ...roads.profile import RoadProfile
+from ...roads.two_track import iso8608_two_track
+from ...rollout import observations
+from ...rollout.differentiable import DifferentiableRollout
+from ...rollout.engine import sample_roads
+from ...vehicle.registry import make_vehicle
+from . import comfort
+
+CAR_ROAD_STREAM = 11
+"""Entropy word that separates the car trainer's road stream from any other."""
+CLASSES = ("A", "B", "C", "D", "E")
+SPEEDS = (10.0, 20.0, 30.0)
+HUMP_SPEED = 5.0
+
+
+@dataclass(frozen=True)
+class CarAPGConfig:
+    """Everything that defines a car APG run."""
+
+    vehicle: str = "half"
+    """"half" or "full" (the seed's actuator per corner)."""
+    observation: str = "state"
+    """The actor's observation set (`rollout.observations`)."""
+    hidden: tuple[int, ...] = (32, 32)
+    """Hidden widths of the ReLU MLP [-]."""
+    roads: int = 16
+    """Training roads per iteration [-]."""
+    steps: int = 500
+    """Control steps per training episode (dt = 0.01 s) [-]."""
+    substeps: int = 2
+    """Road samples per control step in training (the protocol evaluates at 10) [-]."""
+    iterations: int = 50
+    """Gradient steps [-]."""
+    lr: float = 3e-3
+    """Adam's learning rate [-]."""
+    grad_clip: float = 1.0
+    """Largest gradient norm [-]."""
+    init_gain: float = 0.1
+    """The output layer's initial weights scaled by this (start near passive) [-]."""
+    hump_fraction: float = 0.2
+    """Probability that a training road is the 5 m/s hump or multi-hump [-]."""
+    weights: comfort.Weights = comfort.Weights()
+    """The objective's weights (`comfort.Weights`)."""
+    seed: int = 0
+    """Seed of the initial weights and the training roads [-]."""
+    torch_threads: int = 1
+    """torch intra-op threads [-]."""
+
+    def __post_init__(self) -> None:
+        require(self.vehicle in ("half", "full"), "vehicle", self.vehicle, "half or full")
+        for name in ("roads", "steps", "substeps", "iterations", "torch_threads"):
+            require(isinstance(getattr(self, name), int) and getattr(self, name) >= 1, name,
+                    getattr(self, name), "an integer >= 1")
+        require(0.0 <= self.hump_fraction <= 1.0, "hump_fraction", self.hump_fraction,
+                "a number in [0, 1]")
+        require(self.lr > 0 and self.grad_clip > 0 and self.init_gain > 0, "lr, grad_clip, "
+                "init_gain", (self.lr, self.grad_clip, self.init_gain), "numbers > 0")
+
+
+def training_roads(config: CarAPGConfig, iteration: int) -> tuple[list, list[float]]:
+    """The roads and speeds [m/s] of one iteration (a function of the seed and iteration)."""
+    roads, speeds = [], []
+    length = max(SPEEDS) * config.steps * PAPER_DT + 20.0
+    for i in range(config.roads):
+        rng = np.random.default_rng([config.seed, CAR_ROAD_STREAM, iteration, i])
+        if rng.random() < config.hump_fraction:
+            base = paper_hump_road(MULTIHUMP_STARTS if rng.random() < 0.5 else (1.0,))
+            roads.append(RoadProfile(base.distance * HUMP_SPEED, base.height, name="hump"))
+            speeds.append(HUMP_SPEED)
+            continue
+        cls, v = CLASSES[rng.integers(len(CLASSES))], SPEEDS[rng.integers(len(SPEEDS))]
+        roads.append(iso8608_two_track(cls, length, rng, track=TWO_TRACK_WIDTH, dx=0.01))
+        speeds.append(v)
+    return roads, speeds
+
+
+class CarActor(nn.Module):
+    """obs (n, d) → action (n, n_actuators) in (−1, 1): tanh(MLP(scale·obs)), float64."""
+
+    def __init__(self, d: int, n_act: int, hidden, generator: torch.Generator,
+                 init_gain: float) -> None:
+        super().__init__()
+        self.register_buffer("scale", torch.ones(d, dtype=torch.float64))
+        sizes = [d, *hidden, n_act]
+        layers: list[nn.Module] = []
+        for i in range(len(sizes) - 1):
+            lin = nn.Linear(sizes[i], sizes[i + 1], dtype=torch.float64)
+            bound = 1.0 / np.sqrt(sizes[i])
+            with torch.no_grad():
+                lin.weight.uniform_(-bound, bound, generator=generator)
+                lin.bias.uniform_(-bound, bound, generator=generator)
+            layers += [lin, nn.ReLU() if i < len(sizes) - 2 else nn.Tanh()]
+        self.net = nn.Sequential(*layers)
+        with torch.no_grad():
+            self.net[-2].weight.mul_(init_gain)
+            self.net[-2].bias.zero_()
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs * self.scale)
+
+
+class CarAPGTrainer:
+    """Train a car actor by backpropagation through the differentiable closed loop."""
+
+    def __init__(self, config: CarAPGConfig) -> None:
+        self.config = c = config
+        torch.set_num_threads(c.torch_threads)
+        self.model = make_vehicle(c.vehicle)
+        self.twin = DifferentiableRollout(self.model, PAPER_DT, c.steps, c.substeps,
+                                          c.observation)
+        d = observations.dimension(c.observation, self.model.n_states, self.model.n_corners)
+        self.actor = CarActor(d, self.model.n_actuators, c.hidden,
+                              torch.Generator().manual_seed(c.seed), c.init_gain)
+        self.optimizer = torch.optim.Adam(self.actor.parameters(), lr=c.lr)
+        self.iteration = 0
+        self.cpu_s = 0.0
+        self.rows: list[dict] = []
+        self._passive = lambda obs: torch.zeros(obs.shape[0], self.model.n_actuators,
+                                                dtype=torch.float64)
+
+    def heights(self, roads, speeds) -> np.ndarray:
+        return sample_roads(roads, speeds, self.model, PAPER_DT / self.config.substeps,
+                            self.twin.n_road)
+
+    def objective_values(self, actor, roads, speeds, heights=None) -> torch.Tensor:
+        """`comfort.values` (n, 5) of `actor` on the roads."""
+        h = self.heights(roads, speeds) if heights is None else heights
+        tr = self.twin.run(actor, h, roads, speeds)
+        return comfort.values(tr, PAPER_DT, self.model.static_tyre_load), tr
+
+    def step(self) -> dict:
+        """One iteration: roads, passive, the actor's pass, the gradient, the Adam step."""
+        c = self.config
+        p0 = time.process_time()
+        roads, speeds = training_roads(c, self.iteration)
+        h = self.heights(roads, speeds)
+        with torch.no_grad():
+            passive, tr = self.objective_values(self._passive, roads, speeds, h)
+            if self.iteration == 0:
+                rms = tr.obs.reshape(-1, tr.obs.shape[-1]).pow(2).mean(0).sqrt()
+                self.actor.scale.copy_(torch.where(rms > 0, 1.0 / rms, torch.ones_like(rms)))
+        got, _ = self.objective_values(self.actor, roads, speeds, h)
+        loss = comfort.loss(got, passive, c.weights)
+        self.optimizer.zero_grad()
+        loss.backward()
+        norm = torch.nn.utils.clip_grad_norm_(self.actor.parameters(), c.grad_clip)
+        self.optimizer.step()
+        self.iteration += 1
+        self.cpu_s += time.process_time() - p0
+        ratio = torch.where(passive > 0, got / passive.clamp_min(1e-300), torch.nan).mean(
+            0).detach().numpy()
+        row = {"iteration": self.iteration, "loss": float(loss.detach()),
+               "grad_norm": float(norm),
+               "cpu_s": round(self.cpu_s, 3),
+               **{f"{t}_ratio": float(r) for t, r in zip(comfort.TERMS, ratio, strict=True)}}
+        self.rows.append(row)
+        return row
+
+    def train(self, progress: bool = True) -> list[dict]:
+        """All `iterations` (the budget: no wall-clock limit)."""
+        while self.iteration < self.config.iterations:
+            row = self.step()
+            if progress:
+                print(" ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+                               for k, v in row.items()), flush=True)
+        return self.rows
+
+    def policy(self, name: str = "apg-car") -> MLPPolicy:
+        """The actor as an `MLPPolicy` on the raw observation (the scale as obs_scale)."""
+        lin = [m for m in self.actor.net if isinstance(m, nn.Linear)]
+        return MLPPolicy([m.weight.detach().numpy().copy() for m in lin],
+                         [m.bias.detach().numpy().copy() for m in lin],
+                         observation=self.config.observation,
+                         obs_scale=self.actor.scale.numpy().copy(), name=name,
+                         vehicle=self.config.vehicle)
+
+    def replace(self, **changes) -> CarAPGConfig:
+        return dataclasses.replace(self.config, **changes)
