@@ -1,5 +1,6 @@
-"""The APG trainer: its differentiable closed loop against the simulator, its adjoint against
-autograd, the config's checks, resume, the CLI."""
+"""The APG trainer: its adjoint's forward pass against the differentiable closed loop
+(`rollout.differentiable`, itself pinned to `Rollout`), its gradient against autograd through
+that loop and against finite differences, the config's checks, resume, the CLI."""
 
 import json
 
@@ -8,7 +9,7 @@ import pytest
 import torch
 
 from suspensionlab.agents.apg.adjoint import run
-from suspensionlab.agents.apg.closed_loop import CarMatrices, episode
+from suspensionlab.agents.apg.closed_loop import CarMatrices
 from suspensionlab.agents.apg.config import APGConfig, preset
 from suspensionlab.agents.apg.policy_net import PreviewActor
 from suspensionlab.agents.apg.trainer import (
@@ -22,7 +23,10 @@ from suspensionlab.cli import main
 from suspensionlab.common.validation import InputError
 from suspensionlab.controllers.policy import load_policy_file
 from suspensionlab.roads.paper import paper_iso_road
+from suspensionlab.rollout.differentiable import DifferentiableRollout
+from suspensionlab.rollout.engine import sample_roads
 from suspensionlab.rollout.simulate import simulate
+from suspensionlab.vehicle.model import QuarterCar
 from suspensionlab.vehicle.params import PAPER
 
 CAR = CarMatrices.of(PAPER, 0.01)
@@ -35,46 +39,60 @@ def _actor(seed=1, gain=3.0, obs=OBS):
                         init_gain=gain)
 
 
+def _twin(actor, roads, steps, obs=OBS):
+    """The differentiable closed loop (`Rollout`'s, in torch) of `actor` on paper roads at
+    the paper's 1 m/s: its trajectory and the adjoint's heights of the same roads."""
+    twin = DifferentiableRollout(QuarterCar(PAPER), 0.01, steps, 1, obs)
+    n_ahead = int(obs.split(":")[1]) if ":" in obs else 0
+    H = sample_roads(roads, [1.0] * len(roads), twin.model, 0.01, twin.n_road)
+    return twin.run(actor, H), heights_of(roads, steps, n_ahead)
+
+
 @pytest.mark.parametrize("obs", [OBS, "state"])
-def test_closed_loop_equals_the_simulator(obs):
-    """Same actor, same roads: the torch closed loop's ẋ_b, true-time and seed-sampled ẍ_b
-    equal `simulate`'s (the numba kernel, the policy file's numpy MLP) sample by sample."""
+def test_adjoint_forward_pass_is_the_closed_loop(obs):
+    """Same actor, same roads: the adjoint's ẋ_b, true-time and seed-sampled ẍ_b equal the
+    differentiable closed loop's (pinned to `Rollout` in test_rollout_differentiable) sample
+    by sample, and the policy file drives `simulate` to the same mean |ẍ_b|."""
     actor = _actor(obs=obs)
     roads = [paper_iso_road("E", np.random.default_rng(s)) for s in (5, 6)]
     steps = 300
-    rec = simulate(None, roads, actor.to_policy(), steps=steps)
-    n_ahead = int(obs.split(":")[1]) if ":" in obs else 0
     with torch.no_grad():
-        ep = episode(actor, heights_of(roads, steps, n_ahead), obs, CAR, steps,
-                     float32_obs=True)
-    assert np.abs(rec.c_a).max() > 500 and np.abs(rec.k_a).max() > 2000   # it acts
-    # RK4 as one matrix per step vs stage by stage: rounding only (measured ~1e-10 m/s²).
-    np.testing.assert_allclose(ep.v_b.numpy(), rec.v_b, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(ep.a_b.numpy(), rec.a_b_dense, rtol=0, atol=1e-7)
-    np.testing.assert_allclose(ep.a_b_sampled.numpy(), rec.a_b, rtol=0, atol=1e-7)
+        tr, H = _twin(actor, roads, steps, obs)
+    layers = [(m.weight.detach().numpy(), m.bias.detach().numpy()) for m in actor.linears()]
+    res = run(layers, actor.T.numpy(), H.numpy(), obs, CAR, steps, grad=False)
+    assert np.abs(tr.setting[..., 0].numpy()).max() > 500                    # it acts
+    assert np.abs(tr.setting[..., 1].numpy()).max() > 2000
+    # RK4 as one matrix per step in both: rounding only.
+    np.testing.assert_allclose(res.v_b, tr.v_b.numpy(), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(res.a_b, tr.a_b_dense.numpy(), rtol=0, atol=1e-7)
+    np.testing.assert_allclose(res.a_b_sampled, tr.a_b.numpy(), rtol=0, atol=1e-7)
+    rec = simulate(None, roads, actor.to_policy(), steps=steps)   # float32 observations
     mean = lambda a: float(np.abs(a).mean())  # noqa: E731
-    assert mean(ep.a_b.numpy()) == pytest.approx(mean(rec.a_b_dense), rel=1e-9)
+    assert mean(res.a_b) == pytest.approx(mean(rec.a_b_dense), rel=2e-3)
 
 
 def test_adjoint_equals_autograd():
-    """The hand-written adjoint's gradient is autograd's through the torch closed loop."""
+    """The hand-written adjoint's gradient is autograd's through the differentiable closed
+    loop (`rollout.differentiable`)."""
     actor = _actor(seed=2)
     roads = training_roads(APGConfig(roads=2, seed=3), 0)
     steps = 120
-    H = heights_of(roads, steps, 20)
-    ep = episode(actor, H, OBS, CAR, steps)
-    loss = (0.7 * ep.v_b.abs().sum() + 0.2 * ep.a_b.abs().sum()
-            + 0.1 * ep.a_b_sampled.abs().sum())
+    tr, H = _twin(actor, roads, steps)
+    loss = (0.7 * tr.v_b.abs().sum() + 0.2 * tr.a_b_dense.abs().sum()
+            + 0.1 * tr.a_b.abs().sum())
     loss.backward()
     layers = [(m.weight.detach().numpy(), m.bias.detach().numpy()) for m in actor.linears()]
     res = run(layers, actor.T.numpy(), H.numpy(), OBS, CAR, steps, 0.7, 0.2, 0.1)
-    assert res.loss == pytest.approx(float(loss.detach()), rel=1e-12)
+    # Two arithmetics of one loop (the twin: `Rollout`'s pieces): rounding only.
+    assert res.loss == pytest.approx(float(loss.detach()), rel=1e-10)
     for (gw, gb), m in zip(res.grads, actor.linears(), strict=True):
         assert np.abs(m.weight.grad.numpy()).max() > 0
-        np.testing.assert_allclose(gw, m.weight.grad.numpy(), rtol=1e-9,
-                                   atol=1e-11 * np.abs(m.weight.grad.numpy()).max())
-        np.testing.assert_allclose(gb, m.bias.grad.numpy(), rtol=1e-9,
-                                   atol=1e-11 * np.abs(m.bias.grad.numpy()).max())
+        # A saturating actor over 120 steps: the two arithmetics' rounding grows to ~2e-7
+        # relative in a few components (~1e-9 of the largest); a wrong term is O(1).
+        np.testing.assert_allclose(gw, m.weight.grad.numpy(), rtol=1e-6,
+                                   atol=1e-8 * np.abs(m.weight.grad.numpy()).max())
+        np.testing.assert_allclose(gb, m.bias.grad.numpy(), rtol=1e-6,
+                                   atol=1e-8 * np.abs(m.bias.grad.numpy()).max())
 
 
 def test_adjoint_gradient_is_the_derivative():

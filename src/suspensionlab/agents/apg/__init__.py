@@ -10,8 +10,8 @@ dozens of inputs a critic learns slowly.
 module             job
 =================  ==========================================================
 ``config``         `APGConfig` and the named preset ``apg-preview``
-``closed_loop``    the closed loop in torch (autograd reference), `CarMatrices`
-``adjoint``        the same closed loop in numpy and its hand-written adjoint
+``closed_loop``    `CarMatrices`: the quarter car's linear equations for the adjoint
+``adjoint``        the quarter car's paper-protocol loop in numpy, its hand-written adjoint
 ``policy_net``     the actor (fixed input map, ReLU MLP, tanh) and its export
 ``cars``           APG on the half and full car through `rollout.differentiable`
 ``comfort``        the car trainer's objective: seat Wk, We pitch/roll, deflection, tyre
@@ -28,7 +28,7 @@ import importlib
 
 _EXPORTS = {
     "APGConfig": "config", "PRESETS": "config", "preset": "config",
-    "CarMatrices": "closed_loop", "episode": "closed_loop", "run": "adjoint",
+    "CarMatrices": "closed_loop", "run": "adjoint",
     "PreviewActor": "policy_net", "input_map": "policy_net", "APGTrainer": "trainer",
     "TrainResult": "trainer", "write_pretrained_preview": "export",
     "CarAPGConfig": "cars", "CarAPGTrainer": "cars",

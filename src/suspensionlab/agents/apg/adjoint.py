@@ -1,11 +1,13 @@
 """The closed loop's loss and its exact gradient in numpy: forward pass, then the adjoint.
 
-The same closed loop as `closed_loop.episode` (the same matrices, `CarMatrices`, and the
-same arithmetic), vectorised over the cars with numpy, and its reverse-mode derivative
-written out by hand: backpropagation through time through the RK4 matrix maps (their
-Horner construction included), the action map and the MLP. Autograd through
-`closed_loop.episode` builds ~80 tiny torch nodes per control step; this pass costs a
-fraction of that (tests/test_apg.py checks the two gradients against each other).
+The paper protocol's closed loop of `rollout.differentiable` on the seed's quarter car (the
+matrices of `CarMatrices`, the action map `vehicle.params.NUMPY_MAP`), vectorised over the
+cars with numpy, and its reverse-mode derivative written out by hand: backpropagation
+through time through the RK4 matrix maps (their Horner construction included), the action
+map and the MLP. Autograd through the torch loop builds dozens of tiny nodes per control
+step; this pass costs a fraction of that (tests/test_apg.py pins its forward
+pass and its gradient to the torch loop's, which tests/test_rollout_differentiable.py pins
+to `Rollout`).
 
 The loss of one episode of n cars over T steps is
 
@@ -26,6 +28,7 @@ import numpy as np
 
 from ...common.validation import require
 from ...rollout import observations
+from ...vehicle.params import NUMPY_MAP
 from .closed_loop import CarMatrices
 
 STATE_KINDS = ("state", "state-preview")
@@ -110,9 +113,10 @@ def run(layers: Sequence[tuple[np.ndarray, np.ndarray]] | None, T_in: np.ndarray
                 x = np.tanh(pre) if i == len(Ws) - 1 else np.maximum(pre, 0.0)
                 acts.append(x)
             a = np.clip(x, -1.0, 1.0)
-            dc = np.where(a[:, 0] > 0, p.c_a_max, -p.c_a_min)
+            c_a, k_a = NUMPY_MAP[0](a[:, 0], a[:, 1], p.c_a_min, p.c_a_max, p.k_a_min,
+                                    p.k_a_max)          # the one action map
+            dc = np.where(a[:, 0] > 0, p.c_a_max, -p.c_a_min)     # its slopes, for the adjoint
             dk = np.where(a[:, 1] > 0, p.k_a_max, -p.k_a_min)
-            c_a, k_a = dc * a[:, 0], dk * a[:, 1]
         else:
             c_a = k_a = np.zeros(n)
         K, C = p.k_b + k_a, p.c_b + c_a

@@ -1,7 +1,7 @@
 """The APG trainer's configuration: one frozen, validated dataclass and its named presets.
 
 An *iteration* is one gradient step: one batched episode of `roads` fresh seeded paper
-roads, backpropagated through (`closed_loop.episode`).
+roads, backpropagated through (`adjoint`).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Each iteration draws `APGConfig.roads` training roads of the authors' generator from
 ``default_rng([seed, ROAD_STREAM, iteration, i])`` (a function of the iteration alone, so a
 resumed run sees the roads the uninterrupted one would), runs them passive and with the
-actor (`closed_loop.episode`, the paper protocol's 1000 steps from rest), and takes one
+actor (`adjoint.run`, the paper protocol's 1000 steps from rest), and takes one
 Adam step on
 
     loss = w_v·Σ|ẋ_b|/Σ|ẋ_b|_passive + w_a·Σ|ẍ_b|/Σ|ẍ_b|_passive
