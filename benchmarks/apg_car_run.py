@@ -1,0 +1,45 @@
+"""A car APG training run (`agents.apg.cars`) and its policy file, for evaluation with
+``suspensionlab evaluate --policy OUT --protocol standard --vehicle half|full``.
+
+    .venv/bin/python benchmarks/apg_car_run.py --out apg_half.safetensors [--vehicle half]
+        [--iterations 80] [--roads 12] [--steps 400] [--substeps 2] [--lr 1e-2]
+        [--init-gain 0.3] [--seed 0]
+
+The budget is the iteration count (no wall-clock limit): the same arguments give the same
+policy. Prints one line per iteration (loss, gradient norm, cumulative CPU-s, each
+objective term over passive on that iteration's roads).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+
+from suspensionlab.agents.apg.cars import CarAPGConfig, CarAPGTrainer
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--vehicle", default="half", choices=("half", "full"))
+    ap.add_argument("--iterations", type=int, default=80)
+    ap.add_argument("--roads", type=int, default=12)
+    ap.add_argument("--steps", type=int, default=400)
+    ap.add_argument("--substeps", type=int, default=2)
+    ap.add_argument("--lr", type=float, default=1e-2)
+    ap.add_argument("--init-gain", type=float, default=0.3)
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args()
+    c = CarAPGConfig(vehicle=a.vehicle, roads=a.roads, steps=a.steps, substeps=a.substeps,
+                     iterations=a.iterations, lr=a.lr, init_gain=a.init_gain, seed=a.seed)
+    t = CarAPGTrainer(c)
+    t.train()
+    t.policy(f"apg-{a.vehicle}-seed{a.seed}").save(a.out, {
+        "trainer": "suspensionlab.agents.apg.cars", "iteration": str(t.iteration),
+        "cpu_s": f"{t.cpu_s:.1f}", "config": json.dumps(dataclasses.asdict(c))})
+    print(f"{t.iteration} iterations, {t.cpu_s:.1f} CPU-s; policy written to {a.out}")
+
+
+if __name__ == "__main__":
+    main()
