@@ -10,9 +10,11 @@ dozens of inputs a critic learns slowly.
 module             job
 =================  ==========================================================
 ``config``         `APGConfig` and the named preset ``apg-preview``
-``closed_loop``    the closed loop in torch (autograd reference), `CarMatrices`
-``adjoint``        the same closed loop in numpy and its hand-written adjoint
+``closed_loop``    `CarMatrices`: the quarter car's linear equations for the adjoint
+``adjoint``        the quarter car's paper-protocol loop in numpy, its hand-written adjoint
 ``policy_net``     the actor (fixed input map, ReLU MLP, tanh) and its export
+``cars``           APG on the half and full car through `rollout.differentiable`
+``comfort``        the car trainer's objective: seat Wk, We pitch/roll, deflection, tyre
 ``trainer``        iterations, validation, checkpoints, resume
 ``export``         the shipped ``pretrained-preview`` file and its JSON
 =================  ==========================================================
@@ -26,9 +28,10 @@ import importlib
 
 _EXPORTS = {
     "APGConfig": "config", "PRESETS": "config", "preset": "config",
-    "CarMatrices": "closed_loop", "episode": "closed_loop", "run": "adjoint",
+    "CarMatrices": "closed_loop", "run": "adjoint",
     "PreviewActor": "policy_net", "input_map": "policy_net", "APGTrainer": "trainer",
     "TrainResult": "trainer", "write_pretrained_preview": "export",
+    "CarAPGConfig": "cars", "CarAPGTrainer": "cars",
 }
 
 __all__ = sorted(_EXPORTS)
