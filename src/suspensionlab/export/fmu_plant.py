@@ -44,7 +44,7 @@ from ..vehicle.corner_car import CornerCar
 from ..vehicle.model import QuarterCar
 from ..vehicle.quarter_car import MAX_INTERNAL_DT
 from .fmu import FmuModel, Variable, write_fmu
-from .fmu_plant_car import car_plant_model
+from .fmu_plant_car import bound_variables, car_plant_model
 from .spec import check_name
 
 DT = 0.01
@@ -100,15 +100,8 @@ def _variables(model: QuarterCar) -> list[Variable]:
         out.append(Variable(name, "output", unit, text, None, direct, inputs))
     for name, unit, text, _ in _PARAMS:
         out.append(Variable(name, "parameter", unit, text, float(getattr(p, name))))
-    if force:
-        out.append(Variable("F_max", "parameter", "N", "force actuator bound",
-                            float(model.force_max)))
-    else:
-        out += [Variable("k_a_min", "parameter", "N/m", "lower bound of k_a", p.k_a_min),
-                Variable("k_a_max", "parameter", "N/m", "upper bound of k_a", p.k_a_max),
-                Variable("c_a_min", "parameter", "N.s/m", "lower bound of c_a", p.c_a_min),
-                Variable("c_a_max", "parameter", "N.s/m", "upper bound of c_a", p.c_a_max)]
-    return out
+    return out + bound_variables(p, model.force_max,
+                                 "force actuator bound")
 
 
 def _checks(force: bool) -> str:

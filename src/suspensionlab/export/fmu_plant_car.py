@@ -119,7 +119,6 @@ def _checks(vehicle: CornerCar, inputs: tuple[str, ...]) -> str:
 
 def _variables(vehicle: CornerCar) -> list[Variable]:
     corners, D = vehicle.corner_names, vehicle.geometry.n_dof
-    force = vehicle.force_max is not None
     out = [Variable(f"x_r_{c}", "input", "m", f"road height under wheel {c} (held over the "
                     "step)", 0.0) for c in corners]
     out += [Variable(f"v_r_{c}", "input", "m/s", f"road velocity under wheel {c}, felt "
@@ -167,15 +166,19 @@ def _variables(vehicle: CornerCar) -> list[Variable]:
     for n in _fields(vehicle):
         out.append(Variable(n, "parameter", _UNITS[n], f"{n} (`{type(p).__name__}`)",
                             float(getattr(p, n))))
-    if force:
-        out.append(Variable("F_max", "parameter", "N", "force actuator bound per corner",
-                            float(vehicle.force_max)))
-    else:
-        out += [Variable("k_a_min", "parameter", "N/m", "lower bound of k_a", p.k_a_min),
-                Variable("k_a_max", "parameter", "N/m", "upper bound of k_a", p.k_a_max),
-                Variable("c_a_min", "parameter", "N.s/m", "lower bound of c_a", p.c_a_min),
-                Variable("c_a_max", "parameter", "N.s/m", "upper bound of c_a", p.c_a_max)]
-    return out
+    return out + bound_variables(p, vehicle.force_max,
+                                 "force actuator bound per corner")
+
+
+def bound_variables(p, force_max: float | None, force_text: str) -> list[Variable]:
+    """The actuator's bounds as FMU parameters: F_max for the force actuator, else the
+    (k_a, c_a) bounds of `p` (`ActuatorBounds`); the plant FMUs of every vehicle share them."""
+    if force_max is not None:
+        return [Variable("F_max", "parameter", "N", force_text, float(force_max))]
+    return [Variable("k_a_min", "parameter", "N/m", "lower bound of k_a", p.k_a_min),
+            Variable("k_a_max", "parameter", "N/m", "upper bound of k_a", p.k_a_max),
+            Variable("c_a_min", "parameter", "N.s/m", "lower bound of c_a", p.c_a_min),
+            Variable("c_a_max", "parameter", "N.s/m", "upper bound of c_a", p.c_a_max)]
 
 
 def _model_c(vehicle: CornerCar) -> str:
