@@ -73,3 +73,15 @@ def test_simulate_prints_the_metrics_modules_values(tmp_path, capsys):
     assert rms == pytest.approx(np.sqrt(np.mean(rec["a_b_dense"] ** 2)), abs=5e-5)
     assert dmax == pytest.approx(np.abs(rec["x_b"] - rec["x_w"]).max() * 1000, abs=5e-3)
     assert v == pytest.approx(np.abs(rec["v_b"]).mean(), abs=5e-5)
+
+
+def test_a_diverged_simulation_names_its_first_bad_step(capsys):
+    """A plant too stiff for the step: one line with the first step whose state is not finite
+    (not step 0: the state starts at rest)."""
+    import re
+
+    assert main(["simulate", "--road", "iso:C", "--speed", "20", "--duration", "2",
+                 "--set", "k_w=1e9"]) == 2
+    err = capsys.readouterr().err.strip()
+    at = int(re.search(r"not finite from step (\d+)", err).group(1))
+    assert 0 < at < 200 and len(err.splitlines()) == 1

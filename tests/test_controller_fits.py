@@ -138,3 +138,14 @@ def test_a_quarter_car_policy_runs_per_corner_only_when_asked():
         make_controller("per-corner:skyhook", vehicle="half")
     with pytest.raises(InputError, match="half or full car"):
         make_controller("per-corner:pretrained", vehicle="quarter")
+
+
+def test_compare_refuses_an_oracle_row_before_the_baseline(monkeypatch):
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the passive baseline ran before the rows were checked")
+
+    monkeypatch.setattr(runner, "baseline", forbidden)
+    with pytest.raises(InputError, match="road-aware optimum is the quarter and half car"):
+        compare_module.compare(["passive", "oracle:velocity"], "standard", k=1, vehicle="full")
+    with pytest.raises(InputError, match="objective"):
+        compare_module.compare(["passive", "oracle:no-such"], "standard", k=1, vehicle="half")

@@ -62,9 +62,12 @@ def _from_a_kernel(h):
     return steps_per_substep(h)
 
 
-@pytest.mark.parametrize("h", [1e-4, 2e-3, 2.0000001e-3, 3.3e-3, 0.01, 0.0123])
-def test_kernels_and_python_count_the_same_steps(h):
-    assert _from_a_kernel(h) == steps_per_substep(h) == internal_steps(h, 1)
+@pytest.mark.parametrize("h, n", [(1e-4, 1), (2e-3, 1), (2.0000001e-3, 2), (3.3e-3, 2),
+                                  (0.01, 5), (0.0123, 7)])
+def test_kernels_and_python_count_the_same_steps(h, n):
+    """Inside a kernel, compiled from Python and interpreted (``py_func``): the same count,
+    the fewest steps of at most 2 ms."""
+    assert _from_a_kernel(h) == steps_per_substep(h) == steps_per_substep.py_func(h) == n
 
 
 @pytest.mark.parametrize("pattern, where", [

@@ -343,7 +343,7 @@ def test_configurations_it_does_not_support_are_refused():
     nonlinear = QuarterCar(QuarterCarParams(nonlinear=Nonlinearities(tyre_lift_off=True)))
     for model in (nonlinear, FullCar(dataclasses.replace(
             full_car.COMMONROAD, nonlinear=Nonlinearities(bump_stop_gap=0.05)))):
-        with pytest.raises(InputError, match="not yet: nonlinear"):
+        with pytest.raises(InputError, match="needs the linear plant"):
             DifferentiableRollout(model, DT, 10)
     # The ideal specs are the ideal loop, accepted.
     DifferentiableRollout(q, DT, 10, observation="preview:3", actuator=ActuatorModel(),

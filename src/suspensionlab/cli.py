@@ -87,12 +87,10 @@ def main(argv: list[str] | None = None) -> int:
 
     Called without `argv` this is the program (the ``suspensionlab`` script, ``python -m
     suspensionlab``), which ends when it returns: it then freezes the garbage collector's
-    objects (`gc.freeze`), so that the interpreter's collections at exit skip them and the
-    system frees the memory. Those collections walk numba's typing tables and compiled
-    objects: after ``reproduce`` the exit took 0.43–0.55 CPU-s, frozen 0.04–0.07 (2 shared
-    cores, load 6). The commands close what they write (atomic writes), and atexit
-    handlers still run. A caller that passes `argv` (a test, a notebook) keeps its
-    collector as it was.
+    objects (`gc.freeze`), so that the interpreter's collections at exit skip numba's typing
+    tables and compiled objects and the system frees the memory (BENCHMARKS.md: the exit's
+    cost). The commands close what they write (atomic writes), and atexit handlers still
+    run. A caller that passes `argv` (a test, a notebook) keeps its collector as it was.
     """
     if argv is not None:
         return _run(list(argv))

@@ -147,7 +147,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
 
 
 def _check_k(k: int | None) -> None:
-    from ..evaluation.protocols import MAX_K
+    from ..evaluation.defaults import MAX_K
 
     if k is not None:
         require(1 <= k <= MAX_K, "--k", k, f"an integer in 1..{MAX_K}")

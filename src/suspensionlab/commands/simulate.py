@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--road {args.road}: {exc}") from None
     rec = simulate(vehicle, road, controller, dt=args.dt, steps=steps, speed=speed,
                    substeps=substeps)
-    bad = ~np.isfinite(rec.a_b).reshape(len(rec.a_b), -1).all(axis=1)
+    bad = ~np.isfinite(rec.a_b).reshape(*rec.a_b.shape[:2], -1).all(axis=(0, 2))  # per step
     if bad.any():
         at = int(np.argmax(bad))
         raise InputError(f"the simulation diverged: the state is not finite from step {at} "

@@ -17,12 +17,9 @@ from collections.abc import Callable
 import numpy as np
 
 from ..common.validation import InputError
-from ..rollout.observations import layout
+from ..rollout.observations import PER_CORNER_SETS, layout
 from ..vehicle.params import QuarterCarParams
 from .base import Controller
-
-PER_CORNER_SETS = ("paper", "extended")
-"""Observation sets made of per-corner blocks."""
 
 
 def corner_params(vehicle, corner: int) -> QuarterCarParams:

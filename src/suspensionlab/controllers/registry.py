@@ -119,7 +119,7 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
         require(getattr(policy, "vehicle", None) == "quarter", "controller", spec,
                 f"a quarter-car policy after {PER_CORNER_PREFIX!r} (the classic laws run "
                 "per corner on a car by their own name)")
-        return PerCorner(lambda corner: make_controller(inner), vehicle)
+        return PerCorner(lambda corner: policy, vehicle)     # stateless: one for every corner
     if key in CAR_NAMES:
         require(car, "controller", spec, "used on a half or full car (--vehicle half|full)")
         return ModalSkyhook(vehicle)

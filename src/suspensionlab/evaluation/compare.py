@@ -289,13 +289,22 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     from .runner import baseline, evaluate
 
     vehicle = resolve_vehicle(vehicle)
-    built = {}                           # every controller checked before the first run
+    built = []                           # every row checked before the first simulation
     for spec in controllers:
-        if not (isinstance(spec, str) and spec.startswith(f"{ORACLE}:")):
+        if isinstance(spec, str) and spec.startswith(f"{ORACLE}:"):
+            if getattr(vehicle, "fmu_map", None) is not None:
+                raise InputError("controllers: the oracle rows optimise the project's own "
+                                 "equations, not a vehicle FMU; leave them out")
+            require(vehicle.n_corners <= 2, "controller", spec,
+                    "a causal controller on the full car (the road-aware optimum is the "
+                    "quarter and half car's)")
+            check_objective(spec.split(":", 1)[1])
+            built.append(None)
+        else:
             ctrl = make_controller(spec, vehicle=vehicle) if isinstance(spec, str) else spec
             check_fits(with_preview(ctrl, preview), vehicle,
                        DEFAULT_K.get(protocol, 1) if k is None else k)
-            built[id(spec)] = ctrl
+            built.append(ctrl)
     passive = baseline(protocol, k, vehicle, progress)
     cache = None if cache_dir is None else Path(cache_dir)
     rows = []
@@ -303,19 +312,12 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     # The oracle's warm starts: a causal row's sequences when it ran as the oracle would
     # run it (by name, no preview sensor swapped in; deterministic, so the same sequences).
     oracle = any(isinstance(c, str) and c.startswith(f"{ORACLE}:") for c in controllers)
-    if oracle and getattr(vehicle, "fmu_map", None) is not None:
-        raise InputError("controllers: the oracle rows optimise the project's own equations, "
-                         "not a vehicle FMU; leave them out")
     warm = set(warm_start_names(vehicle.n_corners > 1)) if oracle else set()
     plain: dict = {}
-    for spec in controllers:
+    for spec, ready in zip(controllers, built, strict=True):
         info: dict = {}
-        if isinstance(spec, str) and spec.startswith(f"{ORACLE}:"):
-            require(vehicle.n_corners <= 2, "controller", spec,
-                    "a causal controller on the full car (the road-aware optimum is the "
-                    "quarter and half car's)")
+        if ready is None:                # an oracle row (checked above)
             objective = spec.split(":", 1)[1]
-            check_objective(objective)
             kw = dict(oracle_config or {})
             if kw.get("method", "lbfgsb") == "lbfgsb" and kw.get("iterations") is None:
                 kw["iterations"] = ORACLE_ITERATIONS.get(protocol)
@@ -325,7 +327,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
                                    warm_starts)
             kind = "oracle"
         else:
-            ctrl = built[id(spec)]
+            ctrl = ready
             plain[spec] = ctrl
             ctrl = with_preview(ctrl, preview)
             name = getattr(ctrl, "name", str(spec))

@@ -186,9 +186,10 @@ def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol
                          f"{passive.k} (and its own vehicle): must match protocol "
                          f"{protocol!r}, K = {k} and vehicle")
     scs = passive.scenarios if passive is not None else tuple(scenarios(protocol, k))
-    if not per_scenario:                 # refused before the first simulation
-        check_fits(controller, vehicle, scs[0].k)
     ctrls = [controller(sc) if per_scenario else controller for sc in scs]
+    for ctrl, sc in zip(ctrls, scs, strict=True):   # refused before the first simulation
+        if per_scenario or sc is scs[0]:
+            check_fits(ctrl, vehicle, sc.k)
     name = name or getattr(ctrls[0], "name", type(ctrls[0]).__name__)
     jobs = [(ctrl, sc, _scenario_rng(seed, i))
             for i, (ctrl, sc) in enumerate(zip(ctrls, scs, strict=True))]

@@ -187,7 +187,8 @@ class DifferentiableRollout:
     actuator, preview, sensors : optional
         As `Rollout` takes them; only None or an ideal spec (anything else: InputError).
     car_params : sequence, optional
-        Parameters per car (`Rollout.set_params`): not yet, must be None.
+        Parameters per car (`Rollout.set_params`): must be None (one parameter set for
+        every car).
     """
 
     def __init__(self, model, dt: float, steps: int, substeps: int = 1,
@@ -202,19 +203,19 @@ class DifferentiableRollout:
                                  f"a {kind.__name__} spec or None")
         if sensors is not None and not all(q == 0 for q in np.ravel(sensors.quantum)):
             raise InputError(f"sensor quantum = {sensors.quantum}: the differentiable closed "
-                             "loop does not quantise (not yet: its gradient is zero almost "
+                             "loop does not quantise (a quantiser's gradient is zero almost "
                              "everywhere)")
         self.actuator_spec = None if actuator is None or actuator.ideal else actuator
         self.sensor_spec = None if sensors is None or sensors.ideal else sensors
         self.preview_spec = None if preview is None or preview.ideal else preview
         if car_params is not None:
             raise InputError("car_params: the differentiable closed loop has one parameter "
-                             "set for every car (not yet: parameters per car)")
+                             "set for every car")
         params = getattr(model, "params", None)
         nl = getattr(params, "nonlinear", None)
         if nl is not None and nl.active:
             raise InputError(f"nonlinear = {nl}: the differentiable closed loop needs the "
-                             "linear plant (not yet: nonlinear terms)")
+                             "linear plant (its linear model is its Jacobian at rest)")
         if not (int(steps) >= 1 and int(substeps) >= 1 and float(dt) > 0 and np.isfinite(dt)):
             raise InputError(f"steps = {steps}, substeps = {substeps}, dt = {dt}: need "
                              "steps >= 1, substeps >= 1, dt > 0")

@@ -42,6 +42,10 @@ import numpy as np
 
 from ..common.validation import InputError
 
+PER_CORNER_SETS = ("paper", "extended")
+"""Observation sets made of per-corner blocks (one column per corner in each block): a
+quarter-car law or policy can read its corner's columns (`controllers.per_corner`)."""
+
 BASE_SETS = ("paper", "state", "extended")
 PREVIEW_SETS = ("preview", "state-preview")
 """Sets with a look-ahead, named KIND:N."""

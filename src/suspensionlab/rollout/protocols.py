@@ -53,8 +53,8 @@ def check_fits(controller: Controller, model, n: int = 1, probe: bool = True) ->
     name, car = _names(controller, model)
     made_for = getattr(controller, "vehicle", None)
     if isinstance(made_for, str) and made_for != model.name:
-        per_corner = made_for == "quarter" and getattr(controller, "observation", None) in (
-            "paper", "extended")                 # the per-corner sets (controllers.per_corner)
+        per_corner = (made_for == "quarter"
+                      and getattr(controller, "observation", None) in observations.PER_CORNER_SETS)
         hint = f"; or run it on each corner: per-corner:{name}" if per_corner else ""
         raise InputError(f"controller {name!r} is made for the {made_for} car, not {car} "
                          f"(train or load one for the {model.name} car{hint})")

@@ -20,7 +20,6 @@ same policy on any machine load.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -156,8 +155,8 @@ class CarAPGTrainer:
         return sample_roads(roads, speeds, self.model, PAPER_DT / self.config.substeps,
                             self.twin.n_road)
 
-    def objective_values(self, actor, roads, speeds, heights=None) -> torch.Tensor:
-        """`comfort.values` (n, 5) of `actor` on the roads."""
+    def objective_values(self, actor, roads, speeds, heights=None):
+        """(`comfort.values` (n, 5), the trajectory) of `actor` on the roads."""
         h = self.heights(roads, speeds) if heights is None else heights
         tr = self.twin.run(actor, h, roads, speeds)
         return comfort.values(tr, PAPER_DT, self.model.static_tyre_load), tr
@@ -207,6 +206,3 @@ class CarAPGTrainer:
                          observation=self.config.observation,
                          obs_scale=self.actor.scale.numpy().copy(), name=name,
                          vehicle=self.config.vehicle)
-
-    def replace(self, **changes) -> CarAPGConfig:
-        return dataclasses.replace(self.config, **changes)
