@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ..common.files import atomic_write_bytes
+from ..common.limits import machine_cores, require_threads
 from ..common.reading import MAX_JSON_BYTES, read_text
 from ..common.validation import InputError
 from .results import summarize, table, to_json
@@ -58,7 +59,7 @@ def _init_ray(ray, address: str | None, cpus: int | None = None) -> None:
     if address:
         ray.init(address=address, **common)
     else:
-        ray.init(num_cpus=cpus or os.cpu_count() or 1, **common)
+        ray.init(num_cpus=cpus or machine_cores(), **common)
 
 
 def check_cpus(spec: SweepSpec, address: str | None = None, cpus: int | None = None,
@@ -66,10 +67,9 @@ def check_cpus(spec: SweepSpec, address: str | None = None, cpus: int | None = N
     """`InputError` unless a trial's ``cpus_per_trial`` fits the Ray it runs on: a local
     Ray's `cpus` (at most this machine's cores, the default), or a cluster's CPUs
     (`cluster_cpus`, once joined). Ray would wait forever for a trial that cannot fit."""
-    cores = os.cpu_count() or 1
-    if cpus is not None and cpus > cores:
-        raise InputError(f"--cpus = {cpus}: must be an integer in 1..{cores} (this machine's "
-                         "cores)")
+    cores = machine_cores()
+    if cpus is not None:
+        require_threads(cpus, "--cpus")
     local = not (address or os.environ.get("RAY_ADDRESS"))
     have = (cpus or cores) if local else cluster_cpus
     if have is not None and spec.cpus_per_trial > have:

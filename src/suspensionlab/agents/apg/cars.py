@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from ...common.limits import require_seed, require_threads
 from ...common.validation import require
 from ...controllers.policy import MLPPolicy
 from ...roads.paper import MULTIHUMP_STARTS, PAPER_DT, paper_hump_road
@@ -88,6 +89,12 @@ class CarAPGConfig:
                 "a number in [0, 1]")
         require(self.lr > 0 and self.grad_clip > 0 and self.init_gain > 0, "lr, grad_clip, "
                 "init_gain", (self.lr, self.grad_clip, self.init_gain), "numbers > 0")
+        require_seed(self.seed, "seed")
+        require_threads(self.torch_threads, "torch_threads")
+        observations.parse(self.observation)
+        require(len(self.hidden) >= 1 and all(isinstance(h, int) and h >= 1
+                                              for h in self.hidden),
+                "hidden", self.hidden, "one or more integer widths >= 1")
 
 
 def training_roads(config: CarAPGConfig, iteration: int) -> tuple[list, list[float]]:
