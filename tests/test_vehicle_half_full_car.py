@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from suspensionlab.common.validation import InputError
 from suspensionlab.controllers import ReplayController
 from suspensionlab.roads import RoadProfile, road_from_spec
 from suspensionlab.rollout import simulate
@@ -21,6 +22,7 @@ from suspensionlab.vehicle import QuarterCar, QuarterCarParams, car
 from suspensionlab.vehicle.corner_car import FullCar, HalfCar
 from suspensionlab.vehicle.full_car import FullCarParams
 from suspensionlab.vehicle.half_car import SEED, HalfCarParams
+from suspensionlab.vehicle.params import FULL_CAR_RANGES, HALF_CAR_RANGES
 
 
 def _ivp_reference(model, state0, setting, x_r, dt):
@@ -149,3 +151,25 @@ def test_bad_parameters_name_the_field():
         FullCarParams(k_arb_f=-1.0)
     with pytest.raises(InputError, match="m_s = True"):
         FullCarParams(m_s=True)
+
+
+@pytest.mark.parametrize("cls, ranges", [(HalfCarParams, HALF_CAR_RANGES),
+                                         (FullCarParams, FULL_CAR_RANGES)])
+def test_car_parameters_must_be_plausible(cls, ranges):
+    """Every ranged field: its default inside, a value beyond either end refused naming it
+    (a typo such as m_s = 1e-300 would otherwise simulate NaN)."""
+    default = cls()
+    for name, (lo, hi) in ranges.items():
+        assert lo <= getattr(default, name) <= hi, name
+        below = lo / 10 if lo > 0 else lo * 10 - 1 if lo < 0 else None  # 0: the >= 0 check
+        for bad in (hi * 10 + 1, below) if below is not None else (hi * 10 + 1,):
+            with pytest.raises(InputError, match=f"^{name} = .*plausible"):
+                dataclasses.replace(default, **{name: bad})
+
+
+def test_the_cli_refuses_an_implausible_car_parameter(capsys):
+    from suspensionlab.cli import main
+
+    assert main(["simulate", "--vehicle", "half", "--set", "m_s=1e-300"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "m_s = 1e-300" in err[0] and "plausible" in err[0], err

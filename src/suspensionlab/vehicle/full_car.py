@@ -23,7 +23,7 @@ import numpy as np
 
 from .car import Geometry
 from .nonlinear import OFF, Nonlinearities
-from .params import ActuatorBounds, coerce_nonlinear
+from .params import FULL_CAR_RANGES, ActuatorBounds, coerce_nonlinear
 
 CORNERS = ("fl", "fr", "rl", "rr")
 """Corner names: front-left, front-right, rear-left, rear-right."""
@@ -92,7 +92,7 @@ class FullCarParams(ActuatorBounds):
         self._validate(positive=("m_s", "I_y", "I_x", "a", "b", "t_f", "t_r", "m_wf", "m_wr",
                                   "k_sf", "k_sr", "k_tf", "k_tr"),
                   nonnegative=("c_sf", "c_sr", "c_tf", "c_tr", "k_arb_f", "k_arb_r"),
-                  springs=("k_sf", "k_sr"), dampers=("c_sf", "c_sr"))
+                  springs=("k_sf", "k_sr"), dampers=("c_sf", "c_sr"), ranges=FULL_CAR_RANGES)
 
     @property
     def wheelbase(self) -> float:

@@ -25,7 +25,7 @@ import numpy as np
 
 from .car import Geometry
 from .nonlinear import OFF, Nonlinearities
-from .params import ActuatorBounds, coerce_nonlinear
+from .params import HALF_CAR_RANGES, ActuatorBounds, coerce_nonlinear
 
 CORNERS = ("f", "r")
 """Corner names: front and rear axle."""
@@ -77,7 +77,7 @@ class HalfCarParams(ActuatorBounds):
         self._validate(positive=("m_s", "I_y", "a", "b", "m_wf", "m_wr", "k_sf", "k_sr",
                                   "k_tf", "k_tr"),
                   nonnegative=("c_sf", "c_sr", "c_tf", "c_tr"), springs=("k_sf", "k_sr"),
-                  dampers=("c_sf", "c_sr"))
+                  dampers=("c_sf", "c_sr"), ranges=HALF_CAR_RANGES)
 
     @property
     def wheelbase(self) -> float:

@@ -27,6 +27,21 @@ QUARTER_CAR_RANGES = {**ACTUATOR_RANGES, "m_b": (1.0, 1e5), "m_w": (0.1, 1e4),
                       "c_w": (0.0, 1e7)}
 """Plausible quarter-car parameters [kg, N/m, N·s/m]: from a scale model's corner to a
 heavy truck's (the seed's car: 450 kg, 45 kg, 15 kN/m, 1.5 kN·s/m, 150 kN/m, 0)."""
+HALF_CAR_RANGES = {**ACTUATOR_RANGES, "m_s": (1.0, 1e5), "I_y": (0.01, 1e7),
+                   "a": (0.01, 20.0), "b": (0.01, 20.0), "m_wf": (0.1, 2e4),
+                   "m_wr": (0.1, 2e4), "k_sf": (1.0, 2e8), "k_sr": (1.0, 2e8),
+                   "c_sf": (0.0, 2e7), "c_sr": (0.0, 2e7), "k_tf": (1.0, 2e9),
+                   "k_tr": (1.0, 2e9), "c_tf": (0.0, 2e7), "c_tr": (0.0, 2e7),
+                   "x_seat": (-20.0, 20.0)}
+"""Plausible half-car parameters [kg, kg·m², m, N/m, N·s/m]: the quarter car's per axle
+(the half car's corner is an axle, both wheels together: twice a corner's limits), a
+pitch inertia and axle distances from a scale model to a long truck (CommonRoad vehicle 1:
+1095 kg, 1342 kg·m², 0.88 m and 1.51 m)."""
+FULL_CAR_RANGES = {**HALF_CAR_RANGES, "I_x": (0.01, 1e7), "t_f": (0.01, 5.0),
+                   "t_r": (0.01, 5.0), "k_arb_f": (0.0, 1e8), "k_arb_r": (0.0, 1e8),
+                   "y_seat": (-5.0, 5.0)}
+"""Plausible full-car parameters: the half car's, a roll inertia, track widths and
+anti-roll-bar stiffnesses (CommonRoad vehicle 1: 244 kg·m², 1.39 m and 1.42 m, no bars)."""
 
 
 @dataclass(frozen=True)
