@@ -2,8 +2,11 @@
 ``suspensionlab evaluate --policy OUT --protocol standard --vehicle half|full``.
 
     .venv/bin/python benchmarks/apg_car_run.py --out apg_half.safetensors [--vehicle half]
-        [--iterations 80] [--roads 12] [--steps 400] [--substeps 2] [--lr 1e-2]
-        [--init-gain 0.3] [--seed 0]
+        [--iterations N] [--roads N] [--steps N] [--substeps N] [--lr X] [--init-gain X]
+        [--seed 0]
+
+Defaults: `CarAPGConfig`'s (80 iterations of 12 roads × 400 steps at 2 sub-steps, lr 1e-2,
+initial gain 0.3: the runs in BENCHMARKS.md).
 
 The budget is the iteration count (no wall-clock limit): the same arguments give the same
 policy. Prints one line per iteration (loss, gradient norm, cumulative CPU-s, each
@@ -23,12 +26,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
     ap.add_argument("--vehicle", default="half", choices=("half", "full"))
-    ap.add_argument("--iterations", type=int, default=80)
-    ap.add_argument("--roads", type=int, default=12)
-    ap.add_argument("--steps", type=int, default=400)
-    ap.add_argument("--substeps", type=int, default=2)
-    ap.add_argument("--lr", type=float, default=1e-2)
-    ap.add_argument("--init-gain", type=float, default=0.3)
+    d = CarAPGConfig()                       # the defaults: the config's, defined once
+    ap.add_argument("--iterations", type=int, default=d.iterations)
+    ap.add_argument("--roads", type=int, default=d.roads)
+    ap.add_argument("--steps", type=int, default=d.steps)
+    ap.add_argument("--substeps", type=int, default=d.substeps)
+    ap.add_argument("--lr", type=float, default=d.lr)
+    ap.add_argument("--init-gain", type=float, default=d.init_gain)
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
     c = CarAPGConfig(vehicle=a.vehicle, roads=a.roads, steps=a.steps, substeps=a.substeps,

@@ -162,6 +162,9 @@ class FmuVehicle:
         self._out = {n: ref(n, "output", True) for n in req_out}
         mids = {n: ref(n, "output", False) for n in opt_out}
         self._mid = mids if all(r is not None for r in mids.values()) else None
+        self._body = [n[:-4] for n in opt_out]          # the true-time signals: "<name>_mid"
+        self._ends = [self._out[b] for b in self._body]
+        self._mids = None if self._mid is None else [self._mid[f"{b}_mid"] for b in self._body]
         for name in m.parameters:
             v = by.get(name)
             if v is None or v.causality != "parameter":
@@ -291,16 +294,15 @@ class FmuVehicle:
         m = x_r.shape[2]
         n_int = internal_steps(dt, m)
         h = dt / m / n_int
-        body = [n[:-4] for n in signal_names(self.design)[3]]
-        ends = [self._out[b] for b in body]
+        body, ends, mids = self._body, self._ends, self._mids
         samples = []
         for j in range(m):
             self._inputs(setting, x_r[:, :, j], None if v_r is None else v_r[:, :, j])
-            before = None if self._mid is not None else self._get(ends)
+            before = None if mids is not None else self._get(ends)
             for _ in range(n_int):
                 self._do_step(h)
-                if self._mid is not None:
-                    samples.append(self._get([self._mid[f"{b}_mid"] for b in body]))
+                if mids is not None:
+                    samples.append(self._get(mids))
                 else:
                     after = self._get(ends)
                     samples.append(0.5 * (before + after))

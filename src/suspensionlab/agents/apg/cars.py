@@ -57,19 +57,19 @@ class CarAPGConfig:
     """The actor's observation set (`rollout.observations`)."""
     hidden: tuple[int, ...] = (32, 32)
     """Hidden widths of the ReLU MLP [-]."""
-    roads: int = 16
+    roads: int = 12
     """Training roads per iteration [-]."""
-    steps: int = 500
+    steps: int = 400
     """Control steps per training episode (dt = 0.01 s) [-]."""
     substeps: int = 2
     """Road samples per control step in training (the protocol evaluates at 10) [-]."""
-    iterations: int = 50
+    iterations: int = 80
     """Gradient steps [-]."""
-    lr: float = 3e-3
+    lr: float = 1e-2
     """Adam's learning rate [-]."""
     grad_clip: float = 1.0
     """Largest gradient norm [-]."""
-    init_gain: float = 0.1
+    init_gain: float = 0.3
     """The output layer's initial weights scaled by this (start near passive) [-]."""
     hump_fraction: float = 0.2
     """Probability that a training road is the 5 m/s hump or multi-hump [-]."""
