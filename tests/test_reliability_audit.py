@@ -25,12 +25,12 @@ import collections
 import copy
 import json
 import os
-import threading
 import time
 from pathlib import Path
 
 import pytest
 
+from deadline import within
 from suspensionlab.cli import main
 from suspensionlab.common import limits
 
@@ -415,26 +415,6 @@ def ws(tmp_path_factory):
     return root
 
 
-def _within(seconds: float, fn, *args):
-    """fn(*args) in a daemon thread; fail (not hang) if it does not return in time."""
-    out: dict = {}
-
-    def run():
-        try:
-            out["value"] = fn(*args)
-        except BaseException as exc:            # noqa: BLE001 - handed to the test
-            out["error"] = exc
-
-    t = threading.Thread(target=run, daemon=True)
-    t.start()
-    t.join(seconds)
-    if t.is_alive():
-        pytest.fail(f"blocked for more than {seconds} s")
-    if "error" in out:
-        raise out["error"]
-    return out["value"]
-
-
 @pytest.mark.parametrize(("cls", "argv", "needle"), CASES,
                          ids=[f"{c[1][0]}-{c[0]}-{' '.join(c[1][1:])[:50]}" for c in CASES])
 def test_bad_input_is_one_line_exit_2_before_any_work(ws, monkeypatch, capsys, cls, argv,
@@ -447,7 +427,7 @@ def test_bad_input_is_one_line_exit_2_before_any_work(ws, monkeypatch, capsys, c
     before = set(os.listdir(ws))
     capsys.readouterr()
     start = time.perf_counter()
-    rc = _within(LIMIT_S, main, argv)
+    rc = within(LIMIT_S, main, argv)
     elapsed = time.perf_counter() - start
     captured = capsys.readouterr()
     err = captured.err.strip()

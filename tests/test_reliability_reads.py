@@ -7,37 +7,17 @@ from __future__ import annotations
 import json
 import os
 import socket
-import threading
 import time
 from pathlib import Path
 
 import pytest
 
+from deadline import within
 from suspensionlab.cli import main
 from suspensionlab.common.validation import InputError
 from suspensionlab.evaluation import frontier as fr
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-
-
-def _within(seconds: float, fn, *args):
-    """fn(*args) in a daemon thread; fail (not hang) if it does not return in time."""
-    out: dict = {}
-
-    def run():
-        try:
-            out["value"] = fn(*args)
-        except BaseException as exc:            # noqa: BLE001 - handed to the test
-            out["error"] = exc
-
-    t = threading.Thread(target=run, daemon=True)
-    t.start()
-    t.join(seconds)
-    if t.is_alive():
-        pytest.fail(f"{fn.__name__} blocked for more than {seconds} s")
-    if "error" in out:
-        raise out["error"]
-    return out["value"]
 
 
 @pytest.fixture
@@ -54,7 +34,7 @@ def fifo(tmp_path):
 
 def _cli(argv, capsys, seconds=120.0):
     capsys.readouterr()
-    rc = _within(seconds, main, argv)
+    rc = within(seconds, main, argv)
     return rc, capsys.readouterr().err.strip()
 
 
@@ -64,7 +44,7 @@ def test_reader_refuses_what_is_not_a_regular_file_at_once(tmp_path, fifo):
 
     start = time.perf_counter()
     with pytest.raises(InputError, match="pipe.csv.*is a named pipe; must be a CSV file"):
-        _within(10, read_regular_file, fifo, "a CSV file", 1000)
+        within(10, read_regular_file, fifo, "a CSV file", 1000)
     assert time.perf_counter() - start < 5
     with pytest.raises(InputError, match="is a character device"):
         read_regular_file("/dev/zero", "a TOML file", 1000)
@@ -258,7 +238,7 @@ def test_an_oracle_cache_path_that_is_a_pipe_does_not_block(tmp_path):
     path = cache_path(tmp_path, "c", np.asarray(zr, dtype=np.float64), PAPER, 0.01, 40, 1, cfg)
     os.mkfifo(path)
     try:
-        res, cached = _within(120, oracle_sequences, zr, PAPER, 0.01, 40, 1, cfg, tmp_path,
+        res, cached = within(120, oracle_sequences, zr, PAPER, 0.01, 40, 1, cfg, tmp_path,
                               "c")
         assert not cached and res.actions.shape == (2, 40, 2)
     finally:
