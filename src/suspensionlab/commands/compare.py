@@ -6,6 +6,7 @@ import argparse
 import time
 
 from ..common.files import check_output_file, check_output_folder
+from ..common.provenance import command_line
 from ..common.validation import require
 from . import add_preview_arguments, add_vehicle_argument, preview_from_args
 
@@ -112,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         from ..evaluation.report import write_json
 
-        write_json(comparison_json(comp), args.json)
+        write_json(comparison_json(comp, command_line("compare")), args.json)
         print(f"\nJSON written to {args.json}")
     if args.figure:
         tradeoff_figure(comp, args.figure, fig_names)
@@ -148,7 +149,8 @@ def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
     if args.figure:
         figure = str(write_robustness_heatmap(results, args.figure))
     if args.json:
-        write_json(robustness_comparison_json(results, figure), args.json)
+        write_json(robustness_comparison_json(results, figure, command_line("compare")),
+                   args.json)
         print(f"\nJSON written to {args.json}")
     if figure:
         print(f"figure written to {figure}")

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 from ..common.files import check_output_file, check_output_folder
+from ..common.provenance import command_line
 from ..common.validation import require
 from . import add_preview_arguments, add_vehicle_argument, preview_from_args
 
@@ -24,7 +25,8 @@ def load_controller(spec: str):
 
 
 def _evaluate_and_write(controller, policy: str, protocol: str, k: int | None,
-                        json_path: str | None, figures: str | None, vehicle=None) -> None:
+                        json_path: str | None, figures: str | None, vehicle=None,
+                        command: str | None = None) -> None:
     from ..evaluation.report import format_report, to_json, write_figures, write_json
     from ..evaluation.runner import evaluate
 
@@ -36,12 +38,14 @@ def _evaluate_and_write(controller, policy: str, protocol: str, k: int | None,
         print(f"\nfigures written to {figures}/ ({len(written)} PNG)")
     if json_path:
         fig_paths = {name: str(Path(figures) / f) for name, f in written.items()}
-        write_json(to_json(result, policy=policy, figures=fig_paths), json_path)
+        write_json(to_json(result, policy=policy, figures=fig_paths, command=command),
+                   json_path)
         print(f"JSON written to {json_path}")
 
 
 def _robustness_and_write(controller, policy: str, k: int | None, json_path: str | None,
-                          figures: str | None, vehicle=None) -> None:
+                          figures: str | None, vehicle=None, command: str | None = None
+                          ) -> None:
     from ..evaluation.report import write_json
     from ..evaluation.robustness import evaluate_robustness
     from ..evaluation.robustness_report import (
@@ -57,7 +61,8 @@ def _robustness_and_write(controller, policy: str, k: int | None, json_path: str
         figure = str(write_robustness_figure(result, Path(figures) / "robustness.png"))
         print(f"\nfigure written to {figure}")
     if json_path:
-        write_json(robustness_json(result, policy=policy, figure=figure), json_path)
+        write_json(robustness_json(result, policy=policy, figure=figure, command=command),
+                   json_path)
         print(f"JSON written to {json_path}")
 
 
@@ -107,10 +112,10 @@ def run_evaluate(args: argparse.Namespace) -> int:
     controller = with_preview(plain, preview)
     if args.protocol == "robustness":
         _robustness_and_write(controller, args.policy, args.k, args.json, args.figures,
-                              vehicle)
+                              vehicle, command_line("evaluate"))
         return 0
     _evaluate_and_write(controller, args.policy, args.protocol, args.k, args.json, args.figures,
-                        vehicle)
+                        vehicle, command_line("evaluate"))
     return 0
 
 
@@ -141,7 +146,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
         policy, controller = "passive", Passive()
     out = Path(args.out)
     _evaluate_and_write(controller, policy, "paper", args.k, str(out / "evaluation_paper.json"),
-                        str(out / "figures"))
+                        str(out / "figures"), command=command_line("reproduce"))
     print(f"reproduce finished in {time.perf_counter() - start:.1f} s")
     return 0
 

@@ -436,14 +436,17 @@ def format_comparison(comp: Comparison) -> str:
     return "\n".join(lines)
 
 
-def comparison_json(comp: Comparison) -> dict:
-    """The comparison as a JSON-ready dict (NaN → null)."""
+def comparison_json(comp: Comparison, command: str | None = None) -> dict:
+    """The comparison as a JSON-ready dict (NaN → null); `command` is the command line that
+    produced it (`common.provenance.command_line`), None when called from Python. A car's
+    rows carry their per-corner metrics (``corners``), as the console's second table."""
     from .report import _clean
 
     doc = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "suspensionlab_version": __version__,
+        "command": command,
         "protocol": comp.protocol,
         "k": comp.k,
         "vehicle": comp.vehicle.name,
@@ -464,7 +467,10 @@ def comparison_json(comp: Comparison) -> dict:
                 "substeps": sc.substeps, "k": sc.k,
                 "seeds": None if sc.seeds is None else list(sc.seeds),
                 "rows": {r.name: {"metrics": r.metrics[sc.name],
-                                  "change_pct": r.change[sc.name]} for r in comp.rows},
+                                  "change_pct": r.change[sc.name],
+                                  **({"corners": r.corners[sc.name]}
+                                     if r.corners.get(sc.name) else {})}
+                         for r in comp.rows},
             } for sc in comp.scenarios},
     }
     return _clean(doc)

@@ -278,13 +278,15 @@ def scenario_json(r: ScenarioResult, figure: str | None = None) -> dict:
 
 
 def to_json(result: EvaluationResult, policy: str | None = None,
-            figures: dict[str, str] | None = None) -> dict:
-    """The whole evaluation as a JSON-ready dict (NaN → null)."""
+            figures: dict[str, str] | None = None, command: str | None = None) -> dict:
+    """The whole evaluation as a JSON-ready dict (NaN → null); `command` is the command line
+    that produced it (`common.provenance.command_line`), None when called from Python."""
     figures = figures or {}
     doc = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "suspensionlab_version": __version__,
+        "command": command,
         "protocol": result.protocol,
         "controller": result.controller,
         "policy": policy,

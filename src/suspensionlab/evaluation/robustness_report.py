@@ -123,11 +123,12 @@ def _conditions_json(result: RobustnessResult) -> dict:
                      "nonlinear": c.nonlinear} for c in result.conditions}
 
 
-def _header(result: RobustnessResult, fmt: str) -> dict:
+def _header(result: RobustnessResult, fmt: str, command: str | None) -> dict:
     return {
         "format": fmt,
         "format_version": FORMAT_VERSION,
         "suspensionlab_version": __version__,
+        "command": command,
         "protocol": "robustness",
         "k": result.k,
         "vehicle": result.vehicle.name,
@@ -139,18 +140,20 @@ def _header(result: RobustnessResult, fmt: str) -> dict:
 
 
 def robustness_json(result: RobustnessResult, policy: str | None = None,
-                    figure: str | None = None) -> dict:
-    """One controller's robustness document (JSON-ready, NaN → null)."""
-    doc = _header(result, FORMAT)
+                    figure: str | None = None, command: str | None = None) -> dict:
+    """One controller's robustness document (JSON-ready, NaN → null); `command` is the
+    command line that produced it (`common.provenance.command_line`), None from Python."""
+    doc = _header(result, FORMAT, command)
     doc.update({"controller": result.controller, "policy": policy, "figure": figure,
                 "scenarios": _scenarios_json(result)})
     return _clean(doc)
 
 
 def robustness_comparison_json(results: Sequence[RobustnessResult],
-                               figure: str | None = None) -> dict:
-    """Many controllers' robustness on the same roads and grid (JSON-ready)."""
-    doc = _header(results[0], COMPARISON_FORMAT)
+                               figure: str | None = None, command: str | None = None) -> dict:
+    """Many controllers' robustness on the same roads and grid (JSON-ready); `command` as
+    in `robustness_json`."""
+    doc = _header(results[0], COMPARISON_FORMAT, command)
     doc.update({"figure": figure,
                 "controllers": {r.controller: _scenarios_json(r) for r in results}})
     return _clean(doc)
