@@ -97,6 +97,35 @@ METRICS: dict[str, tuple[str, str]] = {
 }
 """Every scalar metric of `metrics`: name → (unit, definition)."""
 
+METRIC_NAMES: dict[str, str] = {
+    "mean_abs_v_b": "mean |ẋ_b|",
+    "q3_abs_v_b": "Q3 |ẋ_b| (75th pct)",
+    "top25_abs_v_b": "mean of top 25 % |ẋ_b|",
+    "mean_abs_a_b": "mean |ẍ_b| (true time)",
+    "q3_abs_a_b": "Q3 |ẍ_b| (true time)",
+    "top25_abs_a_b": "top 25 % |ẍ_b| (true time)",
+    "sampled_mean_abs_a_b": "mean |ẍ_b| (seed-sampled)",
+    "sampled_q3_abs_a_b": "Q3 |ẍ_b| (seed-sampled)",
+    "sampled_top25_abs_a_b": "top 25 % |ẍ_b| (seed-sampled)",
+    "rms_a_b": "RMS ẍ_b",
+    "wk_rms_a_b": "Wk-weighted RMS a_w",
+    "vdv": "VDV (Wk)",
+    "rms_deflection": "RMS deflection",
+    "max_abs_deflection": "max |deflection|",
+    "rms_tyre_load_ratio": "RMS dyn. tyre load / static",
+    "tyre_liftoff_samples": "tyre lift-off samples",
+    "tyre_liftoff_fraction": "tyre lift-off time fraction",
+    "bump_stop_contacts": "bump-stop contacts",
+    "mean_actuator_power": "mean actuator power",
+    "wk_rms_a_seat": "seat a_w (Wk RMS)",
+    "we_rms_a_pitch": "We RMS pitch accel.",
+    "we_rms_a_roll": "We RMS roll accel.",
+    "vibration_total_value": "vibration total value",
+}
+"""The human-readable name of each metric of `METRICS` (and `CORNER_METRICS`, whose names
+are pooled metrics' too), at most 30 characters: the console's and the report's row
+labels. Units and definitions are `METRICS`'."""
+
 SETTLING_DEFINITION = ("settling time after each hump: from the hump's end until |x_b| stays "
                        f"below {SETTLING_FRACTION:.0%} of the hump height until the next hump "
                        "starts (or the record ends); null if it never does")

@@ -18,7 +18,7 @@ from .._version import __version__
 from ..controllers.policy import atomic_write_bytes
 from ..vehicle.fmu_map import fmu_fields
 from .comfort import COMFORT_SCALE, comfort_category
-from .metrics import METRICS, SETTLING_DEFINITION, percent_change
+from .metrics import METRIC_NAMES, METRICS, SETTLING_DEFINITION, percent_change
 from .protocols import SEED_TABLE_II, STANDARD_CLASSES, STANDARD_SPEEDS
 from .runner import EvaluationResult, ScenarioResult
 
@@ -58,21 +58,10 @@ _STANDARD_ROWS = ("mean_abs_a_b", "sampled_mean_abs_a_b", "rms_a_b", "wk_rms_a_b
                   "tyre_liftoff_samples", "tyre_liftoff_fraction", "bump_stop_contacts",
                   "mean_actuator_power", "wk_rms_a_seat",
                   "we_rms_a_pitch", "we_rms_a_roll", "vibration_total_value")
-_LABELS = {
-    "mean_abs_a_b": "mean |ẍ_b| (true time)", "sampled_mean_abs_a_b": "mean |ẍ_b| (seed-sampled)",
-    "rms_a_b": "RMS ẍ_b", "wk_rms_a_b": "Wk-weighted RMS a_w", "vdv": "VDV (Wk)",
-    "rms_deflection": "RMS deflection", "max_abs_deflection": "max |deflection|",
-    "rms_tyre_load_ratio": "RMS dyn. tyre load / static", "tyre_liftoff_samples":
-    "tyre lift-off samples", "tyre_liftoff_fraction": "tyre lift-off time fraction",
-    "bump_stop_contacts": "bump-stop contacts", "mean_actuator_power": "mean actuator power",
-    "wk_rms_a_seat": "Wk RMS at the seat", "we_rms_a_pitch": "We RMS pitch accel.",
-    "we_rms_a_roll": "We RMS roll accel.", "vibration_total_value": "vibration total value",
-}
 
-CORNER_COLUMNS = (("rms_deflection", "RMS deflection", 1000.0, "mm", ".1f"),
-                  ("max_abs_deflection", "max |deflection|", 1000.0, "mm", ".1f"),
-                  ("rms_tyre_load_ratio", "RMS tyre load / static", 1.0, "-", ".3f"),
-                  ("tyre_liftoff_samples", "tyre lift-off samples", 1.0, "-", ".0f"))
+CORNER_COLUMNS = tuple((m, METRIC_NAMES[m], scale, unit, fmt) for m, scale, unit, fmt in (
+    ("rms_deflection", 1000.0, "mm", ".1f"), ("max_abs_deflection", 1000.0, "mm", ".1f"),
+    ("rms_tyre_load_ratio", 1.0, "-", ".3f"), ("tyre_liftoff_samples", 1.0, "-", ".0f")))
 """A car's per-corner table: (metric, heading, display scale, display unit, format)."""
 
 
@@ -168,8 +157,9 @@ def format_metrics(result: EvaluationResult) -> str:
                   f"  {'metric':<30}{'unit':<10}{'controller':>14}{'passive':>14}"
                   f"{'change %':>11}"]
         for key in _STANDARD_ROWS:
-            lines.append(f"  {_LABELS[key]:<30}{METRICS[key][0]:<10}{_num(r.metrics[key]):>14}"
-                         f"{_num(r.passive_metrics[key]):>14}{_pct(r.change[key]):>11}")
+            lines.append(f"  {METRIC_NAMES[key]:<30}{METRICS[key][0]:<10}"
+                         f"{_num(r.metrics[key]):>14}{_num(r.passive_metrics[key]):>14}"
+                         f"{_pct(r.change[key]):>11}")
         for j, (c, p) in enumerate(zip(_mean_settled(r.settling),
                                        _mean_settled(r.passive_settling), strict=True)):
             ch = None if c is None or p is None else percent_change(c, p)
