@@ -1,7 +1,9 @@
 """C export: compiled with the system C compiler, equal to the numpy forward pass.
 
 Skips only where no C compiler exists. Both variants (float64, float32) run on the
-same 10 000 observations as the ONNX test, inside and outside the training range.
+same 10 000 float64 observations as the ONNX test, inside and outside the training range:
+``_f64`` against the float64 numpy policy to 1e-12, ``_f32`` against the policy as
+evaluated (float32 boundary) to 1e-4.
 """
 
 from __future__ import annotations
@@ -40,9 +42,9 @@ def test_c_matches_numpy(tmp_path, normalise, actuator_map):
     exe = compile_harness(tmp_path, "pol", EVAL_HARNESS, "harness")   # -Wall -Werror
     obs = observations_for(POLICY, opts)
     f64, f32 = run_harness(exe, obs)
-    ref = reference_forward(POLICY, obs, opts)
-    e64, e32 = errors(f64, ref, opts), errors(f32, ref, opts)
-    assert e64.max() <= 1e-6, e64.max()
+    e64 = errors(f64, reference_forward(POLICY, obs, opts, "float64"), opts)
+    e32 = errors(f32, reference_forward(POLICY, obs, opts, "float32"), opts)
+    assert e64.max() <= 1e-12, e64.max()
     assert e32.max() <= 1e-4, e32.max()
     assert e32.max() > 1e-9                   # the float32 path really is float32
 
@@ -86,7 +88,8 @@ def test_export_command_c(tmp_path, capsys):
     assert man["options"]["normalisation_inside"] is False
     assert man["target"]["libm"] == ["tanh", "tanhf"]
     v = man["verification"]
-    assert v["passed"] and v["f64"]["max_abs_error"] <= 1e-6 and v["f32"]["max_abs_error"] <= 1e-4
+    assert v["passed"] and v["f64"]["max_abs_error"] <= 1e-12
+    assert v["f32"]["max_abs_error"] <= 1e-4
     header = (tmp_path / "sl_policy.h").read_text()
     assert "#define SL_POLICY_NORMALISATION_INSIDE 0" in header
     assert "void sl_policy_f32(const float obs[SL_POLICY_N_OBS]" in header

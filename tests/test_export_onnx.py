@@ -1,7 +1,9 @@
 """ONNX export: the graph built from the numpy weights equals the numpy forward pass.
 
-onnxruntime runs both files (dynamic batch and batch 1) on 10 000 observations, half
-inside the training range and half outside (`export.spec.sample_observations`).
+onnxruntime runs both files (dynamic batch and batch 1) on 10 000 float64 observations,
+half inside the training range and half outside (`export.spec.sample_observations`); the
+float64 graph against the float64 numpy policy to 1e-12, the float32 graph against the
+policy as evaluated (float32 boundary) within its tolerance.
 """
 
 from __future__ import annotations
@@ -33,33 +35,35 @@ POLICY = load_policy("pretrained")
 
 def test_verification_observations_cover_inside_and_outside():
     obs = observations_for(POLICY, ExportOptions())
-    assert obs.shape == (10_000, 6) and obs.dtype == np.float32
-    z = np.abs(obs.astype(np.float64) * POLICY.obs_scale).max(axis=1)
+    assert obs.shape == (10_000, 6) and obs.dtype == np.float64
+    assert np.mean(obs != obs.astype(np.float32)) > 0.99      # float32 cannot hold them
+    z = np.abs(obs * POLICY.obs_scale).max(axis=1)
     assert np.all(z[:5000] <= TRAINING_RANGE)
     assert np.all(z[5000:] > TRAINING_RANGE) and z.max() >= 999.0
 
 
 @pytest.mark.parametrize("normalise,actuator_map", [(True, False), (False, False),
                                                     (True, True), (False, True)])
-def test_onnx_float64_matches_numpy_to_1e6(tmp_path, normalise, actuator_map):
+def test_onnx_float64_matches_numpy_to_1e12(tmp_path, normalise, actuator_map):
     opts = ExportOptions(normalise=normalise, actuator_map=actuator_map)
     paths = export_onnx(POLICY, tmp_path, "p", opts, "float64")
     obs = observations_for(POLICY, opts)
-    ref = reference_forward(POLICY, obs, opts)
+    ref = reference_forward(POLICY, obs, opts, "float64")
     if actuator_map and normalise:   # the reference itself, against the library's map
-        k_a, c_a = action_to_actuator(POLICY.act(obs))
+        k_a, c_a = action_to_actuator(POLICY.replace(obs_dtype="float64").act(obs))
         assert np.allclose(ref, np.stack([c_a, k_a], axis=1), rtol=0, atol=1e-9)
     for key in ("dynamic", "batch1"):
         sub = obs if key == "dynamic" else obs[::5]            # batch 1: row by row
         err = errors(run_onnx(paths[key], sub), ref if key == "dynamic" else ref[::5], opts)
-        assert err.max() <= 1e-6, (key, err.max())
+        assert err.max() <= 1e-12, (key, err.max())
 
 
 def test_onnx_float32_within_its_tolerance(tmp_path):
     opts = ExportOptions()
     paths = export_onnx(POLICY, tmp_path, "p", opts, "float32")
     obs = observations_for(POLICY, opts)
-    err = errors(run_onnx(paths["dynamic"], obs), reference_forward(POLICY, obs, opts), opts)
+    err = errors(run_onnx(paths["dynamic"], obs), reference_forward(POLICY, obs, opts,
+                                                                    "float32"), opts)
     assert err[:5000].max() <= 1e-4                 # inside the training range
     assert np.all(err <= allowed(POLICY, obs, opts, "float32"))
     assert err.max() > 1e-9                          # it really ran in float32
@@ -86,7 +90,7 @@ def test_export_command_writes_files_and_manifest(tmp_path, capsys):
     out = tmp_path / "onnx"
     assert main(["export", "--policy", "pretrained", "--format", "onnx", "--out", str(out),
                  "--actuator-map"]) == 0
-    assert "tolerance 1e-6: ok" in capsys.readouterr().out
+    assert "tolerance 1e-12: ok" in capsys.readouterr().out
     man = json.loads((out / "policy_manifest.json").read_text())
     src = PRETRAINED_DIR / "pretrained.safetensors"
     assert man["source"]["sha256"] == hashlib.sha256(src.read_bytes()).hexdigest()
@@ -100,7 +104,8 @@ def test_export_command_writes_files_and_manifest(tmp_path, capsys):
         assert hashlib.sha256((out / f["path"]).read_bytes()).hexdigest() == f["sha256"]
     v = man["verification"]
     assert v["passed"] and v["dynamic"]["observations"] == 10_000
-    assert v["dynamic"]["max_abs_error"] <= 1e-6 and v["batch1"]["max_abs_error"] <= 1e-6
+    assert v["dynamic"]["max_abs_error"] <= 1e-12 and v["batch1"]["max_abs_error"] <= 1e-12
+    assert v["dynamic"]["reference"].startswith("MLPPolicy.act with obs_dtype float64")
 
 
 def test_export_authors_actor(tmp_path, authors_actor_path):

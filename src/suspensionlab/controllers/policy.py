@@ -59,12 +59,22 @@ class MLPPolicy:
     vehicle : str
         The vehicle it drives ("quarter", "half", "full"): sets the input size (the
         observation set on that vehicle) and the output size (its action size).
+    obs_dtype : {"float32", "float64"}
+        The network boundary. "float32" (the default): observations are rounded to float32
+        first, as the policy was trained (its weights are float32 values) and as `evaluate`
+        runs it. "float64": observations are taken as given, float64 end to end: what the
+        float64 ONNX graph and the C ``_f64`` function compute (`export.verify`: they agree
+        to 1e-12 on float64 inputs). The network itself computes in float64 in both.
     """
+
+    OBS_DTYPES = ("float32", "float64")
+    """What `obs_dtype` takes."""
 
     def __init__(self, weights: Sequence[np.ndarray], biases: Sequence[np.ndarray],
                  observation: str = "paper", activation: str = "relu",
                  output_activation: str = "tanh", obs_scale: np.ndarray | None = None,
-                 name: str = "policy", vehicle: str = "quarter") -> None:
+                 name: str = "policy", vehicle: str = "quarter",
+                 obs_dtype: str = "float32") -> None:
         if len(weights) != len(biases) or not weights:
             raise InputError(f"policy {name!r}: need as many biases as weight matrices (>= 1)")
         self.weights = [np.asarray(w, dtype=np.float64) for w in weights]
@@ -95,7 +105,20 @@ class MLPPolicy:
         if self.obs_scale is not None and self.obs_scale.shape != (d_obs,):
             raise InputError(f"policy {name!r}: obs_scale shape {self.obs_scale.shape}: "
                              f"must be ({d_obs},)")
+        if obs_dtype not in self.OBS_DTYPES:
+            raise InputError(f"policy {name!r}: obs_dtype {obs_dtype!r}: must be "
+                             f"{' or '.join(self.OBS_DTYPES)}")
+        self.obs_dtype = obs_dtype
         self.name = name
+
+    def replace(self, **changes) -> MLPPolicy:
+        """A copy with some constructor arguments changed (``obs_dtype="float64"``,
+        ``obs_scale=None``, ...)."""
+        args = {"weights": self.weights, "biases": self.biases,
+                "observation": self.observation, "activation": self.activation,
+                "output_activation": self.output_activation, "obs_scale": self.obs_scale,
+                "name": self.name, "vehicle": self.vehicle, "obs_dtype": self.obs_dtype}
+        return MLPPolicy(**{**args, **changes})
 
     stateless = True
     """No memory between steps, no coupling between cars (`rollout.protocols`)."""
@@ -104,8 +127,10 @@ class MLPPolicy:
         pass
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        # float32 at the network boundary, as the policy was trained.
-        x = np.asarray(obs, dtype=np.float32).astype(np.float64)
+        """Actions (n, n_actuators) in [−1, 1] for observations (n, d_obs), in float64;
+        the observations rounded to float32 first unless ``obs_dtype`` is "float64"."""
+        x = np.asarray(obs, dtype=np.float32 if self.obs_dtype == "float32" else np.float64)
+        x = x.astype(np.float64)
         if self.obs_scale is not None:
             x = x * self.obs_scale
         hidden = _ACTIVATIONS[self.activation]

@@ -17,9 +17,20 @@ actuator map (opt.)   a = clip(x, −1, 1); out_j = a_j·pos_j if a_j > 0 else a
 
 Outputs keep the action's column order: column 0 is damping (a0 or c_a), column 1
 stiffness (a1 or k_a). `reference_forward` is the numpy truth the ONNX graph and the
-C code are checked against. `MLPPolicy.act` rounds observations to float32 first (the
-network boundary); the exported float64 paths take their input as given, so
-equivalence is checked on float32-representable observations (`sample_observations`).
+C code are checked against, one per precision of the export:
+
+=========  ==============================================================================
+precision  reference (`MLPPolicy.act`)
+=========  ==============================================================================
+float64    ``obs_dtype="float64"``: the observations as given, float64 end to end (the
+           float64 ONNX graph, the C ``_f64`` function)
+float32    ``obs_dtype="float32"``, the policy as trained and as `evaluate` runs it: the
+           observations rounded to float32, the network in float64 (the float32 ONNX graph
+           and the C ``_f32`` function take float32 inputs and compute in float32)
+=========  ==============================================================================
+
+The verification observations (`sample_observations`) are float64, not float32-
+representable, so that the float64 paths are checked on inputs float32 cannot hold.
 """
 
 from __future__ import annotations
@@ -78,13 +89,19 @@ def actuator_gains(params: QuarterCarParams) -> tuple[np.ndarray, np.ndarray]:
             np.array([-params.c_a_min, -params.k_a_min]))
 
 
-def reference_forward(policy: MLPPolicy, obs: np.ndarray, options: ExportOptions) -> np.ndarray:
-    """What the exported function returns for `obs` (n, d_obs), float64, shape (n, 2)."""
+PRECISIONS = ("float64", "float32")
+"""The exports' arithmetic: float64 (ONNX ``--dtype float64``, C ``_f64``) and float32."""
+
+
+def reference_forward(policy: MLPPolicy, obs: np.ndarray, options: ExportOptions,
+                      precision: str = "float64") -> np.ndarray:
+    """What the exported function of `precision` returns for `obs` (n, d_obs): the numpy
+    policy with that network boundary (module table), float64, shape (n, 2)."""
+    require(precision in PRECISIONS, "precision", precision, " or ".join(PRECISIONS))
+    changes = {"obs_dtype": precision}
     if not options.normalise and policy.obs_scale is not None:
-        # The caller normalises: the same network without obs_scale.
-        policy = MLPPolicy(policy.weights, policy.biases, policy.observation, policy.activation,
-                           policy.output_activation, None, policy.name)
-    x = policy.act(np.asarray(obs, dtype=np.float64))
+        changes["obs_scale"] = None         # the caller normalises: the same network without
+    x = policy.replace(**changes).act(np.asarray(obs, dtype=np.float64))
     if options.actuator_map:
         k_a, c_a = action_to_actuator(x, options.params)
         x = np.stack([c_a, k_a], axis=-1)
@@ -93,13 +110,14 @@ def reference_forward(policy: MLPPolicy, obs: np.ndarray, options: ExportOptions
 
 def sample_observations(policy: MLPPolicy, n: int, rng: np.random.Generator,
                         normalised: bool = False) -> np.ndarray:
-    """n float32 observations, half inside the training range and half outside.
+    """n float64 observations, half inside the training range and half outside.
 
     Inside: uniform in ±`TRAINING_RANGE` normalised units per component; outside:
     uniform in ±`OUTSIDE_FACTOR`·`TRAINING_RANGE` with the component of largest size
     pushed beyond the training box, and 8 rows of extremes (±1e3 and ±500 normalised
     units).
-    Raw units (SI) unless `normalised`; float32-representable in both.
+    Raw units (SI) unless `normalised`; float64 values (in general not float32-
+    representable: the float32 paths round them, as their input type does).
     """
     require(n >= 16, "n", n, ">= 16")
     d = observations.dimension(policy.observation)
@@ -120,7 +138,7 @@ def sample_observations(policy: MLPPolicy, n: int, rng: np.random.Generator,
     obs = np.concatenate([inside, outside])
     if not normalised and policy.obs_scale is not None:
         obs = obs / policy.obs_scale
-    return obs.astype(np.float32)
+    return obs
 
 
 def observation_table(policy: MLPPolicy) -> list[dict]:

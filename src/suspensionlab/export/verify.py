@@ -2,15 +2,24 @@
 
 Errors are measured in action units: an output column is divided by its actuator gain
 (`spec.actuator_gains`, the larger of its two) when the actuator map is inside, so
-1e-6 means the same on a [−1, 1] action as on k_a ∈ [−2500, 5000] N/m.
+1e-12 means the same on a [−1, 1] action as on k_a ∈ [−2500, 5000] N/m. Each precision is
+checked against its own reference (`spec.reference_forward`) on the same float64
+observations (`spec.sample_observations`):
 
-==========  ===============================================================================
-precision   allowed |exported − numpy| per observation [action units]
-==========  ===============================================================================
-float64     1e-6 everywhere (measured: below 1e-13)
-float32     1e-4 · max(1, ‖obs·obs_scale‖∞ / TRAINING_RANGE): 1e-4 inside the training
-            range; outside it the float32 rounding of pre-activations grows with the input
-==========  ===============================================================================
+==========  ==============================  =============================================
+precision   reference (`MLPPolicy.act`)     allowed |exported − numpy| [action units]
+==========  ==============================  =============================================
+float64     ``obs_dtype="float64"``: the    1e-12 everywhere (docs/guide/export.md states
+            inputs as given                 the measured figures; tests/test_export_figures.py
+                                            measures them)
+float32     ``obs_dtype="float32"`` (as     1e-4 · max(1, ‖obs·obs_scale‖∞ / TRAINING_RANGE):
+            evaluated): inputs rounded to   1e-4 inside the training range; outside it the
+            float32                         float32 rounding of pre-activations grows with
+                                            the input
+==========  ==============================  =============================================
+
+`boundary_gap` is the third figure: how far the policy as evaluated (float32 boundary) is
+from the float64 path on float64 inputs: not an export error, the cost of the rounding.
 
 `check_bundle` checks an export folder's files against their manifest (each file's
 bytes and sha256): the reader's half of the manifest-last protocol of `bundle`.
@@ -35,7 +44,7 @@ from .spec import (
     sample_observations,
 )
 
-TOLERANCE = {"float64": 1e-6, "float32": 1e-4}
+TOLERANCE = {"float64": 1e-12, "float32": 1e-4}
 """Base tolerance per precision [action units]."""
 N_OBSERVATIONS = 10_000
 """Observations per verification (half inside, half outside the training range)."""
@@ -71,20 +80,35 @@ def allowed(policy: MLPPolicy, obs: np.ndarray, options: ExportOptions,
     return base * np.maximum(1.0, np.max(np.abs(x), axis=1) / TRAINING_RANGE)
 
 
+REFERENCE = {"float64": "MLPPolicy.act with obs_dtype float64 (inputs as given)",
+             "float32": "MLPPolicy.act with obs_dtype float32 (inputs rounded to float32, as "
+                        "evaluated)"}
+"""What each precision is compared with (the manifest's ``reference``)."""
+
+
 def summary(policy: MLPPolicy, obs: np.ndarray, out: np.ndarray, options: ExportOptions,
             precision: str) -> dict:
-    """Max error inside / outside the training range, the tolerance and whether it holds."""
-    ref = reference_forward(policy, obs, options)
+    """Max error inside / outside the training range against the precision's reference,
+    the tolerance and whether it holds."""
+    ref = reference_forward(policy, obs, options, precision)
     err = errors(out, ref, options)
     tol = allowed(policy, obs, options, precision)
     half = len(obs) // 2                        # sample_observations: inside first
     return {"precision": precision, "observations": len(obs),
+            "reference": REFERENCE[precision],
             "max_abs_error": float(err.max()), "max_abs_error_inside": float(err[:half].max()),
             "max_abs_error_outside": float(err[half:].max()),
             "tolerance": TOLERANCE[precision],
-            "tolerance_rule": "1e-6" if precision == "float64" else
+            "tolerance_rule": "1e-12" if precision == "float64" else
             "1e-4 · max(1, ‖obs·obs_scale‖∞ / 6)",
             "passed": bool(np.all(err <= tol))}
+
+
+def boundary_gap(policy: MLPPolicy, obs: np.ndarray, options: ExportOptions) -> np.ndarray:
+    """Per-observation max |policy as evaluated − float64 path| [action units], shape (n,):
+    the float32 boundary's rounding of float64 inputs (`reference_forward` of both)."""
+    return errors(reference_forward(policy, obs, options, "float32"),
+                  reference_forward(policy, obs, options, "float64"), options)
 
 
 def verify_onnx(policy: MLPPolicy, paths: dict, options: ExportOptions, dtype: str) -> dict:
