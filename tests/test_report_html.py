@@ -517,6 +517,19 @@ def test_report_cli_rejects_bad_input(tmp_path, capsys):
     (tmp_path / "list.json").write_text("[1, 2]")
     assert main(["report", str(tmp_path / "list.json"), "--out", str(tmp_path / "r.html")]) == 2
     assert "a JSON object" in capsys.readouterr().err
+    # the car's tables are read through the schema too: a wrong corner is one line
+    for fmt, scenario, where in (
+            ("evaluation", {"corners": {"fl": {"rms_deflection": {"controller": "x"}}}},
+             "scenarios.hump.corners.fl.rms_deflection.controller = 'x': must be a number"),
+            ("comparison", {"rows": {"a": {"corners": {"fl": {"rms_deflection": [1]}}}}},
+             "scenarios.hump.rows.a.corners.fl.rms_deflection = <a JSON list>: must be a "
+             "number")):
+        (tmp_path / "car.json").write_text(json.dumps(
+            {"format": f"suspensionlab-{fmt}", "scenarios": {"hump": scenario}}))
+        assert main(["report", str(tmp_path / "car.json"), "--out",
+                     str(tmp_path / "r.html")]) == 2
+        err = capsys.readouterr().err
+        assert where in err and len(err.strip().splitlines()) == 1, err
     good = tmp_path / "g.json"
     good.write_text('{"format": "x"}')
     assert main(["report", str(good), "--out", str(tmp_path / "r.txt")]) == 2

@@ -10,7 +10,7 @@ observations (`spec.sample_observations`):
 precision   reference (`MLPPolicy.act`)     allowed |exported − numpy| [action units]
 ==========  ==============================  =============================================
 float64     ``obs_dtype="float64"``: the    1e-12 everywhere (docs/guide/export.md states
-            inputs as given                 the measured figures; tests/test_export_figures.py
+            inputs as given                 the measured figures; tests/test_export_precision.py
                                             measures them)
 float32     ``obs_dtype="float32"`` (as     1e-4 · max(1, ‖obs·obs_scale‖∞ / TRAINING_RANGE):
             evaluated): inputs rounded to   1e-4 inside the training range; outside it the
