@@ -32,11 +32,18 @@ before a bundle is verified. Replacements of one
 folder are serialised by an exclusive ``flock`` on the folder itself (no lock file is
 created among the user's files).
 
-The members are files of the tool's own, in the folder: a member name that is a
-symlink, a folder or a special file is refused (`InputError`) before anything is
-changed, since neither "write through" nor "replace the link" would keep the set whole.
-Old files to remove (`Staging.commit`'s ``remove``) are removed only while they are
-regular files.
+By default the members are files of the tool's own, in the folder: a member name that
+is a symlink, a folder or a special file is refused (`InputError`) before anything is
+changed, since "replace the link" would destroy the user's link. A set that is the
+user's output (a shipped policy and its JSON, a run folder's best policy and summary)
+names its members up front (``follow``): a member that is a symlink is then written
+through, as `files.atomic_write_bytes` writes through one, by replacing the set in the
+folder its members lead to (`set_folder`; the journal lives there). Members that lead to
+different folders cannot be replaced together (a rename is atomic within one folder
+only) and are refused before any work. Old files to remove (`Staging.commit`'s
+``remove``) are removed only while they are regular files.
+
+`replace_files` is the short form for a set given as bytes.
 """
 
 from __future__ import annotations
@@ -48,10 +55,10 @@ import os
 import shutil
 import stat
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
-from .files import fsync_dir, kind_of
+from .files import fsync_dir, kind_of, real_target
 from .reading import MAX_JSON_BYTES, read_json
 from .validation import InputError
 
@@ -60,7 +67,8 @@ try:
 except ImportError:                             # pragma: no cover - not POSIX
     fcntl = None
 
-__all__ = ["Staging", "journal_names", "recover", "replace_set"]
+__all__ = ["Staging", "journal_names", "recover", "replace_files", "replace_set",
+           "set_folder"]
 
 PLAN = ".plan.json"
 """The journal's plan inside a commit folder: {"names": [...] (the new set, index last),
@@ -115,9 +123,55 @@ def _check_member(path: Path) -> None:
         what = kind_of(st.st_mode)
     else:
         return
-    raise InputError(f"{path}: is {what}; the files of a bundle are replaced together, in "
-                     "their folder, so each must be a regular file (remove it, or choose "
-                     "another folder)")
+    raise InputError(f"{path}: is {what}; the files of a set (a bundle, a policy and its "
+                     "JSON) are replaced together, in their folder, so each must be a regular "
+                     "file (remove it, or choose another folder)")
+
+
+def set_folder(folder: str | os.PathLike[str], names: Sequence[str],
+               field: str | None = None) -> tuple[Path, dict[str, str]]:
+    """Where the set `names` of `folder` is replaced when its symlinks are written through.
+
+    Each member is followed through its symlinks (every level; a dangling link names the
+    file to create). Nothing is created.
+
+    Returns
+    -------
+    (Path, dict)
+        The folder every member leads to, and each member's name there (a member that is
+        no symlink keeps its name).
+
+    Raises
+    ------
+    InputError
+        Members that lead to different folders, two members that lead to one file, or a
+        member that is a folder, a pipe or a device (``field = 'folder': ...`` when
+        `field` is given).
+    """
+    where = "" if field is None else f"{field} = {os.fspath(folder)!r}: "
+    real = {name: real_target(Path(folder) / name) for name in names}
+    parents = {p.parent for p in real.values()}
+    if len(parents) > 1:
+        shown = ", ".join(f"{n} → {p.parent}" for n, p in real.items())
+        raise InputError(f"{where}the files {', '.join(names)} are replaced together, so "
+                         f"they must lead to one folder, and their symlinks lead to several "
+                         f"({shown}); link them into one folder, or remove the links")
+    if len(set(real.values())) < len(real):
+        shown = ", ".join(f"{n} → {p}" for n, p in real.items())
+        raise InputError(f"{where}two of {', '.join(names)} are one file ({shown}); each "
+                         "must be a file of its own")
+    for name, path in real.items():
+        try:
+            st = os.stat(path)
+        except (FileNotFoundError, NotADirectoryError):
+            continue
+        if not stat.S_ISREG(st.st_mode):
+            shown = f"{name} (→ {path})" if (Path(folder) / name).is_symlink() else name
+            raise InputError(f"{where}{shown} is {kind_of(st.st_mode)}; the files "
+                             f"{', '.join(names)} are replaced together, so each must be a "
+                             "regular file (remove it, or choose another folder)")
+    target = parents.pop() if parents else real_target(folder)
+    return target, {n: p.name for n, p in real.items()}
 
 
 def _remove_tree(path: Path) -> None:
@@ -190,8 +244,12 @@ def _clean(folder: Path, tag: str) -> None:
     fsync_dir(folder)
 
 
-def recover(folder: str | os.PathLike[str], tag: str) -> str | None:
+def recover(folder: str | os.PathLike[str], tag: str,
+            follow: Sequence[str] = ()) -> str | None:
     """Finish a replacement of set `tag` in `folder` that a killed process left.
+
+    `follow` names the members of a set whose symlinks are written through (as given to
+    `replace_set`): its journal is in the folder they lead to (`set_folder`).
 
     Returns
     -------
@@ -199,7 +257,7 @@ def recover(folder: str | os.PathLike[str], tag: str) -> str | None:
         One line on what was done ("completed an interrupted replacement ...", "removed
         the staged files of an interrupted replacement ..."), None if there was nothing.
     """
-    folder = Path(folder)
+    folder = set_folder(folder, follow)[0] if follow else Path(folder)
     if not folder.is_dir():
         return None
     j = journal_names(tag)
@@ -237,13 +295,23 @@ class Staging:
     Use `replace_set` to get one; write the new files into `path`.
     """
 
-    def __init__(self, folder: Path, tag: str) -> None:
+    def __init__(self, folder: Path, tag: str, names: Mapping[str, str] | None = None,
+                 given: Path | None = None) -> None:
         self.folder = folder
+        """The folder the set is replaced in (where followed symlinks lead)."""
         self.tag = tag
+        self.names = dict(names or {})
+        """Member name → its name in `folder` (they differ for a symlink followed)."""
+        self.given = folder if given is None else given
+        """The folder the caller named."""
         self.path = Path(tempfile.mkdtemp(prefix=journal_names(tag)["new"], dir=folder))
         """Where the new files go (same file system as `folder`)."""
         self.recovered: str | None = None
         """What `recover` did before this replacement, if anything."""
+
+    def file(self, name: str) -> Path:
+        """Where to write member `name` in the staging folder."""
+        return self.path / self.names.get(name, name)
 
     def commit(self, names: Sequence[str], remove: Sequence[str] = ()) -> list[Path]:
         """Replace the set: `names` (files in `path`; the last one the set's index) go
@@ -253,7 +321,8 @@ class Staging:
         Returns
         -------
         list of Path
-            The new files in the folder, in the order of `names`.
+            The new files as the caller named them (in the folder it gave), in the order
+            of `names`.
 
         Raises
         ------
@@ -263,7 +332,9 @@ class Staging:
         OSError
             An error while moving the files in: the old set was put back.
         """
-        names, remove = list(names), [r for r in remove if r not in names]
+        given = list(names)
+        names = [self.names.get(n, n) for n in given]
+        remove = [self.names.get(r, r) for r in remove if self.names.get(r, r) not in names]
         folder, j = self.folder, journal_names(self.tag)
         for name in names:
             if name == PLAN or not _is_regular(self.path / name):
@@ -286,7 +357,7 @@ class Staging:
             _clean(folder, self.tag)
             raise
         _clean(folder, self.tag)
-        return [folder / n for n in names]
+        return [self.given / n for n in given]
 
     def _keep_old(self, present: list[str]) -> None:
         """Step 2: the old files, linked into ``.<tag>.prev`` (refused: nothing changed)."""
@@ -338,21 +409,47 @@ def _is_protected(path: Path) -> bool:
 
 
 @contextlib.contextmanager
-def replace_set(folder: str | os.PathLike[str], tag: str) -> Iterator[Staging]:
+def replace_set(folder: str | os.PathLike[str], tag: str,
+                follow: Sequence[str] = ()) -> Iterator[Staging]:
     """A `Staging` for set `tag` in `folder` (created if missing), under the folder's lock.
 
-    The caller writes the new files into ``staging.path`` and calls
-    ``staging.commit(names, remove)``; leaving the block without a commit (an exception)
-    drops the staged files and leaves the old set. An interrupted earlier replacement is
-    finished first (``staging.recovered`` says so).
+    The caller writes the new files into ``staging.path`` (``staging.file(name)``) and
+    calls ``staging.commit(names, remove)``; leaving the block without a commit (an
+    exception) drops the staged files and leaves the old set. An interrupted earlier
+    replacement is finished first (``staging.recovered`` says so).
+
+    `follow` names the members whose symlinks are written through (module docstring):
+    the set is then replaced in the folder they lead to, `InputError` if that is not one
+    folder (`set_folder`).
     """
-    folder = Path(folder)
+    given = Path(folder)
+    if follow:
+        folder, names = set_folder(given, follow)
+    else:
+        folder, names = given, {}
     folder.mkdir(parents=True, exist_ok=True)
     with _folder_lock(folder):
         recovered = _recover_locked(folder, tag)
-        staging = Staging(folder, tag)
+        staging = Staging(folder, tag, names, given)
         staging.recovered = recovered
         try:
             yield staging
         finally:
             staging.abort()                     # a no-op after a commit (the folder moved)
+
+
+def replace_files(folder: str | os.PathLike[str], tag: str,
+                  files: Mapping[str, bytes]) -> list[Path]:
+    """Replace the set `files` (name → content, the last one the set's index) in `folder`
+    as a whole, writing through members that are symlinks (`replace_set` with `follow`).
+
+    Returns
+    -------
+    list of Path
+        The files as named in `folder`, in the order of `files`.
+    """
+    names = list(files)
+    with replace_set(folder, tag, follow=names) as staging:
+        for name, data in files.items():
+            staging.file(name).write_bytes(data)
+        return staging.commit(names)

@@ -117,6 +117,15 @@ class MLPPolicy:
 
     def save(self, path: str | Path, extra_metadata: dict[str, str] | None = None) -> Path:
         """Write this policy as a safetensors policy file, atomically."""
+        return atomic_write_bytes(path, self.to_bytes(extra_metadata))
+
+    def to_bytes(self, extra_metadata: dict[str, str] | None = None) -> bytes:
+        """This policy as the bytes of a safetensors policy file (what `save` writes), for a
+        writer that replaces it together with other files.
+
+        The same policy and metadata give the same bytes (the header's keys sorted), so a
+        file's sha256 names its content: a summary or JSON that records it can be checked
+        against the file."""
         from safetensors.numpy import save
 
         tensors = {}
@@ -129,7 +138,18 @@ class MLPPolicy:
         if self.obs_scale is not None:
             meta["obs_scale"] = json.dumps(self.obs_scale.tolist())
         meta.update(extra_metadata or {})
-        return atomic_write_bytes(path, save(tensors, metadata=meta))
+        return _sorted_header(save(tensors, metadata=meta))
+
+
+def _sorted_header(data: bytes) -> bytes:
+    """Safetensors bytes with the JSON header's keys sorted (the writer orders the metadata
+    by a hash, which differs from one process to the next), padded with spaces to 8 bytes
+    as the format asks; the tensor bytes and their offsets are unchanged."""
+    n = int.from_bytes(data[:8], "little")
+    header = json.dumps(json.loads(data[8:8 + n]), sort_keys=True, separators=(",", ":"))
+    raw = header.encode("utf-8")
+    raw += b" " * (-len(raw) % 8)
+    return len(raw).to_bytes(8, "little") + raw + data[8 + n:]
 
 
 def _check_arrays(path: Path, arrays: dict[str, object]) -> dict[str, np.ndarray]:
@@ -171,11 +191,17 @@ def _obs_scale(path: Path, text: str) -> list[float]:
 
 def load_policy_file(path: str | Path, name: str | None = None) -> MLPPolicy:
     """Load this project's safetensors policy file; any defect is an `InputError` naming it."""
+    path = Path(path)
+    return policy_from_bytes(_read_policy(path, "a .safetensors policy file"), path, name)
+
+
+def policy_from_bytes(data: bytes, path: str | Path, name: str | None = None) -> MLPPolicy:
+    """The policy in the bytes of a policy file (`load_policy_file` once read; a writer's
+    bytes before they are written); `path` names it in messages (and by its stem)."""
     from safetensors import SafetensorError
     from safetensors.numpy import load
 
     path = Path(path)
-    data = _read_policy(path, "a .safetensors policy file")
     try:
         meta = _safetensors_metadata(data)
         tensors = load(data)
