@@ -1,5 +1,6 @@
 """Tiny runs through the whole loop and the CLI: files, determinism, exact resume, SIGKILL."""
 
+import hashlib
 import json
 import os
 import signal
@@ -60,6 +61,8 @@ def test_cli_tiny_run_writes_files_that_load_back(tmp_path, capsys):
     summary = json.loads((run / "summary.json").read_text())
     assert summary["episodes"] == 3 and summary["stopped_by"] == "episodes"
     info = json.loads((tmp_path / "export" / "pretrained.json").read_text())
+    sha = hashlib.sha256((tmp_path / "export" / "pretrained.safetensors").read_bytes())
+    assert info["policy_sha256"] == sha.hexdigest()
     assert info["command"].startswith("suspensionlab train --preset paper --seed 1")
     assert info["evaluation"]["roads"] == 50 and info["best_episode"] == summary["best_episode"]
     shipped = load_policy_file(tmp_path / "export" / "pretrained.safetensors")

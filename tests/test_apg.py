@@ -2,6 +2,7 @@
 (`rollout.differentiable`, itself pinned to `Rollout`), its gradient against autograd through
 that loop and against finite differences, the config's checks, resume, the CLI."""
 
+import hashlib
 import json
 
 import numpy as np
@@ -154,6 +155,8 @@ def test_cli_trains_exports_and_rejects_bad_input(tmp_path, capsys):
     assert info["preview_samples"] == 20 and info["preview_horizon_s"] == pytest.approx(0.2)
     assert info["command"].startswith("suspensionlab train --preset apg-preview")
     assert set(info["evaluation"]["scenarios"]) == {"hump", "multihump", "iso_E"}
+    shipped = (out / "pretrained-preview.safetensors").read_bytes()
+    assert info["policy_sha256"] == hashlib.sha256(shipped).hexdigest()   # one pair
     assert (run_dir / CONFIG_FILE).is_file()
     for argv in (["--preset", "apg-preview", "--out", str(tmp_path / "x"), "--set", "roads=0"],
                  ["--preset", "apg-preview", "--out", str(tmp_path / "y"), "--episodes", "3"],

@@ -55,7 +55,11 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--out = {str(out)!r}: holds a sweep already; resume it with "
                              f"--resume {out} or choose another folder")
     if args.export is not None:
+        from ..controllers.policy import PRETRAINED_NAME
+        from ..controllers.policy_pair import check_pair
+
         check_output_folder(args.export, "--export")
+        check_pair(args.export, PRETRAINED_NAME, "--export")
     require(args.cpus is None or args.cpus >= 1, "--cpus", args.cpus, "an integer >= 1")
     check_cpus(spec, args.address, args.cpus)
     import_ray()                       # says how to install Ray before any work

@@ -121,7 +121,12 @@ def run(args: argparse.Namespace) -> int:
         check_output_folder(args.out, "--out")
         run_dir = Path(args.out)
     if args.export is not None:
+        from ..controllers.policy import PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME
+        from ..controllers.policy_pair import check_pair
+
         check_output_folder(args.export, "--export")
+        shipped = PRETRAINED_PREVIEW_NAME if is_apg(args) else PRETRAINED_NAME
+        check_pair(args.export, shipped, "--export")
     created = not run_dir.exists()
     lock = RunLock(run_dir, create=args.resume is None,
                    field="--resume" if args.resume is not None else "--out")
@@ -235,16 +240,18 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
           f"{ch.get('mean_abs_a_b', float('nan')):+.2f} % (true time) vs passive")
     print(f"run folder: {run_dir} (best_policy.safetensors, checkpoint.pt, log.csv)")
     if args.export is not None:
-        from ..agents.apg.export import save_policy_file, write_pretrained_preview
+        from ..agents.apg.export import policy_bytes, write_pretrained_preview
         from ..agents.ddpg.export import command_line
-        from ..controllers.policy import PRETRAINED_PREVIEW_NAME, load_policy_file
+        from ..controllers.policy import PRETRAINED_PREVIEW_NAME, policy_from_bytes
         from ..evaluation.runner import paper_table
 
         command = command_line(args)
-        shipped = load_policy_file(save_policy_file(trainer, result, args.export, command),
-                                   name=PRETRAINED_PREVIEW_NAME)      # float32, as shipped
-        info = write_pretrained_preview(trainer, result, args.export, paper_table(shipped),
-                                        command, check=paper_table(shipped, k=2))
+        data = policy_bytes(trainer, result, command)
+        shipped = policy_from_bytes(data, Path(args.export) / f"{PRETRAINED_PREVIEW_NAME}"
+                                    ".safetensors", name=PRETRAINED_PREVIEW_NAME)  # float32
+        info = write_pretrained_preview(trainer, result, args.export, data,
+                                        paper_table(shipped), command,
+                                        check=paper_table(shipped, k=2))
         iso = info["evaluation"]["scenarios"]["iso_E"]
         print(f"exported to {args.export}: paper ISO E, {info['evaluation']['roads']} roads: "
               + ", ".join(f"{k} {v:+.2f} %" for k, v in iso.items()))

@@ -1,7 +1,8 @@
 """Ship an APG actor as ``pretrained-preview``: the policy file and the JSON of how it was made.
 
 The agent does no evaluation of its own: the command layer measures the policy on the
-paper protocol (`evaluation.runner.paper_table`) and hands the numbers in.
+paper protocol (`evaluation.runner.paper_table`) and hands the numbers in. The two files
+are one pair, replaced as a whole (`controllers.policy_pair`).
 """
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ import os
 import platform
 from pathlib import Path
 
-from ...common.files import atomic_write_bytes
 from ...controllers.policy import PRETRAINED_PREVIEW_NAME
+from ...controllers.policy_pair import write_policy_pair
 from ...roads.paper import PAPER_DT, SEED_TABLE_II
 from ...rollout import observations
 from ..ddpg import checkpoint as ckpt
@@ -61,11 +62,12 @@ def warm_start_chain(config: APGConfig) -> dict | None:
 
 
 def write_pretrained_preview(trainer: APGTrainer, result: TrainResult, out_dir: str | Path,
-                             evaluation: dict, command: str | None = None,
+                             policy: bytes, evaluation: dict, command: str | None = None,
                              check: dict | None = None,
                              name: str = PRETRAINED_PREVIEW_NAME) -> dict:
-    """Write ``out_dir/<name>.json``, the provenance of the policy file `save_policy_file`
-    wrote there.
+    """Write ``out_dir/<name>.safetensors`` (`policy`) and ``<name>.json``, its provenance,
+    as one pair (`controllers.policy_pair.write_policy_pair`: the old pair or the new one
+    after an error or a kill).
 
     Parameters
     ----------
@@ -75,9 +77,11 @@ def write_pretrained_preview(trainer: APGTrainer, result: TrainResult, out_dir: 
         What `APGTrainer.train` returned.
     out_dir : path
         Usually ``src/suspensionlab/data/pretrained``.
+    policy : bytes
+        The policy file (`policy_bytes`).
     evaluation : dict
-        The policy file's Table II cells (`evaluation.runner.paper_table` of the file
-        `save_policy_file` wrote, read back).
+        The policy file's Table II cells (`evaluation.runner.paper_table` of the policy
+        the bytes hold, `controllers.policy.policy_from_bytes`).
     command : str, optional
         The command that exported it, recorded verbatim (with ``train_command``, the one
         that trains the run from scratch).
@@ -87,11 +91,10 @@ def write_pretrained_preview(trainer: APGTrainer, result: TrainResult, out_dir: 
     Returns
     -------
     dict
-        The JSON's content.
+        The JSON's content (with the policy file's sha256).
     """
     import torch
 
-    out_dir = Path(out_dir)
     c = trainer.config
     n_ahead = observations.preview_length(c.observation)
     info = {
@@ -126,13 +129,10 @@ def write_pretrained_preview(trainer: APGTrainer, result: TrainResult, out_dir: 
                     "load_average_1_5_15_min": [round(v, 2) for v in os.getloadavg()]},
         "date": datetime.date.today().isoformat(),
     }
-    atomic_write_bytes(out_dir / f"{name}.json", (json.dumps(info, indent=2) + "\n").encode())
-    return info
+    return write_policy_pair(out_dir, name, policy, info)
 
 
-def save_policy_file(trainer: APGTrainer, result: TrainResult, out_dir: str | Path,
-                     command: str | None = None, name: str = PRETRAINED_PREVIEW_NAME) -> Path:
-    """Write ``out_dir/<name>.safetensors`` (the best actor, float32, with the trainer's
-    metadata); evaluate the file it returns, not the float64 actor, for the JSON."""
-    meta = {**trainer.metadata(), "command": command or ""}
-    return result.policy.save(Path(out_dir) / f"{name}.safetensors", meta)
+def policy_bytes(trainer: APGTrainer, result: TrainResult, command: str | None = None) -> bytes:
+    """The shipped policy file's bytes: the best actor, float32, with the trainer's
+    metadata; evaluate the policy they hold, not the float64 actor, for the JSON."""
+    return result.policy.to_bytes({**trainer.metadata(), "command": command or ""})

@@ -1,7 +1,8 @@
 """Ship a trained actor: the numpy policy file, the JSON that says how it was made.
 
 The agent does no evaluation of its own: the command layer measures the
-policy (`evaluation.runner.paper_iso_e`) and hands the numbers in.
+policy (`evaluation.runner.paper_iso_e`) and hands the numbers in. The two files are
+one pair, replaced as a whole (`controllers.policy_pair`).
 """
 
 from __future__ import annotations
@@ -12,8 +13,8 @@ import os
 import platform
 from pathlib import Path
 
-from ...common.files import atomic_write_bytes
 from ...controllers.policy import PRETRAINED_NAME
+from ...controllers.policy_pair import write_policy_pair
 from .validation import PAPER_CLAIMS
 
 
@@ -35,7 +36,9 @@ def command_line(args) -> str:
 
 def write_pretrained(trainer, result, out_dir: str | Path, evaluation: dict,
                      command: str | None = None, total_wall_s: float | None = None) -> dict:
-    """Write ``out_dir/pretrained.safetensors`` (the best actor) and ``pretrained.json``.
+    """Write ``out_dir/pretrained.safetensors`` (the best actor) and ``pretrained.json``,
+    as one pair (`controllers.policy_pair.write_policy_pair`: the old pair or the new one
+    after an error or a kill).
 
     Parameters
     ----------
@@ -55,11 +58,10 @@ def write_pretrained(trainer, result, out_dir: str | Path, evaluation: dict,
     Returns
     -------
     dict
-        The JSON's content.
+        The JSON's content (with the policy file's sha256).
     """
     import torch
 
-    out_dir = Path(out_dir)
     c = trainer.config
     info = {
         "name": PRETRAINED_NAME,
@@ -92,7 +94,4 @@ def write_pretrained(trainer, result, out_dir: str | Path, evaluation: dict,
             "episode": str(result.best_episode), "command": command or "",
             "evaluation": json.dumps({k: evaluation[k] for k in ("velocity_pct",
                                                                  "acceleration_pct")})}
-    result.policy.save(out_dir / f"{PRETRAINED_NAME}.safetensors", meta)
-    atomic_write_bytes(out_dir / f"{PRETRAINED_NAME}.json",
-                       (json.dumps(info, indent=2) + "\n").encode())
-    return info
+    return write_policy_pair(out_dir, PRETRAINED_NAME, result.policy.to_bytes(meta), info)
