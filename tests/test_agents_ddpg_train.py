@@ -60,6 +60,9 @@ def test_cli_tiny_run_writes_files_that_load_back(tmp_path, capsys):
     assert list((run / "tb").glob("events.out.tfevents.*"))
     summary = json.loads((run / "summary.json").read_text())
     assert summary["episodes"] == 3 and summary["stopped_by"] == "episodes"
+    sha = hashlib.sha256((run / "best_policy.safetensors").read_bytes()).hexdigest()
+    assert summary["best_policy_sha256"] == sha                 # the pair belongs together
+    assert not [p.name for p in run.iterdir() if p.name.startswith(".best_policy.")]
     info = json.loads((tmp_path / "export" / "pretrained.json").read_text())
     sha = hashlib.sha256((tmp_path / "export" / "pretrained.safetensors").read_bytes())
     assert info["policy_sha256"] == sha.hexdigest()

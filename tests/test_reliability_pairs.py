@@ -1,6 +1,7 @@
-"""A policy and its JSON: the pair is replaced as a whole. After an error or a SIGKILL
-before any file-system call of a replacement, the folder holds the old pair or the new
-one, never one file beside the other's partner."""
+"""A policy and its JSON, a run folder's best policy and summary: each pair is replaced as a
+whole. After an error or a SIGKILL before any file-system call of a replacement, the
+folder holds the old pair or the new one (for a run folder also: a best policy with no
+summary, a run under way), never one file beside the other's partner."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from types import SimpleNamespace
 
 import pytest
 
+from suspensionlab.agents.ddpg import best
 from suspensionlab.common import fileset
 from suspensionlab.common.validation import InputError
 from suspensionlab.controllers import policy_pair
@@ -252,3 +254,66 @@ def test_a_trial_without_a_policy_takes_the_old_policy_file_with_the_old_pair(tm
     info = policy_pair.write_policy_pair(out, "pretrained", None, {"tag": "sb3"})
     assert info["policy_sha256"] is None and sorted(p.name for p in out.iterdir()) == [
         "pretrained.json"]
+
+
+# ---------------------------------------------------------- a run folder's best policy
+def _run_state(folder: Path, ids: dict[str, str]) -> str | None:
+    """Which best policy the run folder's pair is ("a", "b": the summary describes the
+    policy file), "under way" (a best policy, no summary), None for a mix or a torn file."""
+    policy, summary = folder / best.BEST_POLICY_FILE, folder / best.SUMMARY_FILE
+    if not policy.is_file() or _sha(policy.read_bytes()) not in ids:
+        return None
+    if not summary.exists():
+        return "under way"
+    doc = json.loads(summary.read_text())
+    ok = doc[best.SHA_KEY] == _sha(policy.read_bytes())
+    return ids[doc[best.SHA_KEY]] if ok else None
+
+
+def test_sigkill_during_a_best_policy_update_never_leaves_a_mix(tmp_path):
+    """The writes of a resumed run that goes on, finds a better actor and ends (`best`
+    module: reopen, write_best, write_result), killed before each of their file-system
+    calls: the folder holds a pair whose summary describes its policy, or a best policy
+    with no summary (the resume then finishes the run); `best.recover` (which `resume`
+    runs) leaves no journal."""
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "log.csv").write_text("mine\n")
+    mid = _policy(0.75, "mid").to_bytes()
+    data = {"a": A.to_bytes({"episode": "1"}), "b": B.to_bytes({"episode": "2"})}
+    ids = {_sha(v): k for k, v in data.items()} | {_sha(mid): "mid"}
+
+    def go_on_and_end(tag: str):
+        def write():
+            best.reopen(run)
+            best.write_best(run, mid)
+            best.write_result(run, data[tag], {"stopped_by": "episodes", "tag": tag})
+        return write
+
+    outcomes = _kill_everywhere(run, best.TAG, {t: go_on_and_end(t) for t in ("a", "b")},
+                                lambda f: _run_state(f, ids), best.recover)
+    assert "under way" in outcomes
+    assert (run / "log.csv").read_text() == "mine\n"
+
+
+def test_a_better_actor_removes_a_summary_that_describes_another(tmp_path):
+    run = tmp_path / "run"
+    best.write_result(run, A.to_bytes(), {"stopped_by": "episodes"})
+    best.write_best(run, A.to_bytes())                  # the same actor: the pair stands
+    assert best.summary_sha(run) == _sha(A.to_bytes())
+    best.write_best(run, B.to_bytes())
+    assert not (run / best.SUMMARY_FILE).exists()
+    assert _sha((run / best.BEST_POLICY_FILE).read_bytes()) == _sha(B.to_bytes())
+
+
+def test_a_run_folder_pair_is_written_through_its_symlinks(tmp_path):
+    run, real = tmp_path / "run", tmp_path / "real"
+    run.mkdir()
+    real.mkdir()
+    for n in best.PAIR:
+        (run / n).symlink_to(real / n)                  # dangling until written
+    best.write_result(run, A.to_bytes(), {"stopped_by": "episodes"})
+    assert all((run / n).is_symlink() for n in best.PAIR)
+    assert best.summary_sha(run) == _sha((real / best.BEST_POLICY_FILE).read_bytes())
+    best.reopen(run)                                    # the target goes, the link stays
+    assert (run / best.SUMMARY_FILE).is_symlink() and not (real / best.SUMMARY_FILE).exists()

@@ -2,6 +2,7 @@
 a full disk during a checkpoint."""
 
 import errno
+import hashlib
 import json
 import os
 import socket
@@ -371,3 +372,6 @@ def test_resume_rewrites_a_best_policy_newer_than_the_checkpoint(run_copy, capsy
 
     with safe_open(str(best), framework="np") as fh:
         assert fh.metadata()["episode"] == str(trainer.best_episode)
+    from suspensionlab.agents.ddpg import best as best_files
+
+    assert best_files.summary_sha(run_copy) == hashlib.sha256(best.read_bytes()).hexdigest()

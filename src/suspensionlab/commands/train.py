@@ -148,10 +148,12 @@ def run(args: argparse.Namespace) -> int:
 def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
     import time
 
+    from ..agents.ddpg import best
     from ..agents.ddpg.checkpoint import previous_path
     from ..agents.ddpg.trainer import CHECKPOINT_FILE, CONFIG_FILE, Trainer
 
     progress = not args.no_progress
+    best.check(run_dir, "--resume" if args.resume is not None else "--out")
     if args.resume is not None:
         trainer = Trainer.resume(run_dir, episodes=args.episodes, minutes=args.minutes,
                                  progress=progress)

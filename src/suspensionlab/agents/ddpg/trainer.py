@@ -22,7 +22,9 @@ A run folder holds::
     tb/                      TensorBoard scalars
     best_policy.safetensors  the best validated actor as an `MLPPolicy` file
     reward_curve.png         the seed's Fig. 3, return per episode (drawn by `train`)
-    summary.json             how the run ended, the best episode and its score
+    summary.json             how the run ended, the best episode and its score, the
+                             best policy file's sha256: written with it as one pair
+                             (`best`), present only once the run has ended
 
 Resume restores the networks, both Adam states, the replay buffer (unless
 ``save_replay=False``: then it restarts empty), the noise state, the torch
@@ -54,7 +56,9 @@ from ...controllers.policy import MLPPolicy
 from ...envs.episode_roads import draw_episodes
 from ...roads.seeds import validation_seeds
 from ...rollout import observations
+from . import best as best_files
 from . import checkpoint as ckpt
+from .best import BEST_POLICY_FILE, SUMMARY_FILE
 from .logging import TensorBoardLog, write_csv
 from .networks import Actor, actor_to_policy
 from .noise import make_noise, sigma_at
@@ -69,9 +73,7 @@ CONFIG_FILE = "config.json"
 CHECKPOINT_FILE = "checkpoint.pt"
 LOG_FILE = "log.csv"
 TB_DIR = "tb"
-BEST_POLICY_FILE = "best_policy.safetensors"
 CURVE_FILE = "reward_curve.png"
-SUMMARY_FILE = "summary.json"
 
 
 RUN_FILES = (CONFIG_FILE, CHECKPOINT_FILE, ckpt.previous_path(CHECKPOINT_FILE).name, LOG_FILE,
@@ -240,6 +242,7 @@ class Trainer:
         with RunLock(run_dir, create=False, field="--resume"):   # no other writer meanwhile
             remove_stale_temps(run_dir, RUN_FILES,   # a kill mid-write leaves its temp file
                                exact=[ckpt.link_temp_name(CHECKPOINT_FILE)])
+            best_files.recover(run_dir)         # a kill while the pair was replaced
             found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, use=restored)
             if found is not None:
                 found[0].sync_best_policy()
@@ -324,7 +327,10 @@ class Trainer:
         wall0 = self.wall_s
         tb = None
         if self.run_dir is not None:
+            best_files.check(self.run_dir, "run folder")
             self.run_dir.mkdir(parents=True, exist_ok=True)
+            if self.episode < c.episodes:
+                best_files.reopen(self.run_dir)     # a run that goes on has not ended
             atomic_write_bytes(self.run_dir / CONFIG_FILE, c.to_json().encode())
             write_csv(self.run_dir / LOG_FILE, self.rows)
             if self.tensorboard:
@@ -435,16 +441,21 @@ class Trainer:
             self.best_score, self.best_episode, self.best_metrics = s, self.episode, metrics
             self.best_actor = {k: v.clone() for k, v in self.agent.actor.state_dict().items()}
             if self.run_dir is not None:
-                self.best_policy().save(self.run_dir / BEST_POLICY_FILE, self._metadata())
+                best_files.write_best(self.run_dir, self._best_bytes())
 
     def sync_best_policy(self) -> None:
         """Write the run folder's best policy file from the best actor of this state.
 
         A kill between a validation's best-policy write and the next checkpoint leaves a
         file newer than the checkpoint a resume restores; rewriting it on resume makes the
-        file, the checkpoint and the summary describe the same best actor again."""
+        file and the checkpoint describe the same best actor again (and a summary that
+        describes another one is removed: `best.write_best`)."""
         if self.run_dir is not None and self.best_actor is not None:
-            self.best_policy().save(self.run_dir / BEST_POLICY_FILE, self._metadata())
+            best_files.write_best(self.run_dir, self._best_bytes())
+
+    def _best_bytes(self) -> bytes:
+        """The best policy file's bytes."""
+        return self.best_policy().to_bytes(self._metadata())
 
     def best_policy(self) -> MLPPolicy:
         """The best validated actor as a numpy policy (the current one if none yet)."""
@@ -474,6 +485,5 @@ class Trainer:
                        "best_score": self.best_score, "select_on": self.config.select_on,
                        "best_validation": self.best_metrics,
                        "validation_roads": self.config.validation_roads}
-            atomic_write_bytes(self.run_dir / SUMMARY_FILE,
-                               json.dumps(summary, indent=2).encode())
+            best_files.write_result(self.run_dir, self._best_bytes(), summary)
         return result
