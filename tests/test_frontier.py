@@ -68,6 +68,8 @@ def test_train_grid_trains_the_missing_runs_causal_weights_and_preview_weights(t
     made = []
 
     class Fake:
+        resume_warning = None
+
         def __init__(self, config, run_dir, **_):
             self.config, self.run_dir = config, run_dir
 

@@ -375,3 +375,54 @@ def test_resume_rewrites_a_best_policy_newer_than_the_checkpoint(run_copy, capsy
     from suspensionlab.agents.ddpg import best as best_files
 
     assert best_files.summary_sha(run_copy) == hashlib.sha256(best.read_bytes()).hexdigest()
+
+
+# ------------------------------------------------------- a run from a larger machine
+@pytest.fixture
+def torch_threads():
+    """The process's torch thread count, put back after the test."""
+    import torch
+
+    before = torch.get_num_threads()
+    yield torch
+    torch.set_num_threads(before)
+
+
+def test_resumed_ddpg_run_with_more_threads_than_cores_is_capped_with_one_warning(
+        tmp_path, capsys, torch_threads):
+    from suspensionlab.agents.ddpg.presets import preset
+    from suspensionlab.agents.ddpg.trainer import Trainer
+    from suspensionlab.common.limits import machine_cores
+
+    cores = machine_cores()
+    run = tmp_path / "run"
+    tiny = dict(seed=1, episodes=2, steps=50, buffer_size=500, batch_size=16,
+                learning_starts=16, validate_every=1, checkpoint_every=1, validation_roads=1)
+    Trainer(preset("paper", **tiny, torch_threads=cores + 3), run, progress=False,
+            tensorboard=False).train()                  # as a run made on a larger machine
+    rc, cap = _resume(run, capsys)
+    warnings = [line for line in cap.err.splitlines() if line.startswith("WARNING:")]
+    assert rc == 0, cap.err
+    assert len(warnings) == 1 and f"torch_threads = {cores + 3}" in warnings[0], cap.err
+    assert f"uses {cores} threads" in warnings[0] and "config.json" in warnings[0]
+    assert torch_threads.get_num_threads() == cores
+    assert load_checkpoint(run / "checkpoint.pt")["episode"] == 3
+    assert json.loads((run / "config.json").read_text())["torch_threads"] == cores + 3
+
+
+def test_resumed_apg_run_with_more_threads_than_cores_is_capped_with_one_warning(
+        tmp_path, torch_threads):
+    from suspensionlab.agents.apg.config import preset
+    from suspensionlab.agents.apg.trainer import APGTrainer
+    from suspensionlab.common.limits import machine_cores, threads_warning
+
+    cores = machine_cores()
+    tiny = dict(steps=40, roads=2, iterations=2, validation_roads=2, validate_every=2,
+                checkpoint_every=2, observation="state", hidden=(8,), torch_threads=cores + 1)
+    run = tmp_path / "apg"
+    APGTrainer(preset("apg-preview", **tiny), run, progress=False).train()
+    resumed = APGTrainer.resume(run, progress=False)
+    assert resumed.iteration == 2 and torch_threads.get_num_threads() == cores
+    assert f"torch_threads = {cores + 1}" in resumed.resume_warning
+    assert "\n" not in resumed.resume_warning
+    assert threads_warning(cores, "torch_threads") is None      # none where they fit

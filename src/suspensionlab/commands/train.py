@@ -159,6 +159,8 @@ def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
                                  progress=progress)
         if trainer.resume_notice:
             print(f"NOTICE: {trainer.resume_notice}", file=sys.stderr)
+        if trainer.resume_warning:
+            print(f"WARNING: {trainer.resume_warning}", file=sys.stderr)
         print(f"resuming {run_dir} at episode {trainer.episode} of {trainer.config.episodes}")
     else:
         held = [n for n in (CONFIG_FILE, CHECKPOINT_FILE, previous_path(CHECKPOINT_FILE).name)
@@ -213,6 +215,8 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
         trainer = APGTrainer.resume(run_dir, minutes=args.minutes, progress=progress)
         if trainer.resume_notice:
             print(f"NOTICE: {trainer.resume_notice}", file=sys.stderr)
+        if trainer.resume_warning:
+            print(f"WARNING: {trainer.resume_warning}", file=sys.stderr)
         print(f"resuming {run_dir} at iteration {trainer.iteration} of "
               f"{trainer.config.iterations}")
     else:

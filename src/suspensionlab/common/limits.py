@@ -88,6 +88,21 @@ def thread_count(threads: int) -> int:
     return max(1, min(int(threads), machine_cores()))
 
 
+def threads_warning(threads: int, field: str) -> str | None:
+    """One line saying that a resumed run's saved `threads` are capped at this machine's
+    cores (`thread_count`), None when they fit.
+
+    A resumed run keeps its saved config (its checkpoints are checked against it), so it
+    is not refused for a count a larger machine gave it: it runs on the cores there are,
+    and says so once."""
+    used = thread_count(threads)
+    if used == threads:
+        return None
+    return (f"{field} = {threads}: more than this machine's {machine_cores()} cores; the "
+            f"resumed run uses {used} threads (the saved config is kept; numbers may differ "
+            f"in the last digits from a run on {threads})")
+
+
 def require_seed(seed: object, field: str) -> int:
     """Raise `InputError` unless `seed` is an integer in [0, 2**63 − 1]; return it."""
     ok = isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed <= MAX_SEED

@@ -564,6 +564,8 @@ def train_grid(train_dir: str | Path, horizons, seeds, w_as, progress: bool = Fa
                     print(f"frontier: training {run_dir.name}", file=sys.stderr)
                 if run_dir.exists() and (run_dir / "config.json").is_file():
                     trainer = Trainer.resume(run_dir, progress=False, tensorboard=False)
+                    if trainer.resume_warning:
+                        print(f"WARNING: {trainer.resume_warning}", file=sys.stderr)
                 else:
                     trainer = Trainer(train_config(h, w, s), run_dir, progress=False,
                                       tensorboard=False)

@@ -82,6 +82,8 @@ def _ddpg(spec: SweepSpec, params: dict[str, Any], run: Path, threads: int,
     cpu0, wall0 = time.process_time(), time.perf_counter()
     if (run / CONFIG_FILE).is_file():
         trainer = cls.resume(run, progress=False, tensorboard=False)
+        if trainer.resume_warning:
+            print(f"WARNING: {trainer.resume_warning}", file=sys.stderr)
     else:
         trainer = cls(config, run, progress=False, tensorboard=False)
     result = trainer.train()

@@ -34,7 +34,7 @@ import numpy as np
 import torch
 
 from ...common.files import atomic_write_bytes, remove_stale_temps
-from ...common.limits import thread_count
+from ...common.limits import thread_count, threads_warning
 from ...common.lock import RunLock
 from ...common.numbers import percent_change
 from ...common.reading import read_json
@@ -171,6 +171,10 @@ class APGTrainer:
         self.best_actor: dict | None = None
         self.rows: list[dict] = []
         self.resume_notice: str | None = None
+        """Set by `resume` when it fell back to the previous checkpoint: which and why."""
+        self.resume_warning: str | None = None
+        """Set by `resume` when the saved torch_threads exceed this machine's cores (the
+        run uses the cores there are: `common.limits.threads_warning`)."""
         self.humps = heights_of([paper_hump_road(), paper_hump_road(MULTIHUMP_STARTS)],
                                 config.steps, self.n_ahead)
         """The paper's hump and multi-hump roads (validated always, trained on with
@@ -206,11 +210,14 @@ class APGTrainer:
             if found is not None:
                 found[0].sync_best_policy()
         if found is None:
-            return cls(config, run_dir, progress=progress)
-        trainer, used, rejected = found
-        if rejected:
-            trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
-                                     f"checkpoint {used} (iteration {trainer.iteration})")
+            trainer = cls(config, run_dir, progress=progress)
+        else:
+            trainer, used, rejected = found
+            if rejected:
+                trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
+                                         f"checkpoint {used} (iteration {trainer.iteration})")
+        trainer.resume_warning = threads_warning(config.torch_threads,
+                                                 f"{run_dir / CONFIG_FILE}: torch_threads")
         return trainer
 
     def state(self) -> dict:

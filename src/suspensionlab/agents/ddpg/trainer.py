@@ -48,7 +48,7 @@ from tqdm import tqdm
 
 from ... import envs as _envs  # noqa: F401  (registers the env ids)
 from ...common.files import atomic_write_bytes, remove_stale_temps
-from ...common.limits import thread_count
+from ...common.limits import thread_count, threads_warning
 from ...common.lock import RunLock
 from ...common.reading import read_json
 from ...common.validation import InputError, require
@@ -208,6 +208,9 @@ class Trainer:
         self._seeded = False
         self.resume_notice: str | None = None
         """Set by `resume` when it fell back to the previous checkpoint: which and why."""
+        self.resume_warning: str | None = None
+        """Set by `resume` when the saved torch_threads exceed this machine's cores (the
+        run uses the cores there are: `common.limits.threads_warning`)."""
 
     # ----------------------------------------------------------------- resume
     @classmethod
@@ -247,11 +250,14 @@ class Trainer:
             if found is not None:
                 found[0].sync_best_policy()
         if found is None:
-            return cls(config, run_dir, progress=progress, tensorboard=tensorboard)
-        trainer, used, rejected = found
-        if rejected:
-            trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
-                                     f"checkpoint {used} (episode {trainer.episode})")
+            trainer = cls(config, run_dir, progress=progress, tensorboard=tensorboard)
+        else:
+            trainer, used, rejected = found
+            if rejected:
+                trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
+                                         f"checkpoint {used} (episode {trainer.episode})")
+        trainer.resume_warning = threads_warning(config.torch_threads,
+                                                 f"{cfg_path}: torch_threads")
         return trainer
 
     def state(self) -> dict:
