@@ -191,6 +191,15 @@ def _ws_files(root: Path) -> None:
     os.mkfifo(root / "pipe.safetensors")
     (root / "bundle").mkdir()
     os.mkfifo(root / "bundle" / "policy.h")
+    for name in ("split", "sx", "sy", "pairdir", "run_split"):     # pairs that cannot be
+        (root / name).mkdir()                                    # replaced as a whole
+    for stem in ("pretrained", "pretrained-preview"):
+        (root / "split" / f"{stem}.safetensors").symlink_to(root / "sx" / "p.safetensors")
+        (root / "split" / f"{stem}.json").symlink_to(root / "sy" / "p.json")
+    (root / "pairdir" / "pretrained.json").mkdir()
+    (root / "run_split" / "config.json").write_text("{}")
+    (root / "run_split" / "best_policy.safetensors").symlink_to(root / "sx" / "b.safetensors")
+    (root / "run_split" / "summary.json").symlink_to(root / "sy" / "summary.json")
 
 
 def _paths_for_a_file(command: list[str], option: str) -> list[tuple]:
@@ -348,6 +357,16 @@ CASES: list[tuple[str, list[str], str]] = [
              {"torch_threads=64": "torch_threads = 64", "roads=0": "roads = 0",
               "validation_roads=10000000": "validation_roads = 10000000"}),
     ("value", [*NEW, "--resume", "run_abc"], "--out"),
+    ("path", [*NEW, "--export", "split"], "--export = 'split': the files "
+     "pretrained.safetensors, pretrained.json are replaced together, so they must lead to "
+     "one folder"),
+    ("path", ["train", "--no-progress", "--preset", "apg-preview", "--out", "newrun",
+              "--export", "split"], "the files pretrained-preview.safetensors, "
+     "pretrained-preview.json are replaced together"),
+    ("path", [*NEW, "--export", "pairdir"], "--export = 'pairdir': pretrained.json is a "
+                                            "folder"),
+    ("path", ["train", "--no-progress", "--resume", "run_split"], "--resume = 'run_split': "
+     "the files best_policy.safetensors, summary.json are replaced together"),
     ("value", [*NEW, "--until", "3"], "--until = 3"),
     *_parse(TRAIN, [(["--preset", "slow"], "argument --preset: invalid choice"),
                     (["--episodes", "ten"], "argument --episodes: invalid int value"),
@@ -396,6 +415,9 @@ CASES: list[tuple[str, list[str], str]] = [
         **{name: needle for name, (_, needle) in SAVED_SPECS.items()},
         "sw_fifo": "is a named pipe", "sw_none": "no sweep.json", "afile": "--resume = 'afile'"}),
     *_paths_for_a_folder(["sweep", "examples_fast.toml"], "--out"),
+    ("path", ["sweep", "examples_fast.toml", "--out", "swout", "--export", "split"],
+     "--export = 'split': the files pretrained.safetensors, pretrained.json are replaced "
+     "together"),
     *_values(["sweep", "examples_fast.toml", "--out", "swout"], "--cpus",
              {"0": "--cpus = 0", "100000": "--cpus = 100000"}),
     *_parse(["sweep"], [(["--cpus", "all"], "argument --cpus: invalid int value")]),
