@@ -22,7 +22,9 @@ A run folder holds::
     tb/                      TensorBoard scalars
     best_policy.safetensors  the best validated actor as an `MLPPolicy` file
     reward_curve.png         the seed's Fig. 3, return per episode (drawn by `train`)
-    summary.json             how the run ended, the best episode and its score
+    summary.json             how the run ended, the best episode and its score, the
+                             best policy file's sha256: written with it as one pair
+                             (`best`), present only once the run has ended
 
 Resume restores the networks, both Adam states, the replay buffer (unless
 ``save_replay=False``: then it restarts empty), the noise state, the torch
@@ -46,7 +48,7 @@ from tqdm import tqdm
 
 from ... import envs as _envs  # noqa: F401  (registers the env ids)
 from ...common.files import atomic_write_bytes, remove_stale_temps
-from ...common.limits import thread_count
+from ...common.limits import thread_count, threads_warning
 from ...common.lock import RunLock
 from ...common.reading import read_json
 from ...common.validation import InputError, require
@@ -54,7 +56,9 @@ from ...controllers.policy import MLPPolicy
 from ...envs.episode_roads import draw_episodes
 from ...roads.seeds import validation_seeds
 from ...rollout import observations
+from . import best as best_files
 from . import checkpoint as ckpt
+from .best import BEST_POLICY_FILE, SUMMARY_FILE
 from .logging import TensorBoardLog, write_csv
 from .networks import Actor, actor_to_policy
 from .noise import make_noise, sigma_at
@@ -69,9 +73,7 @@ CONFIG_FILE = "config.json"
 CHECKPOINT_FILE = "checkpoint.pt"
 LOG_FILE = "log.csv"
 TB_DIR = "tb"
-BEST_POLICY_FILE = "best_policy.safetensors"
 CURVE_FILE = "reward_curve.png"
-SUMMARY_FILE = "summary.json"
 
 
 RUN_FILES = (CONFIG_FILE, CHECKPOINT_FILE, ckpt.previous_path(CHECKPOINT_FILE).name, LOG_FILE,
@@ -206,6 +208,9 @@ class Trainer:
         self._seeded = False
         self.resume_notice: str | None = None
         """Set by `resume` when it fell back to the previous checkpoint: which and why."""
+        self.resume_warning: str | None = None
+        """Set by `resume` when the saved torch_threads exceed this machine's cores (the
+        run uses the cores there are: `common.limits.threads_warning`)."""
 
     # ----------------------------------------------------------------- resume
     @classmethod
@@ -240,15 +245,19 @@ class Trainer:
         with RunLock(run_dir, create=False, field="--resume"):   # no other writer meanwhile
             remove_stale_temps(run_dir, RUN_FILES,   # a kill mid-write leaves its temp file
                                exact=[ckpt.link_temp_name(CHECKPOINT_FILE)])
+            best_files.recover(run_dir)         # a kill while the pair was replaced
             found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, use=restored)
             if found is not None:
                 found[0].sync_best_policy()
         if found is None:
-            return cls(config, run_dir, progress=progress, tensorboard=tensorboard)
-        trainer, used, rejected = found
-        if rejected:
-            trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
-                                     f"checkpoint {used} (episode {trainer.episode})")
+            trainer = cls(config, run_dir, progress=progress, tensorboard=tensorboard)
+        else:
+            trainer, used, rejected = found
+            if rejected:
+                trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
+                                         f"checkpoint {used} (episode {trainer.episode})")
+        trainer.resume_warning = threads_warning(config.torch_threads,
+                                                 f"{cfg_path}: torch_threads")
         return trainer
 
     def state(self) -> dict:
@@ -324,7 +333,10 @@ class Trainer:
         wall0 = self.wall_s
         tb = None
         if self.run_dir is not None:
+            best_files.check(self.run_dir, "run folder")
             self.run_dir.mkdir(parents=True, exist_ok=True)
+            if self.episode < c.episodes:
+                best_files.reopen(self.run_dir)     # a run that goes on has not ended
             atomic_write_bytes(self.run_dir / CONFIG_FILE, c.to_json().encode())
             write_csv(self.run_dir / LOG_FILE, self.rows)
             if self.tensorboard:
@@ -435,16 +447,21 @@ class Trainer:
             self.best_score, self.best_episode, self.best_metrics = s, self.episode, metrics
             self.best_actor = {k: v.clone() for k, v in self.agent.actor.state_dict().items()}
             if self.run_dir is not None:
-                self.best_policy().save(self.run_dir / BEST_POLICY_FILE, self._metadata())
+                best_files.write_best(self.run_dir, self._best_bytes())
 
     def sync_best_policy(self) -> None:
         """Write the run folder's best policy file from the best actor of this state.
 
         A kill between a validation's best-policy write and the next checkpoint leaves a
         file newer than the checkpoint a resume restores; rewriting it on resume makes the
-        file, the checkpoint and the summary describe the same best actor again."""
+        file and the checkpoint describe the same best actor again (and a summary that
+        describes another one is removed: `best.write_best`)."""
         if self.run_dir is not None and self.best_actor is not None:
-            self.best_policy().save(self.run_dir / BEST_POLICY_FILE, self._metadata())
+            best_files.write_best(self.run_dir, self._best_bytes())
+
+    def _best_bytes(self) -> bytes:
+        """The best policy file's bytes."""
+        return self.best_policy().to_bytes(self._metadata())
 
     def best_policy(self) -> MLPPolicy:
         """The best validated actor as a numpy policy (the current one if none yet)."""
@@ -474,6 +491,5 @@ class Trainer:
                        "best_score": self.best_score, "select_on": self.config.select_on,
                        "best_validation": self.best_metrics,
                        "validation_roads": self.config.validation_roads}
-            atomic_write_bytes(self.run_dir / SUMMARY_FILE,
-                               json.dumps(summary, indent=2).encode())
+            best_files.write_result(self.run_dir, self._best_bytes(), summary)
         return result
