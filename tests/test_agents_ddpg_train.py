@@ -43,6 +43,13 @@ def test_cli_tiny_run_writes_files_that_load_back(tmp_path, capsys):
                  "--export", str(tmp_path / "export")]) == 0
     out = capsys.readouterr().out
     assert "3 episodes" in out and "best actor: episode" in out
+    wrote = [ln.split()[1] for ln in out.splitlines() if ln.startswith("wrote ")]
+    assert out.rstrip().splitlines()[-len(wrote):] == [f"wrote {w}" for w in wrote]  # at the end
+    assert {Path(w).relative_to(tmp_path).as_posix() for w in wrote} == {
+        f"run/{n}" for n in ("best_policy.safetensors", "checkpoint.pt", "checkpoint.prev.pt",
+                             "config.json", "log.csv", "reward_curve.png", "summary.json",
+                             "tb")} | {
+        "export/pretrained.json", "export/pretrained.safetensors"}
     config = DDPGConfig.from_dict(json.loads((run / "config.json").read_text()))
     assert config == preset("paper", seed=1, **TINY)
     rows = read_csv(run / "log.csv")

@@ -150,6 +150,10 @@ def test_cli_trains_exports_and_rejects_bad_input(tmp_path, capsys):
             for k, v in {**TINY, "hidden": [8], "iterations": 2}.items()]
     assert main(["train", "--preset", "apg-preview", "--out", str(run_dir), *sets,
                  "--no-progress", "--export", str(out)]) == 0
+    printed = capsys.readouterr().out
+    for path in (run_dir / CONFIG_FILE, run_dir / "best_policy.safetensors",
+                 out / "pretrained-preview.json"):
+        assert f"wrote {path}\n" in printed, printed                     # listed at the end
     info = json.loads((out / "pretrained-preview.json").read_text())
     assert info["preview_samples"] == 20 and info["preview_horizon_s"] == pytest.approx(0.2)
     assert info["command"].startswith("suspensionlab train --preset apg-preview")

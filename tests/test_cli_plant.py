@@ -28,7 +28,7 @@ def test_simulate_with_nonlinear_plant_and_force_actuator(tmp_path):
     (["--set", "m_b=0"], "m_b = 0"),
     (["--set", "force_max=-5"], "force_max = -5"),
     (["--set", "force_max=500", "--controller", "skyhook"], "controller = 'skyhook'"),
-    (["--set", "force_max=500", "--plot", "x.png"], "--plot"),
+    (["--set", "force_max=500", "--figures", "x.png"], "--figures"),
     (["--vehicle", "half", "--set", "m_b=400"], "FIELD=VALUE with FIELD a field of the "),
 ])
 def test_bad_plant_settings_print_one_line_and_exit_2(capsys, args, needle):

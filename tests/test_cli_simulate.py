@@ -12,7 +12,7 @@ from suspensionlab.cli import main
 def test_simulate_writes_record_and_figure(tmp_path, capsys, road, extra):
     out, png = tmp_path / "run.npz", tmp_path / "run.png"
     rc = main(["simulate", "--road", road, "--duration", "2", "--out", str(out),
-               "--plot", str(png), *extra])
+               "--figures", str(png), *extra])
     assert rc == 0
     text = capsys.readouterr().out
     assert "RMS body acceleration" in text and "max |deflection|" in text

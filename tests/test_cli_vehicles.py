@@ -10,7 +10,7 @@ from suspensionlab.cli import main
 def test_simulate_a_full_car_writes_per_corner_signals_and_its_figure(tmp_path, capsys):
     out, fig = tmp_path / "full.npz", tmp_path / "full.png"
     assert main(["simulate", "--vehicle", "full", "--road", "iso2:C", "--controller",
-                 "skyhook", "--duration", "1", "--out", str(out), "--plot", str(fig)]) == 0
+                 "skyhook", "--duration", "1", "--out", str(out), "--figures", str(fig)]) == 0
     assert "full car" in capsys.readouterr().out
     rec = np.load(out)
     assert rec["deflection"].shape == (1, 100, 4) and rec["c_a"].shape == (1, 100, 4)
@@ -20,7 +20,7 @@ def test_simulate_a_full_car_writes_per_corner_signals_and_its_figure(tmp_path, 
 
 def test_evaluate_a_half_car_on_the_paper_protocol(tmp_path, capsys):
     path = tmp_path / "half.json"
-    assert main(["evaluate", "--vehicle", "half", "--policy", "skyhook", "--k", "1",
+    assert main(["evaluate", "--vehicle", "half", "--controller", "skyhook", "--k", "1",
                  "--json", str(path)]) == 0
     doc = json.loads(path.read_text())
     assert doc["vehicle"] == "half" and "I_y" in doc["params"]
@@ -64,7 +64,7 @@ def test_compare_on_a_half_car_runs_the_laws_per_axle(tmp_path, capsys):
 
 def test_car_json_has_per_corner_safety_metrics(tmp_path, capsys):
     path = tmp_path / "full.json"
-    assert main(["evaluate", "--vehicle", "full", "--policy", "skyhook", "--k", "1",
+    assert main(["evaluate", "--vehicle", "full", "--controller", "skyhook", "--k", "1",
                  "--json", str(path)]) == 0
     corners = json.loads(path.read_text())["scenarios"]["iso_E"]["corners"]
     assert sorted(corners) == ["fl", "fr", "rl", "rr"]

@@ -12,7 +12,7 @@ def test_compare_end_to_end(tmp_path, capsys):
     out, png, cache = tmp_path / "c.json", tmp_path / "c.png", tmp_path / "oracle"
     argv = ["compare", "--k", "2", "--controllers", "passive,skyhook-onoff,lqr,oracle",
             "--oracle-iterations", "5", "--oracle-restarts", "1", "--json", str(out),
-            "--figure", str(png), "--oracle-cache", str(cache)]
+            "--figures", str(png), "--cache-dir", str(cache)]
     assert main(argv) == 0
     text = capsys.readouterr()
     assert "road-aware optimum (best found)" in text.out and "ISO E (iso_E)" in text.out

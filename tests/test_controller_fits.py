@@ -107,7 +107,7 @@ def test_sb3_policy_sizes_itself_from_the_model():
 
 
 @pytest.mark.parametrize("argv", [
-    ["evaluate", "--vehicle", "half", "--policy", "pretrained", "--k", "1"],
+    ["evaluate", "--vehicle", "half", "--controller", "pretrained", "--k", "1"],
     ["simulate", "--vehicle", "half", "--controller", "pretrained", "--duration", "1"],
     ["compare", "--vehicle", "half", "--controllers", "passive,pretrained", "--k", "1"],
     ["simulate", "--vehicle", "full", "--controller", "pretrained-preview", "--duration", "1"],

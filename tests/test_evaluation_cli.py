@@ -80,7 +80,7 @@ def check_against_docs(doc: dict) -> None:
 
 def test_evaluate_passive_end_to_end(tmp_path, capsys):
     out, figs = tmp_path / "e.json", tmp_path / "figs"
-    assert cli.main(["evaluate", "--policy", "passive", "--protocol", "paper", "--k", "2",
+    assert cli.main(["evaluate", "--controller", "passive", "--protocol", "paper", "--k", "2",
                      "--json", str(out), "--figures", str(figs)]) == 0
     text = capsys.readouterr().out
     assert "Table II" in text and "-44.40" in text and "Wk-weighted RMS" in text
@@ -117,7 +117,7 @@ def test_evaluate_authors_pt_end_to_end(tmp_path, capsys):
     torch.save({k: 0.3 * torch.randn(s, generator=gen) for k, s in shapes.items()},
                tmp_path / "actor.pt")
     out = tmp_path / "a.json"
-    assert cli.main(["evaluate", "--policy", str(tmp_path / "actor.pt"), "--k", "1",
+    assert cli.main(["evaluate", "--controller", str(tmp_path / "actor.pt"), "--k", "1",
                      "--json", str(out)]) == 0
     doc = json.loads(out.read_text())
     assert doc["controller"] == "actor" and doc["scenarios"]["hump"]["figure"] is None
@@ -126,9 +126,9 @@ def test_evaluate_authors_pt_end_to_end(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["evaluate", "--policy", "missing.safetensors"], "not found"),
-    (["evaluate", "--policy", "passive", "--k", "0"], "--k"),
-    (["evaluate", "--policy", "BAD_PT"], "missing keys"),
+    (["evaluate", "--controller", "missing.safetensors"], "not found"),
+    (["evaluate", "--controller", "passive", "--k", "0"], "--k"),
+    (["evaluate", "--controller", "BAD_PT"], "missing keys"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
     if "BAD_PT" in argv:

@@ -292,7 +292,7 @@ def test_refused_controllers_and_no_compiler(tmp_path, monkeypatch):
 
 def test_export_command_fmu(tmp_path, capsys):
     out = tmp_path / "deep" / "pretrained.fmu"
-    assert main(["export", "--format", "fmu", "--policy", "pretrained", "--out", str(out),
+    assert main(["export", "--format", "fmu", "--controller", "pretrained", "--out", str(out),
                  "--name", "suspension_policy"]) == 0
     text = capsys.readouterr().out
     assert str(out) in text and "no problems" in text and ": ok" in text
@@ -301,15 +301,15 @@ def test_export_command_fmu(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args,message", [
-    (["--policy", "no-such-policy"], "not found"),
-    (["--policy", "lqr"], "no closed form"),
+    (["--controller", "no-such-policy"], "not found"),
+    (["--controller", "lqr"], "no closed form"),
     (["--out", "FOLDER"], "is a folder"),
     (["--out", "x.zip"], "must end in .fmu"),
     (["--dtype", "float32"], "do not apply"),
     (["--name", "9lives"], "C identifier"),
 ])
 def test_export_command_fmu_bad_input_exits_2(tmp_path, capsys, args, message):
-    base = {"--policy": "skyhook", "--out": str(tmp_path / "s.fmu")}
+    base = {"--controller": "skyhook", "--out": str(tmp_path / "s.fmu")}
     extra = []
     for k, v in zip(args[::2], args[1::2], strict=True):
         if k in base:

@@ -150,7 +150,7 @@ def test_export_command_plant(tmp_path, capsys):
 
 @pytest.mark.parametrize("args,message", [
     (["--vehicle", "bus"], "must be one of quarter, half, full"),
-    (["--vehicle", "quarter", "--policy", "skyhook"], "not both"),
+    (["--vehicle", "quarter", "--controller", "skyhook"], "not both"),
     (["--vehicle", "quarter", "--set", "m_b=-1"], "m_b"),
     (["--vehicle", "quarter", "--set", "nonlinear.tyre_lift_off=true"], "linear model"),
     (["--vehicle", "half", "--set", "m_b=300"], "FIELD=VALUE"),

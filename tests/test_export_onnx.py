@@ -84,14 +84,14 @@ def test_onnx_graph_shapes_and_opset(tmp_path):
 
 def test_export_command_writes_files_and_manifest(tmp_path, capsys):
     out = tmp_path / "onnx"
-    assert main(["export", "--policy", "pretrained", "--format", "onnx", "--out", str(out),
+    assert main(["export", "--controller", "pretrained", "--format", "onnx", "--out", str(out),
                  "--actuator-map"]) == 0
     assert "tolerance 1e-6: ok" in capsys.readouterr().out
     man = json.loads((out / "policy_manifest.json").read_text())
     src = PRETRAINED_DIR / "pretrained.safetensors"
     assert man["source"]["sha256"] == hashlib.sha256(src.read_bytes()).hexdigest()
     assert man["source"]["provenance"]["seed"] == 2
-    assert man["command"].startswith("suspensionlab export --policy pretrained --format onnx")
+    assert man["command"].startswith("suspensionlab export --controller pretrained --format onnx")
     assert man["target"]["opset"] == 17 and man["target"]["output"] == "actuator"
     assert [r["unit"] for r in man["observation"]] == ["m/s"] * 6
     assert [r["obs_scale"] for r in man["observation"]] == POLICY.obs_scale.tolist()
@@ -104,15 +104,15 @@ def test_export_command_writes_files_and_manifest(tmp_path, capsys):
 
 
 def test_export_authors_actor(tmp_path, authors_actor_path):
-    assert main(["export", "--policy", str(authors_actor_path), "--format", "onnx",
+    assert main(["export", "--controller", str(authors_actor_path), "--format", "onnx",
                  "--out", str(tmp_path)]) == 0
     man = json.loads((tmp_path / "policy_manifest.json").read_text())
     assert man["network"]["obs_scale"] is None and man["verification"]["passed"]
 
 
 @pytest.mark.parametrize("argv,needle", [
-    (["--policy", "skyhook"], "classic law"),
-    (["--policy", "missing.safetensors"], "not found"),
+    (["--controller", "skyhook"], "classic law"),
+    (["--controller", "missing.safetensors"], "not found"),
     (["--name", "9lives"], "--name"),
     (["--dtype", "float16"], "invalid choice"),
 ])

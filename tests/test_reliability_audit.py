@@ -201,6 +201,12 @@ def _paths_for_a_file(command: list[str], option: str) -> list[tuple]:
         ("pipe", f"{option} = 'pipe': a named pipe that nothing reads"))]
 
 
+def _paths_for_a_figure(command: list[str], option: str) -> list[tuple]:
+    """Rows for an option that names one figure file, or a folder to put it in (a folder
+    is therefore not refused; a file in the way of one is)."""
+    return [row for row in _paths_for_a_file(command, option) if "is a folder" not in row[2]]
+
+
 def _paths_for_a_folder(command: list[str], option: str) -> list[tuple]:
     """Rows for an option that names an output folder."""
     return [("path", [*command, option, value], needle) for value, needle in (
@@ -229,7 +235,7 @@ NUMBERS = {"nan": "nan", "inf": "inf", "-1": "-1", "0": "0"}
 SEEDS = {"-1": "= -1", str(2**63): f"= {2**63}", str(2**64): f"= {2**64}"}
 
 SIM = ["simulate", "--duration", "1"]
-EV = ["evaluate", "--policy", "passive", "--k", "1"]
+EV = ["evaluate", "--controller", "passive", "--k", "1"]
 CMP = ["compare", "--k", "1", "--controllers", "passive"]
 TRAIN = ["train", "--no-progress", "--preset", "fast"]
 NEW = [*TRAIN, "--out", "newrun"]
@@ -239,8 +245,10 @@ REPORT_IN = ["report", "--out", "r.html"]
 
 CASES: list[tuple[str, list[str], str]] = [
     # ---- simulate
-    *_paths_for_a_file(SIM, "--out"), *_paths_for_a_file(SIM, "--plot"),
-    ("path", [*SIM, "--plot", "figure.out"], "--plot = 'figure.out': must be a figure file"),
+    *_paths_for_a_file(SIM, "--out"), *_paths_for_a_figure(SIM, "--figures"),
+    ("path", [*SIM, "--figures", "figure.out"],
+     "--figures = 'figure.out': must be a figure file"),
+    ("path", [*SIM, "--figures", "afile/"], "afile is a file"),
     *_reads(SIM, "--road", {"csv:missing.csv": "missing.csv", "csv:adir": "adir: is a folder",
                             "csv:pipe.csv": "is a named pipe", "csv:/dev/zero": "character device",
                             "csv:empty.csv": "empty.csv", "csv:bytes.csv": "bytes.csv"}),
@@ -283,11 +291,14 @@ CASES: list[tuple[str, list[str], str]] = [
                   (["--bogus"], "unrecognized arguments: --bogus")]),
     # ---- evaluate
     *_paths_for_a_file(EV, "--json"), *_paths_for_a_folder(EV, "--figures"),
-    *_reads(["evaluate", "--k", "1"], "--policy", {
+    *_paths_for_a_folder(EV, "--out"),
+    ("path", [*EV, "--out", "rep_bad"],
+     "--out (its evaluation_paper.json) = 'rep_bad/evaluation_paper.json': is a folder"),
+    *_reads(["evaluate", "--k", "1"], "--controller", {
         "policy_dir.safetensors": "is a folder", "pipe.safetensors": "is a named pipe",
         "bytes.safetensors": "not a readable safetensors", "bytes.pt": "not a readable PyTorch",
         "missing.safetensors": "not found", "adir": "controller = 'adir'"}),
-    *_values(["evaluate", "--policy", "passive"], "--k", {"0": "--k = 0", "-1": "--k = -1",
+    *_values(["evaluate", "--controller", "passive"], "--k", {"0": "--k = 0", "-1": "--k = -1",
                                                           "1001": "k = 1001"}),
     *_values(EV, "--preview-seed", {str(2**64): f"--preview-seed = {2**64}"}),
     *_values(EV, "--vehicle", {"boat": "boat"}),
@@ -301,10 +312,11 @@ CASES: list[tuple[str, list[str], str]] = [
      "--out (its evaluation_paper.json) = 'rep_bad/evaluation_paper.json': is a folder"),
     *_parse(["reproduce"], [(["--k", "1.5"], "argument --k: invalid int value")]),
     # ---- compare
-    *_paths_for_a_file(CMP, "--json"), *_paths_for_a_file(CMP, "--figure"),
-    ("path", [*CMP, "--figure", "f.txt"], "--figure = 'f.txt': must be a figure file"),
+    *_paths_for_a_file(CMP, "--json"), *_paths_for_a_figure(CMP, "--figures"),
+    *_paths_for_a_folder(CMP, "--out"),
+    ("path", [*CMP, "--figures", "f.txt"], "--figures = 'f.txt': must be a figure file"),
     *_paths_for_a_folder(["compare", "--k", "1", "--controllers", "passive,oracle"],
-                         "--oracle-cache"),
+                         "--cache-dir"),
     *_values(["compare", "--controllers", "passive"], "--k", {"0": "--k = 0", "-2": "--k = -2"}),
     *_values(CMP, "--oracle-iterations", {"0": "--oracle-iterations = 0"}),
     *_values(CMP, "--oracle-restarts", {"0": "--oracle-restarts = 0"}),
@@ -360,14 +372,14 @@ CASES: list[tuple[str, list[str], str]] = [
     *_values(FRONT, "--only", {"nope": "nope"}),
     *_parse(FRONT, [(["--k", "two"], "argument --k: invalid int value")]),
     # ---- export
-    *_paths_for_a_folder([*EXPORT, "--policy", "pretrained"], "--out"),
-    ("path", [*EXPORT, "--policy", "pretrained", "--out", "bundle"], "bundle/policy.h: is a "
+    *_paths_for_a_folder([*EXPORT, "--controller", "pretrained"], "--out"),
+    ("path", [*EXPORT, "--controller", "pretrained", "--out", "bundle"], "bundle/policy.h: is a "
                                                                       "named pipe"),
-    *_reads([*EXPORT, "--out", "exp"], "--policy", {
+    *_reads([*EXPORT, "--out", "exp"], "--controller", {
         "policy_dir.safetensors": "is a folder", "pipe.safetensors": "is a named pipe",
         "bytes.safetensors": "not a readable safetensors", "missing.safetensors": "not found",
         "skyhook": "classic law"}),
-    *_values([*EXPORT, "--policy", "pretrained", "--out", "exp"], "--name", {
+    *_values([*EXPORT, "--controller", "pretrained", "--out", "exp"], "--name", {
         "policy\n": "--name = 'policy\\n'", "9lives": "--name = '9lives'", "": "--name = ''",
         "a-b": "--name = 'a-b'", "x" * 64: "--name"}),
     *_parse(["export", "--out", "exp"], [(["--format", "tflite"], "argument --format: invalid"),

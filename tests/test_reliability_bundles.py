@@ -85,13 +85,13 @@ def immutable():
 
 def test_an_immutable_manifest_leaves_the_old_bundle_whole(tmp_path, capsys, immutable):
     out = tmp_path / "bundle"
-    assert main(["export", "--policy", A, "--format", "onnx", "--out", str(out),
+    assert main(["export", "--controller", A, "--format", "onnx", "--out", str(out),
                  "--no-verify"]) == 0
     (out / "notes.txt").write_text("mine")
     before = _snapshot(out)
     immutable(out / "policy_manifest.json")
     capsys.readouterr()
-    rc = main(["export", "--policy", B, "--format", "onnx", "--out", str(out), "--no-verify"])
+    rc = main(["export", "--controller", B, "--format", "onnx", "--out", str(out), "--no-verify"])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and err.count("\n") == 0 and "Traceback" not in err, err
     assert "policy_manifest.json" in err and "immutable" in err

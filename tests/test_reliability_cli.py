@@ -65,14 +65,14 @@ TRAIN = ["train", "--no-progress"]
 CASES = [
     # --- user-caused OS errors on output paths (item 3) and outputs checked first (item 4)
     (["simulate", "--duration", "1", "--out", "afile/run.npz"], "afile is a file"),
-    (["simulate", "--duration", "1", "--plot", "afile/run.png"], "afile is a file"),
+    (["simulate", "--duration", "1", "--figures", "afile/run.png"], "afile is a file"),
     (["simulate", "--duration", "1", "--out", "adir"], "--out = 'adir': is a folder"),
-    (["evaluate", "--policy", "passive", "--k", "1", "--figures", "afile"], "--figures"),
-    (["evaluate", "--policy", "passive", "--k", "1", "--json", "adir"], "--json = 'adir'"),
-    (["evaluate", "--policy", "passive", "--k", "1", "--json", "afile/x.json"], "afile"),
+    (["evaluate", "--controller", "passive", "--k", "1", "--figures", "afile"], "--figures"),
+    (["evaluate", "--controller", "passive", "--k", "1", "--json", "adir"], "--json = 'adir'"),
+    (["evaluate", "--controller", "passive", "--k", "1", "--json", "afile/x.json"], "afile"),
     (["reproduce", "--k", "1", "--out", "afile"], "--out = 'afile'"),
-    (["compare", "--k", "1", "--controllers", "passive,oracle", "--oracle-cache", "afile"],
-     "--oracle-cache = 'afile'"),
+    (["compare", "--k", "1", "--controllers", "passive,oracle", "--cache-dir", "afile"],
+     "--cache-dir = 'afile'"),
     (["compare", "--k", "1", "--controllers", "passive", "--json", "adir"], "--json"),
     ([*TRAIN, "--out", "afile"], "--out = 'afile'"),
     ([*TRAIN, "--out", "afile/run"], "afile is a file"),
@@ -97,13 +97,13 @@ CASES = [
     ([*TRAIN, "--out", "newrun", "--set", "obs_scale=[1, 'a']"], "obs_scale = 'a'"),
     ([*TRAIN, "--resume", "run_abc"], "run_abc/config.json: actor_hidden = 'abc'"),
     ([*TRAIN, "--resume", "run_list"], "run_list/config.json: holds a list"),
-    (["evaluate", "--policy", "scale.safetensors", "--k", "1"], "scale.safetensors: metadata "
+    (["evaluate", "--controller", "scale.safetensors", "--k", "1"], "scale.safetensors: metadata "
                                                                 "obs_scale"),
-    (["evaluate", "--policy", "scale2.safetensors", "--k", "1"], "scale2.safetensors: "
+    (["evaluate", "--controller", "scale2.safetensors", "--k", "1"], "scale2.safetensors: "
                                                                  "metadata obs_scale"),
-    (["evaluate", "--policy", "nan.safetensors", "--k", "1"], "nan.safetensors: tensor "
+    (["evaluate", "--controller", "nan.safetensors", "--k", "1"], "nan.safetensors: tensor "
                                                               "'layers.1.weight' holds 8 NaN"),
-    (["evaluate", "--policy", "strings.PT", "--k", "1"], "strings.PT: tensor 'hidden1.bias'"),
+    (["evaluate", "--controller", "strings.PT", "--k", "1"], "strings.PT: tensor 'hidden1.bias'"),
     # --- nothing implausible accepted (item 6)
     ([*TRAIN, "--out", "newrun", "--set", "save_replay=maybe"], "save_replay = 'maybe'"),
     ([*TRAIN, "--out", "newrun", "--set", "w_v=True"], "w_v = True"),

@@ -45,7 +45,7 @@ def test_cli_json_through_symlink(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "target.json").write_text("{}")
     (tmp_path / "link.json").symlink_to("target.json")
-    assert main(["evaluate", "--policy", "passive", "--k", "1", "--json", "link.json"]) == 0
+    assert main(["evaluate", "--controller", "passive", "--k", "1", "--json", "link.json"]) == 0
     assert (tmp_path / "link.json").is_symlink()
     assert '"format": "suspensionlab-evaluation"' in (tmp_path / "target.json").read_text()
 

@@ -192,7 +192,7 @@ def test_default_road_set():
 
 @pytest.mark.parametrize("argv, word", [
     (["compare", "--protocol", "robustness", "--controllers", "lqr,oracle"], "causal"),
-    (["evaluate", "--protocol", "robustness", "--policy", "skyhook", "--k", "0"], "--k"),
+    (["evaluate", "--protocol", "robustness", "--controller", "skyhook", "--k", "0"], "--k"),
     (["compare", "--protocol", "robustness", "--k", "0"], "--k"),
 ])
 def test_cli_bad_input_exits_2(argv, word, capsys):

@@ -207,6 +207,8 @@ def test_tiny_sweep_on_ray_killed_and_resumed(tmp_path):
     assert all(len(r["seeds"]) == 2 for r in summary["rows"])
     assert (out / "results.png").read_bytes()[:4] == b"\x89PNG"
     assert "actor_lr=" in (out / "results.txt").read_text() and "4 trials" in text
+    for path in (out / "results.json", out / "results.txt", tmp_path / "best" / "pretrained.json"):
+        assert f"wrote {path}\n" in text, text[-2000:]                     # listed at the end
     info = json.loads((tmp_path / "best" / "pretrained.json").read_text())
     assert info["params"]["seed"] in (0, 1) and (tmp_path / "best" /
                                                  "pretrained.safetensors").is_file()

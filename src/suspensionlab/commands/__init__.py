@@ -80,11 +80,11 @@ def plant_from_args(vehicle, items: list[str]):
 
 
 def add_vehicle_argument(p, extra: str = "") -> None:
-    """The ``--vehicle quarter|half|full|MAP.toml`` option of the commands that simulate."""
-    p.add_argument("--vehicle", default="quarter",
-                   help="quarter (the seed's), half (4 DOF), full (7 DOF) or MAP.toml (a "
-                        "vehicle FMU and its variable map, run through FMPy); the classic "
-                        "laws act per corner on a car" + extra + " (default quarter)")
+    """The ``--vehicle quarter|half|full|MAP.toml`` option of the commands that simulate
+    (`options.add_vehicle`, the shared vocabulary)."""
+    from .options import add_vehicle
+
+    add_vehicle(p, extra=extra)
 
 
 def add_preview_arguments(p) -> None:

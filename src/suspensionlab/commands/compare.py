@@ -8,32 +8,50 @@ import time
 from ..common.files import check_output_file, check_output_folder
 from ..common.validation import require
 from . import add_preview_arguments, add_vehicle_argument, preview_from_args
+from .options import (
+    add_cache,
+    add_controllers,
+    add_figures,
+    add_json,
+    add_k,
+    add_out,
+    add_progress,
+    add_protocol,
+    cache_dir,
+    figure_file,
+    print_cache,
+    print_written,
+)
+
+TRADEOFF_FIGURE = "tradeoff.png"
+"""The trade-off figure's name when ``--figures`` is a folder (``--out DIR``: DIR/figures/)."""
+HEATMAP_FIGURE = "robustness_heatmap.png"
+"""The robustness heat map's name when ``--figures`` is a folder."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from ..controllers.names import CONTROLLER_NAMES
     from ..evaluation.defaults import (
-        ALL_PROTOCOLS,
         DEFAULT_FIGURE_SCENARIOS,
         DEFAULT_K,
         DEFAULT_ORACLE_OBJECTIVES,
     )
 
     add_vehicle_argument(p, "; 'all' then means every law a car has")
-    p.add_argument("--protocol", default="paper", choices=ALL_PROTOCOLS,
-                   help="paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + "
-                        "humps; robustness: the robustness grid (no oracle rows)")
-    p.add_argument("--controllers", default="all",
-                   help="comma-separated: " + ", ".join(CONTROLLER_NAMES) + ", PATH, oracle "
-                        "(= oracle:v_b,oracle:a_b), oracle:mix:W, all (default)")
-    p.add_argument("--k", type=int, default=None,
-                   help=f"runs per scenario (default {DEFAULT_K['paper']} paper, "
-                        f"{DEFAULT_K['standard']} standard, {DEFAULT_K['robustness']} "
-                        "robustness)")
-    p.add_argument("--json", default=None, help="write the comparison to this JSON file")
-    p.add_argument("--figure", default=None,
-                   help="write the trade-off figure to this PNG (robustness: the heat map "
-                        "of controllers × conditions)")
+    add_protocol(p, "paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + "
+                    "humps; robustness: the robustness grid (no oracle rows)")
+    add_controllers(p, "comma-separated: " + ", ".join(CONTROLLER_NAMES) + ", PATH, oracle "
+                       "(= oracle:v_b,oracle:a_b), oracle:mix:W, all (default)")
+    add_k(p, f"runs per scenario (default {DEFAULT_K['paper']} paper, "
+             f"{DEFAULT_K['standard']} standard, {DEFAULT_K['robustness']} robustness)")
+    add_out(p, "output folder: comparison_<protocol>.json and figures/" + TRADEOFF_FIGURE
+               + f" (robustness: figures/{HEATMAP_FIGURE}); --json and --figures name "
+               "either elsewhere", metavar="DIR")
+    add_json(p, "write the comparison to this JSON file")
+    add_figures(p, "write the trade-off figure to this PNG, or to " + TRADEOFF_FIGURE
+                   + " in this folder (an existing one, or a path ending in /); robustness: "
+                   f"the heat map of controllers × conditions ({HEATMAP_FIGURE})",
+                deprecated=("--figure",))
     p.add_argument("--figure-scenarios", default=None,
                    help="comma-separated scenario names for the figure (default: "
                         + "; ".join(f"{k}: {','.join(v)}"
@@ -46,9 +64,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "memory 10)")
     p.add_argument("--oracle-restarts", type=int, default=None,
                    help="restarts of the Adam method only (OracleConfig(method='adam'))")
-    p.add_argument("--oracle-cache", default="results/oracle",
-                   help="oracle cache folder (default results/oracle)")
-    p.add_argument("--no-oracle-cache", action="store_true", help="do not read or write it")
+    add_cache(p, "road-aware optimum's (oracle)", deprecated=("--oracle-cache",),
+              deprecated_off=("--no-oracle-cache",))
+    add_progress(p, "the bar and the oracle's lines")
     add_preview_arguments(p)
 
 
@@ -64,13 +82,14 @@ def run(args: argparse.Namespace) -> int:
 
     if args.k is not None:
         require(args.k >= 1, "--k", args.k, "an integer >= 1")
-    for path, field in ((args.json, "--json"), (args.figure, "--figure")):
+    _outputs(args)
+    for path, field in ((args.json, args.json_field), (args.figure_path, args.figure_field)):
         if path is not None:
             check_output_file(path, field)
-    if args.figure is not None:
+    if args.figure_path is not None:
         from ..evaluation.plots import check_figure_path
 
-        check_figure_path(args.figure, "--figure")
+        check_figure_path(args.figure_path, args.figure_field)
     objectives = [o.strip() for o in args.oracle_objectives.split(",") if o.strip()]
     require(bool(objectives), "--oracle-objectives", args.oracle_objectives,
             "one or more comma-separated objectives: v_b, a_b, mix:W")
@@ -83,8 +102,7 @@ def run(args: argparse.Namespace) -> int:
     fmu = getattr(vehicle, "fmu_map", None) is not None     # no oracle: not our equations
     names = parse_controllers(args.controllers, () if fmu else objectives,
                               car=vehicle.n_corners > 1)
-    if not args.no_oracle_cache and any(str(n).startswith("oracle") for n in names):
-        check_output_folder(args.oracle_cache, "--oracle-cache")
+    cache = cache_dir(args) if any(str(n).startswith("oracle") for n in names) else None
     oracle_kw = {}
     if args.oracle_iterations is not None:
         require(args.oracle_iterations >= 1, "--oracle-iterations", args.oracle_iterations,
@@ -104,21 +122,39 @@ def run(args: argparse.Namespace) -> int:
         bad = [n for n in fig_names if n not in known]
         require(not bad, "--figure-scenarios", ",".join(bad),
                 f"scenario names of protocol {args.protocol}: {', '.join(known)}")
-    start = time.perf_counter()
+    start, since = time.perf_counter(), time.time()
     comp = compare(names, args.protocol, args.k, vehicle=vehicle, oracle_config=oracle_kw,
-                   cache_dir=None if args.no_oracle_cache else args.oracle_cache, progress=True,
-                   preview=preview)
+                   cache_dir=cache, progress=not args.no_progress, preview=preview)
     print(format_comparison(comp))
     if args.json:
         from ..evaluation.report import write_json
 
         write_json(comparison_json(comp), args.json)
-        print(f"\nJSON written to {args.json}")
-    if args.figure:
-        tradeoff_figure(comp, args.figure, fig_names)
-        print(f"figure written to {args.figure}")
+    if args.figure_path:
+        tradeoff_figure(comp, args.figure_path, fig_names)
     print(f"compare finished in {time.perf_counter() - start:.1f} s")
+    print_written([p for p in (args.json, args.figure_path) if p])
+    print_cache(cache, since)
     return 0
+
+
+def _outputs(args: argparse.Namespace) -> None:
+    """Set ``args.json`` and ``args.figure_path`` (the figure file) from --out, --json and
+    --figures, with the option each came from (for the messages)."""
+    from pathlib import Path
+
+    robust = args.protocol == "robustness"
+    name = HEATMAP_FIGURE if robust else TRADEOFF_FIGURE
+    args.json_field, args.figure_field = "--json", "--figures"
+    args.figure_path = None if args.figures is None else figure_file(args.figures, name)
+    if args.out is not None:
+        check_output_folder(args.out, "--out")
+        if args.json is None:
+            args.json = str(Path(args.out) / f"comparison_{args.protocol}.json")
+            args.json_field = f"--out (its comparison_{args.protocol}.json)"
+        if args.figure_path is None:
+            args.figure_path = str(Path(args.out) / "figures" / name)
+            args.figure_field = f"--out (its figures/{name})"
 
 
 def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
@@ -142,17 +178,16 @@ def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
     cache = Cache()
     preview = preview_from_args(args)
     results = [evaluate_robustness(with_preview(make_controller(n, vehicle=vehicle), preview),
-                                   args.k, vehicle, progress=True, cache=cache) for n in names]
+                                   args.k, vehicle, progress=not args.no_progress, cache=cache)
+               for n in names]
     print(format_robustness_comparison(results))
     figure = None
-    if args.figure:
-        figure = str(write_robustness_heatmap(results, args.figure))
+    if args.figure_path:
+        figure = str(write_robustness_heatmap(results, args.figure_path))
     if args.json:
         write_json(robustness_comparison_json(results, figure), args.json)
-        print(f"\nJSON written to {args.json}")
-    if figure:
-        print(f"figure written to {figure}")
     print(f"compare finished in {time.perf_counter() - start:.1f} s")
+    print_written([p for p in (args.json, figure) if p])
     return 0
 
 

@@ -14,6 +14,17 @@ from pathlib import Path
 from ..common.files import check_output_file, check_output_folder
 from ..common.validation import require
 from . import add_preview_arguments, add_vehicle_argument, preview_from_args
+from .options import (
+    add_controller,
+    add_figures,
+    add_json,
+    add_k,
+    add_out,
+    add_progress,
+    add_protocol,
+    add_seed,
+    print_written,
+)
 
 
 def load_controller(spec: str):
@@ -24,24 +35,27 @@ def load_controller(spec: str):
 
 
 def _evaluate_and_write(controller, policy: str, protocol: str, k: int | None,
-                        json_path: str | None, figures: str | None, vehicle=None) -> None:
+                        json_path: str | None, figures: str | None, vehicle=None,
+                        progress: bool = True, seed: int | None = 0) -> list[str]:
+    """Evaluate, print the report, write the figures and the JSON; the files written."""
     from ..evaluation.report import format_report, to_json, write_figures, write_json
     from ..evaluation.runner import evaluate
 
-    result = evaluate(controller, protocol, k, progress=True, vehicle=vehicle)
+    result = evaluate(controller, protocol, k, progress=progress, vehicle=vehicle, seed=seed)
     print(format_report(result))
     written = {}
     if figures:
         written = write_figures(result, figures)
-        print(f"\nfigures written to {figures}/ ({len(written)} PNG)")
+    fig_paths = {name: str(Path(figures) / f) for name, f in written.items()}
     if json_path:
-        fig_paths = {name: str(Path(figures) / f) for name, f in written.items()}
         write_json(to_json(result, policy=policy, figures=fig_paths), json_path)
-        print(f"JSON written to {json_path}")
+    return [*([json_path] if json_path else []), *fig_paths.values()]
 
 
 def _robustness_and_write(controller, policy: str, k: int | None, json_path: str | None,
-                          figures: str | None, vehicle=None) -> None:
+                          figures: str | None, vehicle=None, progress: bool = True,
+                          seed: int | None = 0) -> list[str]:
+    """The robustness grid: print its table, write its figure and JSON; the files written."""
     from ..evaluation.report import write_json
     from ..evaluation.robustness import evaluate_robustness
     from ..evaluation.robustness_report import (
@@ -50,36 +64,36 @@ def _robustness_and_write(controller, policy: str, k: int | None, json_path: str
         write_robustness_figure,
     )
 
-    result = evaluate_robustness(controller, k, vehicle, progress=True)
+    result = evaluate_robustness(controller, k, vehicle, seed=seed, progress=progress)
     print(format_robustness(result))
     figure = None
     if figures:
         figure = str(write_robustness_figure(result, Path(figures) / "robustness.png"))
-        print(f"\nfigure written to {figure}")
     if json_path:
         write_json(robustness_json(result, policy=policy, figure=figure), json_path)
-        print(f"JSON written to {json_path}")
+    return [*([json_path] if json_path else []), *([figure] if figure else [])]
 
 
 def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
-    from ..evaluation.defaults import ALL_PROTOCOLS, DEFAULT_K
+    from ..evaluation.defaults import DEFAULT_K
 
-    p.add_argument("--policy", default="pretrained",
-                   help="pretrained | passive | a classic law (skyhook, lqr, ...) | PATH "
-                        "(.safetensors policy file or the authors' actor state_dict .pt)")
-    p.add_argument("--protocol", default="paper", choices=ALL_PROTOCOLS,
-                   help="paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + "
-                        "humps; robustness: actuator delay and lag, sensor noise, sprung "
-                        "mass one at a time on ISO E and ISO C at 20 m/s")
-    p.add_argument("--k", type=int, default=None,
-                   help=f"runs per scenario (default {DEFAULT_K['paper']} paper, "
-                        f"{DEFAULT_K['standard']} standard, {DEFAULT_K['robustness']} "
-                        "robustness)")
-    p.add_argument("--json", default=None, help="write every metric to this JSON file")
-    p.add_argument("--figures", default=None,
-                   help="write the six-panel figure of each scenario (PNG) to this folder "
-                        "(robustness: its degradation curves, robustness.png)")
+    add_controller(p, "pretrained | passive | a classic law (skyhook, lqr, ...) | PATH "
+                      "(.safetensors policy file or the authors' actor state_dict .pt) "
+                      "(default pretrained)", default="pretrained", deprecated=("--policy",))
+    add_protocol(p, "paper: the seed's 3 scenarios; standard: ISO A–E × 10/20/30 m/s + "
+                    "humps; robustness: actuator delay and lag, sensor noise, sprung "
+                    "mass one at a time on ISO E and ISO C at 20 m/s")
+    add_k(p, f"runs per scenario (default {DEFAULT_K['paper']} paper, "
+             f"{DEFAULT_K['standard']} standard, {DEFAULT_K['robustness']} robustness)")
+    add_seed(p, "seed of each run's controller reset (stochastic controllers; the roads are "
+                "the protocol's fixed evaluation roads) (default 0)")
+    add_out(p, "output folder: evaluation_<protocol>.json and figures/, as reproduce writes "
+               "them (--json and --figures name either elsewhere)", metavar="DIR")
+    add_json(p, "write every metric to this JSON file")
+    add_figures(p, "write the six-panel figure of each scenario (PNG) to this folder "
+                   "(robustness: its degradation curves, robustness.png)")
     add_vehicle_argument(p)
+    add_progress(p)
     add_preview_arguments(p)
 
 
@@ -94,32 +108,48 @@ def _check_outputs(json_path: str | None, figures: str | None, json_field: str =
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
+    from ..common.limits import require_seed
+
     _check_k(args.k)
-    _check_outputs(args.json, args.figures)
+    require_seed(args.seed, "--seed")
+    json_path, figures = args.json, args.figures
+    json_field, figures_field = "--json", "--figures"
+    if args.out is not None:
+        check_output_folder(args.out, "--out")
+        if json_path is None:
+            json_path = str(Path(args.out) / f"evaluation_{args.protocol}.json")
+            json_field = f"--out (its evaluation_{args.protocol}.json)"
+        if figures is None:
+            figures, figures_field = str(Path(args.out) / "figures"), "--out (its figures/)"
+    _check_outputs(json_path, figures, json_field, figures_field)
     from ..controllers.previewed import note_unused_preview, with_preview
     from ..controllers.registry import make_controller
     from ..vehicle.registry import make_vehicle
 
     vehicle = make_vehicle(args.vehicle)
     preview = preview_from_args(args)
-    plain = make_controller(args.policy, vehicle=vehicle)
-    note_unused_preview(preview, [plain], f"--policy {args.policy}")
+    plain = make_controller(args.controller, vehicle=vehicle)
+    note_unused_preview(preview, [plain], f"--controller {args.controller}")
     controller = with_preview(plain, preview)
+    progress = not args.no_progress
     if args.protocol == "robustness":
-        _robustness_and_write(controller, args.policy, args.k, args.json, args.figures,
-                              vehicle)
-        return 0
-    _evaluate_and_write(controller, args.policy, args.protocol, args.k, args.json, args.figures,
-                        vehicle)
+        written = _robustness_and_write(controller, args.controller, args.k, json_path,
+                                        figures, vehicle, progress, args.seed)
+    else:
+        written = _evaluate_and_write(controller, args.controller, args.protocol, args.k,
+                                      json_path, figures, vehicle, progress, args.seed)
+    print_written(written)
     return 0
 
 
 def add_reproduce_arguments(p: argparse.ArgumentParser) -> None:
     from ..evaluation.defaults import DEFAULT_K
 
-    p.add_argument("--out", default="results", help="output folder (default results)")
-    p.add_argument("--k", type=int, default=DEFAULT_K["paper"],
-                   help=f"runs per scenario (default {DEFAULT_K['paper']}, the seed's K)")
+    add_out(p, "output folder: evaluation_paper.json and figures/ (default results)",
+            default="results", metavar="DIR")
+    add_k(p, f"runs per scenario (default {DEFAULT_K['paper']}, the seed's K)",
+          default=DEFAULT_K["paper"])
+    add_progress(p)
 
 
 def run_reproduce(args: argparse.Namespace) -> int:
@@ -134,15 +164,17 @@ def run_reproduce(args: argparse.Namespace) -> int:
     except FileNotFoundError as exc:
         print(f"NOTICE: {exc}; evaluating the passive suspension instead (all changes are 0 %). "
               "Train one with `suspensionlab train` or pass a policy to `suspensionlab "
-              "evaluate --policy PATH`.", file=sys.stderr)
+              "evaluate --controller PATH`.", file=sys.stderr)
         print("NOTICE: no pretrained policy shipped; this table is passive vs passive.")
         from ..controllers.base import Passive
 
         policy, controller = "passive", Passive()
     out = Path(args.out)
-    _evaluate_and_write(controller, policy, "paper", args.k, str(out / "evaluation_paper.json"),
-                        str(out / "figures"))
+    written = _evaluate_and_write(controller, policy, "paper", args.k,
+                                  str(out / "evaluation_paper.json"), str(out / "figures"),
+                                  progress=not args.no_progress)
     print(f"reproduce finished in {time.perf_counter() - start:.1f} s")
+    print_written(written)
     return 0
 
 

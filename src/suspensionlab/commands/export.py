@@ -12,26 +12,26 @@ import shlex
 import sys
 
 from . import add_plant_argument, plant_from_args
+from .options import add_controller, add_out, add_vehicle, print_written
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", default=None,
-                   help="pretrained | PATH (.safetensors policy file or the authors' actor .pt); "
-                        "--format fmu also takes pretrained-preview and the closed-form laws "
-                        "(passive, skyhook, groundhook, add, ...) (default pretrained)")
-    p.add_argument("--vehicle", default=None,
-                   help="--format fmu only: write this vehicle as a plant FMU instead of a "
-                        "controller: quarter, half or full (its RK4 step, road heights in, "
-                        "the record's outputs out); --set changes its parameters or gives it "
-                        "the force actuator (--set force_max=2000)")
+    add_controller(p, "pretrained | PATH (.safetensors policy file or the authors' actor "
+                      ".pt); --format fmu also takes pretrained-preview and the closed-form "
+                      "laws (passive, skyhook, groundhook, add, ...) (default pretrained)",
+                   default=None, deprecated=("--policy",))
+    add_vehicle(p, "--format fmu only: write this vehicle as a plant FMU instead of a "
+                   "controller: quarter, half or full (its RK4 step, road heights in, the "
+                   "record's outputs out); --set changes its parameters or gives it the force "
+                   "actuator (--set force_max=2000)", default=None)
     add_plant_argument(p)
     p.add_argument("--format", required=True, choices=("onnx", "c", "fmu"),
                    help="onnx: NAME.onnx (dynamic batch) + NAME_b1.onnx (batch 1), opset 17; "
                         "c: NAME.h + NAME.c, C99, float64 and float32 functions; "
                         "fmu: an FMI 2.0 Co-Simulation FMU (binary for this platform and "
                         "sources), modelIdentifier NAME")
-    p.add_argument("--out", required=True,
-                   help="output folder (created if missing); for --format fmu the .fmu file")
+    add_out(p, "output folder (created if missing); for --format fmu the .fmu file",
+            required=True)
     p.add_argument("--name", default=None,
                    help="file stem and C symbol prefix (default policy; plant with "
                         "--vehicle)")
@@ -59,9 +59,9 @@ def _plant_args(args: argparse.Namespace):
         return None
     if args.format != "fmu":
         raise InputError(f"--vehicle = {args.vehicle!r}: only with --format fmu (a plant FMU)")
-    if args.policy is not None:
-        raise InputError(f"--policy = {args.policy!r} with --vehicle: export a controller or "
-                         "a plant, not both")
+    if args.controller is not None:
+        raise InputError(f"--controller = {args.controller!r} with --vehicle: export a "
+                         "controller or a plant, not both")
     from ..vehicle.registry import VEHICLES, make_vehicle
 
     if str(args.vehicle).strip().lower() not in VEHICLES:
@@ -71,7 +71,7 @@ def _plant_args(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     vehicle = _plant_args(args)
-    args.policy = "pretrained" if args.policy is None else args.policy
+    args.controller = "pretrained" if args.controller is None else args.controller
     if args.name is None:
         args.name = "policy" if vehicle is None else "plant"
     if args.format == "fmu":
@@ -89,8 +89,9 @@ def run(args: argparse.Namespace) -> int:
             check_name(args.name)
             res = export_plant(vehicle, args.out, args.name, verify=not args.no_verify)
         else:
-            res = export_fmu(args.policy, args.out, args.name, verify=not args.no_verify)
-        print("\n".join(res.report()))
+            res = export_fmu(args.controller, args.out, args.name, verify=not args.no_verify)
+        print("\n".join(res.report()[1:]))
+        print_written([(res.path, f"fmu, {res.size} bytes")])
         if not res.passed:
             print("suspensionlab export: error: the FMU failed its check (see above)",
                   file=sys.stderr)
@@ -107,15 +108,14 @@ def run(args: argparse.Namespace) -> int:
     from ..export.spec import ExportOptions
 
     command = " ".join(shlex.quote(a) for a in [
-        "suspensionlab", "export", "--policy", args.policy, "--format", args.format, "--out",
+        "suspensionlab", "export", "--controller", args.controller, "--format", args.format,
+        "--out",
         args.out, "--name", args.name, "--normalise" if args.normalise else "--no-normalise",
         "--actuator-map" if args.actuator_map else "--no-actuator-map", "--dtype", args.dtype,
         *(["--no-verify"] if args.no_verify else [])])
-    res = export_policy(args.policy, args.format, args.out, args.name,
+    res = export_policy(args.controller, args.format, args.out, args.name,
                         ExportOptions(normalise=args.normalise, actuator_map=args.actuator_map),
                         args.dtype, verify=not args.no_verify, command=command)
-    for role, path in res.files.items():
-        print(f"{role:<20} {path}")
     ver = res.manifest["verification"]
     if ver is None:
         print("verification: skipped (--no-verify)")
@@ -128,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
                       f"(inside {v['max_abs_error_inside']:.3g}, outside "
                       f"{v['max_abs_error_outside']:.3g}) on {v['observations']} observations, "
                       f"tolerance {v['tolerance_rule']}: {'ok' if v['passed'] else 'FAILED'}")
+    print_written((path, role) for role, path in res.files.items())
     if not res.passed:
         print("suspensionlab export: error: the export does not match the numpy forward pass "
               "(see the manifest's verification)", file=sys.stderr)

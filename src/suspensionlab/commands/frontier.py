@@ -13,15 +13,24 @@ from pathlib import Path
 
 from ..common.files import check_output_folder
 from ..common.validation import require
+from .options import (
+    add_cache,
+    add_k,
+    add_out,
+    add_progress,
+    cache_dir,
+    new_files,
+    print_cache,
+    print_written,
+    written_since,
+)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", default="results/frontier",
-                   help="output folder: frontier.json, frontier.txt, frontier.md, table_ii.md, "
-                        "frontier.png, frontier_<scenario>.png and the per-point cache "
-                        "points/ (default results/frontier)")
-    p.add_argument("--k", type=int, default=None,
-                   help="roads per scenario (default 50, the seed's; --quick: 2)")
+    add_out(p, "output folder: frontier.json, frontier.txt, frontier.md, table_ii.md, "
+               "frontier.png, frontier_<scenario>.png and the per-point cache points/ "
+               "(default results/frontier)", default="results/frontier", metavar="DIR")
+    add_k(p, "roads per scenario (default 50, the seed's; --quick: 2)")
     p.add_argument("--quick", action="store_true",
                    help="the fast subset: horizons 0, 0.25, 0.5 s, two LQR weights, MPC at "
                         "0.25 s, the optimum at W = 0.5 and 1, K = 2 (about a minute; "
@@ -38,9 +47,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "tables then cover those and the cached ones asked for")
     p.add_argument("--exclude", default=None, metavar="IDS",
                    help="comma-separated point ids to leave out (e.g. mpc_h1,oracle_W0.5)")
-    p.add_argument("--oracle-cache", default="results/oracle",
-                   help="oracle cache folder (default results/oracle)")
-    p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
+    add_cache(p, "road-aware optimum's (oracle)", deprecated=("--oracle-cache",))
+    add_progress(p, "the bars, the points and the trainings")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
                     "an existing folder of DDPG runs (or --train to train them)")
     train_dir = Path(args.train_dir) if args.train_dir is not None else out / "train"
     progress = not args.no_progress
-    start = time.perf_counter()
+    cache = None if args.no_oracle else cache_dir(args)
+    start, since = time.perf_counter(), time.time()
     if args.train:
         if args.quick:
             fr.train_grid(train_dir, fr.QUICK_HORIZONS, fr.QUICK_DDPG_SEEDS,
@@ -71,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
                           preview_w_as=fr.PREVIEW_DDPG_W_A)
     points = fr.select(fr.plan(args.quick, train_dir, oracle=not args.no_oracle),
                        args.only, args.exclude)
-    doc = fr.run(points, k, out, None if args.no_oracle else args.oracle_cache, progress)
+    doc = fr.run(points, k, out, cache, progress)
     text = fr.format_frontier(doc) + "\n\n" + fr.format_table_ii(doc)
     print(text)
     write_json(doc, out / "frontier.json")
@@ -85,9 +94,21 @@ def run(args: argparse.Namespace) -> int:
     frontier_figure(doc, out / "frontier.png")
     for sc in fr.SCENARIOS:
         frontier_figure(doc, out / f"frontier_{sc}.png", scenarios=(sc,))
-    print(f"\nwritten to {out}/ (frontier.json, frontier.txt, frontier.md, table_ii.md, "
-          f"frontier.png and one per scenario) in {time.perf_counter() - start:.1f} s")
+    print(f"\nfrontier finished in {time.perf_counter() - start:.1f} s")
+    print_written(_listed(p, since) for p in written_since(out, since))
+    if args.train and not train_dir.resolve().is_relative_to(out.resolve()):
+        print_written(_listed(p, since) for p in written_since(train_dir, since))
+    if any(p.family == "road-aware optimum" for p in points):
+        print_cache(cache, since)
     return 0
+
+
+def _listed(path: Path, since: float):
+    """A file as itself; a folder (points/, train/) with the count of its new files."""
+    if path.is_dir():
+        n = new_files(path, since)
+        return path, f"{n} new file{'s' if n != 1 else ''}"
+    return path
 
 
 COMMANDS = {"frontier": ("the comfort frontier of every controller family, with and without "

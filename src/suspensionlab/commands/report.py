@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 
+from .options import add_out, print_written
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("results", nargs="+", metavar="RESULTS",
                    help="evaluation, compare (or any other suspensionlab) JSON files")
-    p.add_argument("--out", required=True, help="the HTML file to write")
+    add_out(p, "the HTML file to write", required=True, metavar="FILE.html")
     p.add_argument("--title", default=None, help="page title (default from the inputs)")
 
 
@@ -21,7 +23,7 @@ def run(args: argparse.Namespace) -> int:
                                                 "--out", args.out,
                                                 *(["--title", args.title] if args.title else [])])
     path = write_report(args.results, args.out, title=args.title, command=command)
-    print(f"report written to {path} ({path.stat().st_size / 1024:.0f} KiB, self-contained)")
+    print_written([(path, f"{path.stat().st_size / 1024:.0f} KiB, self-contained")])
     return 0
 
 

@@ -14,11 +14,14 @@ from . import (
     plant_from_args,
     preview_from_args,
 )
+from .options import add_controller, add_figures, add_out, add_seed, figure_file, print_written
 
 DEFAULT_SUBSTEPS = 10
 """Road samples per control step outside the paper's roads (1 kHz at dt = 0.01 s)."""
 ROAD_DX = 0.05
 """Spatial step of the generated roads (`iso8608_road`'s default) [m], for the size estimate."""
+FIGURE_NAME = "simulate.png"
+"""The figure's name when ``--figures`` is a folder."""
 
 
 def memory_estimate(steps: float, substeps: float, road_samples: float) -> float:
@@ -40,14 +43,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--substeps", type=int, default=None,
                    help=f"road samples per control step (default 1 on paper roads, "
                         f"{DEFAULT_SUBSTEPS} elsewhere)")
-    p.add_argument("--controller", default="passive",
-                   help="passive, a classic law (skyhook, lqr, ...), pretrained, or a policy "
-                        "file path (default passive)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random road")
-    p.add_argument("--out", default=None, help="write the record to this .npz")
-    p.add_argument("--plot", default=None,
-                   help="write the figure to this .png (the seed's six panels for the quarter "
-                        "car; heave, pitch, roll and corner deflections for a car)")
+    add_controller(p, "passive, a classic law (skyhook, lqr, ...), pretrained, or a policy "
+                      "file path (default passive)")
+    add_seed(p, "seed of the random road (default 0)")
+    add_out(p, "write the record to this .npz", metavar="FILE.npz")
+    add_figures(p, f"write the figure to this .png, or to {FIGURE_NAME} in this folder (an "
+                   "existing one, or a path ending in /): the seed's six panels for the "
+                   "quarter car; heave, pitch, roll and corner deflections for a car",
+                deprecated=("--plot",))
     add_vehicle_argument(p)
     add_plant_argument(p)
     add_preview_arguments(p)
@@ -66,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
     from ..vehicle.registry import make_vehicle
 
     vehicle = plant_from_args(make_vehicle(args.vehicle), args.set)
-    require(not (args.plot and getattr(vehicle, "force_max", None)), "--plot", args.plot,
+    figure = None if args.figures is None else figure_file(args.figures, FIGURE_NAME)
+    require(not (figure and getattr(vehicle, "force_max", None)), "--figures", args.figures,
             "no figure with the force actuator (the six panels show c_a and k_a); use --out")
     paper = is_paper_spec(args.road)
     speed = args.speed if args.speed is not None else (PAPER_SPEED if paper else 20.0)
@@ -84,13 +88,13 @@ def run(args: argparse.Namespace) -> int:
                          f"({n_steps:.4g} steps) × --substeps {substeps} road samples, "
                          f"--speed {speed:g} m/s ({road_samples:.4g} road samples)")
     steps = int(round(n_steps))
-    for path, field in ((args.out, "--out"), (args.plot, "--plot")):
+    for path, field in ((args.out, "--out"), (figure, "--figures")):
         if path is not None:
             check_output_file(path, field)
-    if args.plot is not None:
+    if figure is not None:
         from ..evaluation.plots import check_figure_path
 
-        check_figure_path(args.plot, "--plot")
+        check_figure_path(figure, "--figures")
     from ..actuation.preview import PreviewModel
     from ..controllers.previewed import note_unused_preview, with_preview
     from ..rollout.observations import preview_length
@@ -125,18 +129,20 @@ def run(args: argparse.Namespace) -> int:
     print(f"RMS body acceleration {values['rms_a_b']:.4f} m/s² (true time), max |deflection| "
           f"{values['max_abs_deflection'] * 1000:.2f} mm, mean |body velocity| "
           f"{values['mean_abs_v_b']:.4f} m/s")
+    written = []
     if args.out:
         rec.save_npz(args.out)
-        print(f"record written to {args.out}")
-    if args.plot:
+        written.append(args.out)
+    if figure:
         title = f"{controller.name} on {road.name}"
         if vehicle.n_corners == 1:
             from ..evaluation.plots import six_panel
-            six_panel([rec], [controller.name], args.plot, title=title)
+            six_panel([rec], [controller.name], figure, title=title)
         else:
             from ..evaluation.plots import car_panels
-            car_panels([rec], [controller.name], args.plot, vehicle, title=title)
-        print(f"figure written to {args.plot}")
+            car_panels([rec], [controller.name], figure, vehicle, title=title)
+        written.append(figure)
+    print_written(written)
     return 0
 
 

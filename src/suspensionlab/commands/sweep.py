@@ -6,16 +6,17 @@ No Ray or torch at import time: everything heavy is imported inside `run`.
 from __future__ import annotations
 
 import argparse
-import sys
+import time
 from pathlib import Path
 
 from ..common.validation import InputError, require
+from .options import add_out, add_progress, print_written, written_since
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", nargs="?", default=None,
                    help="the sweep file (TOML; examples/sweep_fast.toml)")
-    p.add_argument("--out", default=None, help="sweep folder to create, e.g. sweeps/NAME")
+    add_out(p, "sweep folder to create, e.g. sweeps/NAME", metavar="DIR")
     p.add_argument("--resume", default=None, metavar="DIR",
                    help="continue the sweep in this folder; finished trials are not redone")
     p.add_argument("--address", default=None,
@@ -26,6 +27,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--export", default=None, metavar="DIR",
                    help="write the best configuration's policy and its JSON to DIR "
                         "(DDPG: pretrained.safetensors and pretrained.json, as train --export)")
+    add_progress(p, "its trials run without bars; Ray's own output is off either way")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -59,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     require(args.cpus is None or args.cpus >= 1, "--cpus", args.cpus, "an integer >= 1")
     check_cpus(spec, args.address, args.cpus)
     import_ray()                       # says how to install Ray before any work
+    since = time.time()
     with RunLock(out, create=args.resume is None,
                  field="--resume" if args.resume is not None else "--out"):
         summary = run_sweep(spec, out, address=args.address, resume=args.resume is not None,
@@ -66,12 +69,12 @@ def run(args: argparse.Namespace) -> int:
     from ..sweep.results import table
 
     print(table(summary))
-    print(f"{summary['trials']} trials; sweep folder: {out} (results.txt, results.json, "
-          "results.png, trials/)")
+    print(f"{summary['trials']} trials")
     if args.export is not None:
         export_best(summary, args.export)
-        print(f"exported the best trial ({summary['best_trial']}, {summary['best']}) to "
-              f"{args.export}", file=sys.stdout)
+        print(f"exported the best trial ({summary['best_trial']}, {summary['best']})")
+    folders = [out, *([Path(args.export)] if args.export is not None else [])]
+    print_written(p for folder in folders for p in written_since(folder, since))
     return 0
 
 

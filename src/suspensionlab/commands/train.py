@@ -8,10 +8,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+import time
 from pathlib import Path
 
 from ..common.validation import InputError, require
 from . import literal
+from .options import add_out, add_progress, add_seed, print_written, written_since
 
 PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full", "fast-preview", "fast-robust",
                 "apg-preview")
@@ -26,8 +28,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "fast-preview: fast with 0.5 s of road preview; apg-preview: the "
                         "1 s preview actor trained by analytic policy gradient through the "
                         "car (agents.apg; --set takes APGConfig fields) (default paper)")
-    p.add_argument("--seed", type=int, default=None, help="run seed (default 0)")
-    p.add_argument("--out", default=None, help="run folder to create, e.g. runs/NAME")
+    add_seed(p, "run seed (default 0)", default=None)
+    add_out(p, "run folder to create, e.g. runs/NAME", metavar="DIR")
     p.add_argument("--resume", default=None, metavar="RUN",
                    help="continue the run in this folder from its last checkpoint")
     p.add_argument("--episodes", type=int, default=None,
@@ -36,7 +38,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--minutes", type=float, default=None,
                    help="wall-clock budget [min], counted over resumes: stop after the episode "
                         "that ends past it (the fast preset: 5)")
-    p.add_argument("--steps", type=int, default=None, help="steps per episode (default 1000)")
+    p.add_argument("--steps", type=int, default=None, metavar="PER_EPISODE",
+                   help="control steps in each episode, not the total: a run takes "
+                        "--episodes × --envs × --steps env steps (default 1000, 10 s at the "
+                        "paper's 0.01 s)")
     p.add_argument("--until", type=int, default=None, metavar="ITERATION",
                    help="APG runs: stop after this iteration, checkpointed, as an interrupted "
                         "run would (the learning-rate schedule still spans --set iterations; "
@@ -46,7 +51,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--export", default=None, metavar="DIR",
                    help="at the end, write DIR/pretrained.safetensors and pretrained.json "
                         "(best actor, the command, and its 50-road paper ISO E evaluation)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress(p)
 
 
 def parse_set(items: list[str], config_class=None) -> dict:
@@ -100,8 +105,6 @@ def is_apg(args: argparse.Namespace) -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    import time
-
     from ..common.files import check_output_folder
     from ..common.lock import RunLock
 
@@ -141,11 +144,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
-    import time
-
     from ..agents.ddpg.checkpoint import previous_path
     from ..agents.ddpg.trainer import CHECKPOINT_FILE, CONFIG_FILE, Trainer
 
+    since = time.time()
     progress = not args.no_progress
     if args.resume is not None:
         trainer = Trainer.resume(run_dir, episodes=args.episodes, minutes=args.minutes,
@@ -175,8 +177,6 @@ def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
           f"{m.get('acceleration', float('nan')):+.2f} %, seat a_w "
           f"{m.get('seat', float('nan')):+.2f} %, RMS deflection "
           f"{m.get('deflection', float('nan')):+.2f} % vs passive")
-    print(f"run folder: {run_dir} (best_policy.safetensors, checkpoint.pt, log.csv, "
-          "reward_curve.png, tb/)")
     if args.export is not None:
         from ..agents.ddpg.export import command_line, write_pretrained
         from ..evaluation.runner import paper_iso_e
@@ -187,7 +187,14 @@ def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
         ev = info["evaluation"]
         print(f"exported to {args.export}: paper ISO E, {ev['roads']} evaluation roads: mean "
               f"|ẋ_b| {ev['velocity_pct']:+.2f} %, mean |ẍ_b| {ev['acceleration_pct']:+.2f} %")
+    _print_written(args, run_dir, since)
     return 0
+
+
+def _print_written(args: argparse.Namespace, run_dir: Path, since: float) -> None:
+    """The files the run wrote in its folder (tb/ once) and in --export's."""
+    folders = [run_dir, *([Path(args.export)] if args.export is not None else [])]
+    print_written(p for folder in folders for p in written_since(folder, since))
 
 
 def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
@@ -195,6 +202,7 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
     from ..agents.apg.config import preset
     from ..agents.apg.trainer import CHECKPOINT_FILE, CONFIG_FILE, APGTrainer
 
+    since = time.time()
     bad = [f"--{k}" for k in ("episodes", "envs", "steps") if getattr(args, k) is not None]
     until = args.until
     require(until is None or (isinstance(until, int) and until >= 1), "--until", until,
@@ -233,7 +241,6 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
           f"{trainer.config.validation_roads} roads: mean |ẋ_b| "
           f"{ch.get('mean_abs_v_b', float('nan')):+.2f} %, mean |ẍ_b| "
           f"{ch.get('mean_abs_a_b', float('nan')):+.2f} % (true time) vs passive")
-    print(f"run folder: {run_dir} (best_policy.safetensors, checkpoint.pt, log.csv)")
     if args.export is not None:
         from ..agents.apg.export import save_policy_file, write_pretrained_preview
         from ..agents.ddpg.export import command_line
@@ -248,6 +255,7 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
         iso = info["evaluation"]["scenarios"]["iso_E"]
         print(f"exported to {args.export}: paper ISO E, {info['evaluation']['roads']} roads: "
               + ", ".join(f"{k} {v:+.2f} %" for k, v in iso.items()))
+    _print_written(args, run_dir, since)
     return 0
 
 

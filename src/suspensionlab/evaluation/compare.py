@@ -7,12 +7,12 @@ objective (default ``oracle:v_b`` and ``oracle:a_b``: mean |ẋ_b| and true-time
 |ẍ_b|): for each scenario the whole (k_a, c_a) sequence of every road is optimised
 with the road known (`agents.oracle`, box-bounded L-BFGS-B with the exact adjoint,
 imported only then), from passive and from every causal controller's sequence on the
-same roads (`warm_start_names`), cached under ``results/oracle/``, and replayed in the
-numpy simulator, so its numbers come from the same simulation as every other row. It
-is a local optimum: at least as good as each of those controllers on the objective it
-optimised, the best found, not a limit; each row says which column it optimised, and
-its optimality evidence (spread between starts, projected-gradient norm) is in
-``info``.
+same roads (`warm_start_names`), cached in the folder the caller names (the CLI's
+``--cache-dir``), and replayed in the numpy simulator, so its numbers come from the same
+simulation as every other row. It is a local optimum: at least as good as each of those
+controllers on the objective it optimised, the best found, not a limit; each row says which
+column it optimised, and its optimality evidence (spread between starts, projected-gradient
+norm) is in ``info``.
 
 Output: per scenario, one table with a row per controller and as columns the
 seed's four metrics (% change vs passive) and the standard ones (absolute);

@@ -48,11 +48,11 @@ class ExportResult:
 
 
 def load_exportable(spec: str) -> MLPPolicy:
-    """A learned policy by --policy argument (pretrained, .safetensors, authors' .pt)."""
+    """A learned policy by --controller argument (pretrained, .safetensors, authors' .pt)."""
     from ..controllers.registry import CLASSIC_NAMES
 
     if str(spec).lower() in CLASSIC_NAMES:
-        raise InputError(f"--policy = {spec!r}: a classic law, not a learned policy; must be "
+        raise InputError(f"--controller = {spec!r}: a classic law, not a learned policy; must be "
                          "pretrained, a .safetensors policy file or the authors' actor .pt")
     return check_policy(load_policy(spec))
 

@@ -57,7 +57,7 @@ class FmuExport:
 
 def export_fmu(policy: str, out: str | Path, name: str = "policy",
                verify: bool = True) -> FmuExport:
-    """Write the controller FMU of --policy `policy` to `out`; check it if FMPy is there."""
+    """Write the controller FMU of --controller `policy` to `out`; check it if FMPy is there."""
     from .fmu_controller import export_controller_fmu
 
     path = Path(export_controller_fmu(policy, out, name))

@@ -247,7 +247,7 @@ def action_units(out: np.ndarray) -> np.ndarray:
 
 
 def verification_observations(spec: str, n: int, seed: int) -> np.ndarray:
-    """The observations `verify_controller` uses for --policy `spec`, (n, d)."""
+    """The observations `verify_controller` uses for --controller `spec`, (n, d)."""
     from .fmu_controller import LAWS, input_variables, load_controller
     from .spec import sample_observations
 

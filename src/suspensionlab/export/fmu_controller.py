@@ -203,7 +203,7 @@ int model_step(const double r[], double x[], double t, double h, const char **wh
 def policy_model(policy: MLPPolicy, identifier: str, source: str = "") -> FmuModel:
     """The FMU model of a quarter-car `MLPPolicy` (see the module docstring)."""
     if policy.vehicle != "quarter":
-        raise InputError(f"--policy = {policy.name!r}: drives the {policy.vehicle} car; "
+        raise InputError(f"--controller = {policy.name!r}: drives the {policy.vehicle} car; "
                          "--format fmu takes quarter-car policies and laws")
     prefix = f"{identifier}_policy"
     check_name(prefix)
@@ -317,23 +317,23 @@ int model_outputs(double r[], const double x[], const char **why)
 
 
 def load_controller(spec: str) -> tuple[str, MLPPolicy | None]:
-    """(law name, None) for a closed-form law, else ("", the policy) for --policy `spec`."""
+    """(law name, None) for a closed-form law, else ("", the policy) for --controller `spec`."""
     from ..controllers.registry import CONTROLLER_NAMES
 
     key = str(spec).strip().lower()
     if key in LAWS:
         return key, None
     if key in CONTROLLER_NAMES and key not in ("pretrained", "pretrained-preview"):
-        raise InputError(f"--policy = {spec!r}: has no closed form for --format fmu; must be "
+        raise InputError(f"--controller = {spec!r}: has no closed form for --format fmu; must be "
                          f"a learned policy or one of {', '.join(LAWS)}")
     policy = load_policy(spec)
     if not isinstance(policy, MLPPolicy):       # pragma: no cover - load_policy's contract
-        raise InputError(f"--policy = {spec!r}: not a policy")
+        raise InputError(f"--controller = {spec!r}: not a policy")
     return "", policy
 
 
 def controller_model(spec: str, identifier: str = "policy") -> FmuModel:
-    """The FMU model of --policy `spec`: a shipped or trained policy, or a law of `LAWS`."""
+    """The FMU model of --controller `spec`: a shipped or trained policy, or a law of `LAWS`."""
     check_name(identifier)
     law, policy = load_controller(spec)
     if law:
@@ -348,7 +348,7 @@ def controller_model(spec: str, identifier: str = "policy") -> FmuModel:
 
 
 def reference_outputs(spec: str, obs: np.ndarray) -> np.ndarray:
-    """What the FMU of --policy `spec` outputs for observations (n, d): (n, 2) = (k_a, c_a),
+    """What the FMU of --controller `spec` outputs for observations (n, d): (n, 2) = (k_a, c_a),
     from the numpy controller (`MLPPolicy.act` and the action map, or the law's actuator)."""
     from ..controllers.registry import make_controller
 
@@ -365,5 +365,5 @@ def reference_outputs(spec: str, obs: np.ndarray) -> np.ndarray:
 
 
 def export_controller_fmu(spec: str, path: str | Path, identifier: str = "policy") -> Path:
-    """Write the controller FMU of --policy `spec` to `path` (a .fmu file)."""
+    """Write the controller FMU of --controller `spec` to `path` (a .fmu file)."""
     return write_fmu(controller_model(spec, identifier), path)

@@ -7,7 +7,7 @@ key                          meaning
 ``suspensionlab_version``    version that wrote the export
 ``command``                  the export command as run
 ``created_utc``              ISO 8601 time of the export
-``source``                   ``policy`` (the --policy argument), ``path``, ``sha256`` of the
+``source``                   ``policy`` (the --controller argument), ``path``, ``sha256`` of the
                              policy file, ``provenance`` (its sidecar JSON's command, preset,
                              seed, date, when there is one)
 ``network``                  layer sizes, activations, observation set, obs_scale
@@ -60,7 +60,7 @@ def sha256(path: str | Path) -> str:
 
 
 def policy_path(spec: str) -> Path:
-    """The file a --policy argument names ("pretrained", "pretrained-preview" → the shipped
+    """The file a --controller argument names ("pretrained", "pretrained-preview" → the shipped
     safetensors)."""
     if spec in SHIPPED_NAMES:
         return PRETRAINED_DIR / f"{spec}.safetensors"

@@ -168,7 +168,7 @@ def output_table(options: ExportOptions) -> list[dict]:
 def check_policy(policy: MLPPolicy) -> MLPPolicy:
     """Raise `InputError` unless the policy is an exportable MLPPolicy."""
     if not isinstance(policy, MLPPolicy):
-        raise InputError(f"--policy = {getattr(policy, 'name', policy)!r}: must be a learned "
+        raise InputError(f"--controller = {getattr(policy, 'name', policy)!r}: must be a learned "
                          "policy (pretrained, a .safetensors policy file or the authors' .pt); "
                          "classic laws are not MLPs")
     return policy

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ...common.files import atomic_write_bytes
+from ...common.kernel_cache import cache_root
 from ...common.limits import memory_limit
 from ...common.reading import open_regular_file
 from ...common.validation import require
@@ -36,8 +37,16 @@ from .optimize import OracleConfig, OracleResult, optimize_sequences, run_bound
 
 CACHE_VERSION = 3
 """Bumped when the optimiser changes what a cached file would hold."""
-DEFAULT_CACHE_DIR = Path("results") / "oracle"
-"""Where `compare` keeps oracle results (relative to the working directory)."""
+
+
+def default_cache_dir() -> Path:
+    """Where `compare` and `frontier` keep oracle results unless told (``--cache-dir``):
+    ``oracle/`` in the user's cache folder, ``$SUSPENSIONLAB_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/suspensionlab``, else ``~/.cache/suspensionlab`` (the folder of the
+    compiled kernels, `common.kernel_cache.cache_root`). Every file is keyed on all it
+    depends on (`cache_key`), so runs anywhere share it safely."""
+    return cache_root() / "oracle"
+
 
 
 def cache_key(road: np.ndarray, params: QuarterCarParams, dt: float, steps: int,
