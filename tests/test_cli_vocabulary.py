@@ -230,3 +230,13 @@ def test_train_steps_says_it_is_per_episode():
     text = sub._option_string_actions["--steps"].help
     assert "each episode" in text and "not the total" in text
 
+
+def test_the_cli_reference_shows_the_shared_options():
+    from test_docs_reference import HOOK
+
+    text = HOOK.cli_markdown()
+    shared = text.split("## Shared options", 1)[1].split("\n## ", 1)[0]
+    for idea, names in SHARED.items():
+        assert f"| {idea} | " + ", ".join(f"`{n}`" for n in names) in shared, idea
+    for old in DEPRECATED:
+        assert f"`{old}`" in shared, old

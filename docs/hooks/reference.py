@@ -48,9 +48,15 @@ def _default(action: argparse.Action) -> str:
 
 
 def _argument_rows(parser: argparse.ArgumentParser) -> list[str]:
+    from suspensionlab.commands.options import deprecated_aliases
+
+    aliases: dict[str, list[str]] = {}
+    for old, new in deprecated_aliases(parser).items():
+        aliases.setdefault(new, []).append(old)
     rows = ["| argument | default | help |", "|---|---|---|"]
     for action in parser._actions:
-        if isinstance(action, argparse._HelpAction):
+        if isinstance(action, argparse._HelpAction) or any(
+                s in deprecated_aliases(parser) for s in action.option_strings):
             continue
         if action.option_strings:
             names = ", ".join(action.option_strings)
@@ -63,7 +69,25 @@ def _argument_rows(parser: argparse.ArgumentParser) -> list[str]:
         help_text = "" if action.help in (None, argparse.SUPPRESS) else action.help
         if "%(" in help_text:
             help_text = help_text % {**vars(action), "prog": parser.prog}
-        rows.append(f"| `{_cell(names)}` | {_cell(_default(action))} | {_cell(help_text)} |")
+        old = [o for s in action.option_strings for o in aliases.get(s, [])]
+        also = f" (deprecated alias: {', '.join(f'`{o}`' for o in old)})" if old else ""
+        rows.append(f"| `{_cell(names)}`{also} | {_cell(_default(action))} | "
+                    f"{_cell(help_text)} |")
+    return rows
+
+
+def _shared_rows(subs: dict[str, argparse.ArgumentParser]) -> list[str]:
+    """The shared vocabulary (`suspensionlab.commands.options.SHARED`): each idea's option
+    names, the commands that take them, and the old names kept as deprecated aliases."""
+    from suspensionlab.commands.options import DEPRECATED, SHARED
+
+    rows = ["| idea | option | commands | deprecated aliases |", "|---|---|---|---|"]
+    for idea, names in SHARED.items():
+        users = [n for n, sub in subs.items()
+                 if any(s in sub._option_string_actions for s in names)]
+        old = [f"`{o}`" for o, new in DEPRECATED.items() if new in names]
+        rows.append(f"| {idea} | {', '.join(f'`{n}`' for n in names)} | "
+                    f"{', '.join(users)} | {', '.join(old)} |")
     return rows
 
 
@@ -90,6 +114,16 @@ def cli_markdown() -> str:
         "```text",
         parser.format_help().rstrip(),
         "```",
+        "",
+        "## Shared options",
+        "",
+        "The same idea has the same option in every command that has it (declared once, in "
+        "`suspensionlab.commands.options`; `tests/test_cli_vocabulary.py` checks every "
+        "command). An old name still works as a deprecated alias and prints one line, once: "
+        "`note: --policy is deprecated; use --controller`. `--quiet` hides progress only: "
+        "every command ends by listing the files it wrote, one `wrote PATH` line each.",
+        "",
+        *_shared_rows(_subparsers(parser)),
         "",
     ]
     for name, sub in _subparsers(parser).items():
