@@ -1,5 +1,5 @@
 """A car APG training run (`agents.apg.cars`) and its policy file, for evaluation with
-``suspensionlab evaluate --policy OUT --protocol standard --vehicle half|full``.
+``suspensionlab evaluate --controller OUT --protocol standard --vehicle half|full``.
 
     .venv/bin/python benchmarks/apg_car_run.py --out apg_half.safetensors [--vehicle half]
         [--iterations N] [--roads N] [--steps N] [--substeps N] [--lr X] [--init-gain X]

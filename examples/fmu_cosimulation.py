@@ -8,7 +8,7 @@ FMU and runs the controller FMU on it (`--vehicle MAP.toml`'s `FmuVehicle`): bot
 the loop FMUs, against numpy on the native model. Prints the FMUs' sizes, FMPy's verdict
 and how far the runs' records are apart. Needs FMPy (the ``fmi`` extra) and a C compiler.
 
-    python examples/fmu_cosimulation.py [--quick] [--policy pretrained] [--out FOLDER]
+    python examples/fmu_cosimulation.py [--quick] [--controller pretrained] [--out FOLDER]
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ class FmuInTheLoop:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one road, 200 steps")
-    ap.add_argument("--policy", default="pretrained",
+    ap.add_argument("--controller", "--policy", dest="policy", default="pretrained",
                     help="pretrained, pretrained-preview, a policy file or a closed-form law")
     ap.add_argument("--out", default=None, help="folder for the .fmu (default: a temp folder)")
     args = ap.parse_args(argv)

@@ -3,7 +3,7 @@
 The ``.safetensors`` policy file holds the actor's weights and how it was made
 (metadata, no pickled code); `load_policy` reads it back as a numpy `MLPPolicy`
 that needs no torch, and every command takes its path:
-``suspensionlab evaluate --policy PATH``, ``suspensionlab compare --controllers
+``suspensionlab evaluate --controller PATH``, ``suspensionlab compare --controllers
 passive,PATH``. Then the same policy goes to ONNX (``suspensionlab export``'s
 library function, checked against numpy with onnxruntime), for deployment.
 

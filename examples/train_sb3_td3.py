@@ -4,7 +4,7 @@ The registered env ``suspensionlab/QuarterCarPaper-v0`` is a plain Gymnasium
 env, so any SB3 agent trains on it; `SB3Policy` wraps the trained model as a
 batched `Controller` for `evaluate` and `compare`.
 
-    python examples/train_sb3_td3.py [--quick] [--steps N] [--seed S] [--envs N]
+    python examples/train_sb3_td3.py [--quick] [--total-steps N] [--seed S] [--envs N]
 
 With ``--envs N`` (N > 1) TD3 collects from N cars at once through `SB3VecEnv`, the SB3
 VecEnv over the natively batched `QuarterCarVectorEnv` (one batched physics call per
@@ -30,8 +30,10 @@ from suspensionlab import SB3Policy, evaluate
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="1000 steps, K = 2 evaluation runs")
-    ap.add_argument("--steps", type=int, default=None, help="training steps (default 20000)")
+    ap.add_argument("--quick", action="store_true", help="1000 steps in all, K = 2 evaluation runs")
+    ap.add_argument("--total-steps", "--steps", dest="steps", type=int, default=None,
+                    help="env steps of the whole training, not per episode (default 20000; "
+                         "episodes are 1000 steps)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--envs", type=int, default=1,
                     help="cars stepped together through SB3VecEnv (default 1: a plain env)")
