@@ -6,7 +6,9 @@ shows come from light modules: `evaluation.defaults`, `controllers.names`); `run
 imports what the command uses. So ``suspensionlab --help`` and every
 ``suspensionlab COMMAND --help`` import none of numba, scipy, torch, gymnasium and
 matplotlib (tests/test_start.py). Bad input prints one line and exits 2, without a
-traceback.
+traceback. Ctrl-C (SIGINT) and SIGTERM print one line, what the command kept and how to
+continue it (`common.interrupts`: each command says so with ``when_interrupted``), and exit
+130 or 143, without a traceback.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import importlib
 import sys
 
 from ._version import __version__
+from .common import interrupts
 from .common.validation import InputError
 
 COMMAND_MODULES = (
@@ -83,7 +86,7 @@ def _one_line(exc: BaseException) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command line (`argv`, else the process's own); the exit status: 0, 2 for bad
-    input, 130 when interrupted.
+    input, 130 when interrupted by Ctrl-C (SIGINT), 143 by SIGTERM.
 
     Called without `argv` this is the program (the ``suspensionlab`` script, ``python -m
     suspensionlab``), which ends when it returns: it then freezes the garbage collector's
@@ -92,8 +95,14 @@ def main(argv: list[str] | None = None) -> int:
     cost). The commands close what they write (atomic writes), and atexit handlers still
     run. A caller that passes `argv` (a test, a notebook) keeps its collector as it was.
     """
+    restore = interrupts.install()
     if argv is not None:
-        return _run(list(argv))
+        try:
+            return _run(list(argv))
+        finally:
+            restore()
+    # The program keeps the handlers: after an interrupt they are the system's defaults,
+    # so that a second Ctrl-C while the interpreter exits (atexit: Ray's shutdown) ends it.
     status = _run(sys.argv[1:])
     gc.freeze()
     return status
@@ -101,6 +110,13 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(argv: list[str]) -> int:
     chosen = next((a for a in argv if not a.startswith("-")), None)
+    try:
+        return _dispatch(argv, chosen)
+    except KeyboardInterrupt as exc:         # Ctrl-C, or SIGTERM (interrupts.Terminated)
+        return _interrupted(chosen or "", exc)
+
+
+def _dispatch(argv: list[str], chosen: str | None) -> int:
     parser, runners = build_parser(chosen, everything=False)
     try:
         args, extra = parser.parse_known_args(argv)
@@ -119,9 +135,18 @@ def _run(argv: list[str]) -> int:
         # anything else is a bug and keeps its traceback.
         print(f"suspensionlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"suspensionlab {args.command}: interrupted", file=sys.stderr)
-        return 130
+
+
+def _interrupted(command: str, exc: KeyboardInterrupt) -> int:
+    """The one line of an interrupt (what was kept, how to continue) and its exit status."""
+    how = "terminated" if interrupts.terminated(exc) else "interrupted"
+    try:
+        sys.stdout.flush()
+    except OSError:                  # a closed pipe: the line on stderr still counts
+        pass
+    print(f"suspensionlab {command}: {how} ({interrupts.signal_name(exc)}); "
+          f"{interrupts.describe()}", file=sys.stderr, flush=True)
+    return interrupts.exit_code(exc)
 
 
 if __name__ == "__main__":

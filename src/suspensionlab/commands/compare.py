@@ -52,7 +52,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_preview_arguments(p)
 
 
+def _kept(cache: str | None, since: float) -> str:
+    """What an interrupted compare keeps (`common.interrupts`): the road-aware optimum's
+    scenarios it cached, which the next run reads back."""
+    from pathlib import Path
+
+    from ..common.interrupts import NOTHING_KEPT
+
+    if cache is None or not Path(cache).is_dir():
+        return NOTHING_KEPT
+    new = [p for p in Path(cache).iterdir() if p.is_file() and p.suffix == ".npz"
+           and p.stat().st_mtime >= since]
+    if not new:
+        return NOTHING_KEPT
+    return (f"kept {len(new)} optimised scenario(s) of the road-aware optimum in {cache} "
+            "(read back by the next run); run it again to continue")
+
+
 def run(args: argparse.Namespace) -> int:
+    from ..common.interrupts import when_interrupted
     from ..evaluation.compare import (
         check_objective,
         compare,
@@ -85,6 +103,8 @@ def run(args: argparse.Namespace) -> int:
                               car=vehicle.n_corners > 1)
     if not args.no_oracle_cache and any(str(n).startswith("oracle") for n in names):
         check_output_folder(args.oracle_cache, "--oracle-cache")
+        since = time.time()
+        when_interrupted(lambda: _kept(args.oracle_cache, since))
     oracle_kw = {}
     if args.oracle_iterations is not None:
         require(args.oracle_iterations >= 1, "--oracle-iterations", args.oracle_iterations,

@@ -43,7 +43,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
 
 
+def _kept(out: Path, train_dir: Path, points=None) -> str:
+    """What an interrupted frontier keeps (`common.interrupts`): the points it cached and
+    the training runs it finished, which the same command reads back."""
+    cached = ([p for p in points if (out / "points" / f"{p.id}.json").is_file()]
+              if points is not None else [])
+    trained = (sorted(train_dir.glob("*/summary.json")) if train_dir.is_dir() else [])
+    parts = []
+    if points is not None:
+        parts.append(f"{len(cached)} of {len(points)} points in {out / 'points'}")
+    if trained:
+        parts.append(f"{len(trained)} finished training runs in {train_dir} (an interrupted "
+                     "one resumes from its checkpoint)")
+    if not parts:
+        return "nothing kept; run it again"
+    return f"kept {' and '.join(parts)}; run the same command again to continue"
+
+
 def run(args: argparse.Namespace) -> int:
+    from ..common.interrupts import when_interrupted
     from ..evaluation import frontier as fr
     from ..evaluation.report import write_json
 
@@ -62,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     train_dir = Path(args.train_dir) if args.train_dir is not None else out / "train"
     progress = not args.no_progress
     start = time.perf_counter()
+    when_interrupted(lambda: _kept(out, train_dir))
     if args.train:
         if args.quick:
             fr.train_grid(train_dir, fr.QUICK_HORIZONS, fr.QUICK_DDPG_SEEDS,
@@ -71,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
                           preview_w_as=fr.PREVIEW_DDPG_W_A)
     points = fr.select(fr.plan(args.quick, train_dir, oracle=not args.no_oracle),
                        args.only, args.exclude)
+    when_interrupted(lambda: _kept(out, train_dir, points))
     doc = fr.run(points, k, out, None if args.no_oracle else args.oracle_cache, progress)
     text = fr.format_frontier(doc) + "\n\n" + fr.format_table_ii(doc)
     print(text)

@@ -28,8 +28,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(DDPG: pretrained.safetensors and pretrained.json, as train --export)")
 
 
+def _kept(spec, out: Path, export: str | None) -> str:
+    """What an interrupted sweep keeps (`common.interrupts`): its finished trials, and the
+    command that continues it."""
+    import shlex
+
+    from ..sweep.runner import TRIALS_DIR
+    from ..sweep.spec import trials
+    from ..sweep.trial import RESULT_FILE
+
+    keys = [t["key"] for t in trials(spec)]
+    done = sum((out / TRIALS_DIR / k / RESULT_FILE).is_file() for k in keys)
+    again = f"suspensionlab sweep --resume {shlex.quote(str(out))}" + (
+        "" if export is None else f" --export {shlex.quote(export)}")
+    return (f"kept {done} of {len(keys)} finished trials in {out} (an unfinished one resumes "
+            f"from its last checkpoint); resume with: {again}")
+
+
 def run(args: argparse.Namespace) -> int:
     from ..common.files import check_output_folder
+    from ..common.interrupts import when_interrupted
     from ..common.lock import RunLock
     from ..sweep.export import export_best
     from ..sweep.runner import SPEC_FILE, check_cpus, import_ray, load_saved_spec, run_sweep
@@ -59,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     require(args.cpus is None or args.cpus >= 1, "--cpus", args.cpus, "an integer >= 1")
     check_cpus(spec, args.address, args.cpus)
     import_ray()                       # says how to install Ray before any work
+    when_interrupted(lambda: _kept(spec, out, args.export))
     with RunLock(out, create=args.resume is None,
                  field="--resume" if args.resume is not None else "--out"):
         summary = run_sweep(spec, out, address=args.address, resume=args.resume is not None,

@@ -99,10 +99,30 @@ def is_apg(args: argparse.Namespace) -> bool:
     return args.preset in APG_PRESETS
 
 
+def _kept(args: argparse.Namespace, run_dir: Path, trainer=None) -> str:
+    """What an interrupted train keeps (`common.interrupts`): the run folder up to its
+    newest checkpoint, and the command that continues it."""
+    import shlex
+
+    again = f"suspensionlab train --resume {shlex.quote(str(run_dir))}" + (
+        f" --export {shlex.quote(args.export)}" if args.export is not None else "")
+    unit, total = ("iteration", "iterations") if hasattr(trainer, "iteration") else \
+        ("episode", "episodes")
+    done = getattr(trainer, "checkpointed", None)
+    if done is not None:
+        return (f"kept {run_dir} up to its checkpoint of {unit} {done} of "
+                f"{getattr(trainer.config, total)}; resume with: {again}")
+    if any((run_dir / name).is_file() for name in ("config.json", "apg.json")):
+        return (f"kept {run_dir} with its config, no checkpoint yet ({unit} 0); resume "
+                f"with: {again}")
+    return "nothing kept (no run started); run the command again"
+
+
 def run(args: argparse.Namespace) -> int:
     import time
 
     from ..common.files import check_output_folder
+    from ..common.interrupts import when_interrupted
     from ..common.lock import RunLock
 
     t_start = time.perf_counter()
@@ -123,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
     if args.export is not None:
         check_output_folder(args.export, "--export")
     created = not run_dir.exists()
+    when_interrupted(lambda: _kept(args, run_dir))
     lock = RunLock(run_dir, create=args.resume is None,
                    field="--resume" if args.resume is not None else "--out")
     try:
@@ -134,9 +155,9 @@ def run(args: argparse.Namespace) -> int:
             require(args.until is None, "--until", args.until,
                     "omitted for the DDPG trainer (use --episodes or --minutes)")
             return _run_locked(args, run_dir, t_start)
-    except InputError:
+    except (InputError, KeyboardInterrupt):
         if created and run_dir.is_dir() and not any(run_dir.iterdir()):
-            run_dir.rmdir()     # leave no empty folder behind for bad input
+            run_dir.rmdir()     # leave no empty folder behind (bad input, an early interrupt)
         raise
 
 
@@ -145,6 +166,7 @@ def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
 
     from ..agents.ddpg.checkpoint import previous_path
     from ..agents.ddpg.trainer import CHECKPOINT_FILE, CONFIG_FILE, Trainer
+    from ..common.interrupts import when_interrupted
 
     progress = not args.no_progress
     if args.resume is not None:
@@ -160,6 +182,7 @@ def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
             raise InputError(f"--out = {str(run_dir)!r}: holds a run already ({held[0]}); "
                              f"resume it with --resume {run_dir} or choose another folder")
         trainer = Trainer(_config(args), run_dir, progress=progress)
+    when_interrupted(lambda: _kept(args, run_dir, trainer))
     result = trainer.train()
     c = trainer.config
     from ..agents.ddpg.trainer import CURVE_FILE
@@ -194,6 +217,7 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
     """The APG trainer (`agents.apg`): a new run of an APG preset, or a resumed one."""
     from ..agents.apg.config import preset
     from ..agents.apg.trainer import CHECKPOINT_FILE, CONFIG_FILE, APGTrainer
+    from ..common.interrupts import when_interrupted
 
     bad = [f"--{k}" for k in ("episodes", "envs", "steps") if getattr(args, k) is not None]
     until = args.until
@@ -223,6 +247,7 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
         config = preset(args.preset, **overrides)
         require_threads(config.torch_threads, "torch_threads")
         trainer = APGTrainer(config, run_dir, progress=progress)
+    when_interrupted(lambda: _kept(args, run_dir, trainer))
     require(until is None or until > trainer.iteration, "--until", until,
             f"an iteration after the run's current one ({trainer.iteration})")
     result = trainer.train(until=until)

@@ -167,11 +167,13 @@ def table(summary: dict[str, Any]) -> str:
             cells.append(f"{r['env_steps']['median']:.0f}" if "env_steps" in r else "—")
             for n in names:
                 cells.append(format_time(r.get("time_to", {}).get(n)))
-    widths = [max(len(h), *(len(c[i]) for c in lines)) for i, h in enumerate(head)]
+    widths = [max([len(h), *(len(c[i]) for c in lines)]) for i, h in enumerate(head)]
     out = ["  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True))]
     out += ["  ".join(c.ljust(w) for c, w in zip(cells, widths, strict=True)) for cells in lines]
+    if not lines:
+        out.append("(no trial finished)")
     out.append(f"% change vs passive, median [95 % bootstrap interval] over seeds; * best by "
-               f"{summary['select']} (lower is better)")
+               f"{summary['select'] or 'the selection metric'} (lower is better)")
     return "\n".join(out)
 
 

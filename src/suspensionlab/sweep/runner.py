@@ -24,10 +24,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ..common import interrupts
 from ..common.files import atomic_write_bytes
 from ..common.limits import machine_cores, require_threads
 from ..common.reading import MAX_JSON_BYTES, read_text
 from ..common.validation import InputError
+from .progress import TrialLog, Watcher, start_line
 from .results import summarize, table, to_json
 from .spec import SweepSpec, trials
 from .trial import stored_result, tune_trainable
@@ -35,6 +37,9 @@ from .trial import stored_result, tune_trainable
 SPEC_FILE = "sweep.json"
 TRIALS_DIR = "trials"
 TUNE_DIR = "tune"
+NO_TUNE_SIGINT = "TUNE_DISABLE_SIGINT_HANDLER"
+"""Ray Tune's switch for its own SIGINT handler, set while the sweep runs: Ctrl-C then stops
+a sweep as it stops every command (`common.interrupts`)."""
 INSTALL_HINT = "pip install 'suspensionlab[sweep]'  (or: pip install 'ray[tune]')"
 
 
@@ -80,12 +85,18 @@ def check_cpus(spec: SweepSpec, address: str | None = None, cpus: int | None = N
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
-              resume: bool = False, verbose: int = 0, cpus: int | None = None
-              ) -> dict[str, Any]:
+              resume: bool = False, verbose: int = 0, cpus: int | None = None,
+              progress: bool = True) -> dict[str, Any]:
     """Run (or resume) every trial of `spec` into folder `out`; write the results.
 
     `cpus`: CPUs of a local Ray (default: one per core; trials run `cpus // cpus_per_trial`
-    at a time); ignored when joining a cluster.
+    at a time); ignored when joining a cluster. `progress`: a line on stderr as the sweep
+    starts and per finished trial, with the best so far (`progress`).
+
+    Ctrl-C and SIGTERM (`common.interrupts`) stop the sweep as they stop every command: a
+    `KeyboardInterrupt` out of Tune (its own SIGINT handler, which would end the run
+    quietly and name ``Tuner.restore``, is off), the local Ray shut down, no results
+    written; the trials' folders keep what they finished, for ``--resume``.
 
     Returns the summary (`results.summarize`) with ``"results"`` (each trial's result).
     """
@@ -96,11 +107,50 @@ def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
     root = out / TRIALS_DIR
     root.mkdir(exist_ok=True)
     todo = trials(spec)
-    pending = [t for t in todo if stored_result(root / t["key"]) is None]
+    stored = {t["key"]: stored_result(root / t["key"]) for t in todo}
+    pending = [t for t in todo if stored[t["key"]] is None]
+    log = TrialLog(spec, len(todo))
+    if progress:
+        local = not (address or os.environ.get("RAY_ADDRESS"))
+        at_once = (cpus or machine_cores()) // spec.cpus_per_trial if local else None
+        log.write(start_line(spec, len(todo), len(todo) - len(pending),
+                             None if not pending else at_once,
+                             "the local Ray" if local else "the Ray cluster"))
+        for t in todo:
+            if stored[t["key"]] is not None:
+                log.write(log.line(stored[t["key"]], before=True))
     if pending:
         check_cpus(spec, address, cpus)
+        started = not ray.is_initialized()
         _init_ray(ray, address, cpus)
-        check_cpus(spec, address, cpus, ray.cluster_resources().get("CPU", 0.0))
+        interrupts.reclaim_sigterm()        # ray.init makes SIGTERM a sys.exit
+        try:
+            _fit(spec, out, ray, tune, todo, root, address, cpus, resume, verbose,
+                 log if progress else None)
+        except KeyboardInterrupt:
+            if started:
+                ray.shutdown()              # the trials stop now, not at the process's exit
+            raise
+    results = [stored_result(root / t["key"]) for t in todo]
+    results = [r for r in results if r is not None]
+    summary = summarize(spec, results)
+    atomic_write_bytes(out / "results.json", to_json(summary, results))
+    atomic_write_bytes(out / "results.txt", (table(summary) + "\n").encode())
+    from .plots import sweep_figure
+
+    atomic_write_bytes(out / "results.png", sweep_figure(summary))
+    return {**summary, "results": results}
+
+
+def _fit(spec: SweepSpec, out: Path, ray, tune, todo: list, root: Path,
+         address: str | None, cpus: int | None, resume: bool, verbose: int,
+         log: TrialLog | None) -> None:
+    """Tune's run over the trials (restored when it can be); failed trials named on stderr."""
+    check_cpus(spec, address, cpus, ray.cluster_resources().get("CPU", 0.0))
+    watcher = None if log is None else Watcher(log, [root / t["key"] for t in todo])
+    before = os.environ.get(NO_TUNE_SIGINT)
+    os.environ[NO_TUNE_SIGINT] = "1"
+    try:
         trainable = tune.with_resources(tune_trainable, {"cpu": spec.cpus_per_trial})
         space = {"spec": spec.to_json(), "root": str(root),
                  "trial": tune.grid_search(todo)}
@@ -114,19 +164,24 @@ def run_sweep(spec: SweepSpec, out: str | Path, address: str | None = None,
                 run_config=tune.RunConfig(name=spec_name(spec), storage_path=str(out / TUNE_DIR),
                                           verbose=verbose,
                                           failure_config=tune.FailureConfig(max_failures=1)))
+        if watcher is not None:
+            watcher.start()
         grid = tuner.fit()
-        errors = [str(r.error).splitlines()[0] for r in grid if r.error is not None]
-        if errors:
-            print(f"sweep: {len(errors)} trial(s) failed: {errors[0]}", file=sys.stderr)
-    results = [stored_result(root / t["key"]) for t in todo]
-    results = [r for r in results if r is not None]
-    summary = summarize(spec, results)
-    atomic_write_bytes(out / "results.json", to_json(summary, results))
-    atomic_write_bytes(out / "results.txt", (table(summary) + "\n").encode())
-    from .plots import sweep_figure
-
-    atomic_write_bytes(out / "results.png", sweep_figure(summary))
-    return {**summary, "results": results}
+    finally:
+        if watcher is not None:
+            watcher.stop()
+        if before is None:
+            os.environ.pop(NO_TUNE_SIGINT, None)
+        else:
+            os.environ[NO_TUNE_SIGINT] = before
+    errors = [str(r.error).splitlines()[0] for r in grid if r.error is not None]
+    if log is not None:
+        for r in grid:
+            key = (r.config or {}).get("trial", {}).get("key", "?")
+            if r.error is not None and key not in log.seen:
+                log.write(log.failed(key, str(r.error).strip().splitlines()[-1]))
+    if errors:
+        print(f"sweep: {len(errors)} trial(s) failed: {errors[0]}", file=sys.stderr)
 
 
 def load_saved_spec(folder: str | Path) -> SweepSpec:

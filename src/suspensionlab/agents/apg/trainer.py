@@ -163,6 +163,8 @@ class APGTrainer:
             self.actor.load_state_dict(best_actor_of(Path(config.init_from), config))
         self.optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.lr)
         self.iteration = 0
+        self.checkpointed: int | None = None
+        """Iteration of the newest checkpoint this trainer wrote or resumed from (None: none)."""
         self.wall_s = 0.0
         self.cpu_s = 0.0
         self.best_score = -math.inf
@@ -236,6 +238,7 @@ class APGTrainer:
                 "the config the checkpoint was written with (only iterations and minutes "
                 "may change on resume)")
         self.iteration = f(state, "iteration", ckpt.count, "an integer >= 0")
+        self.checkpointed = self.iteration
         self.wall_s = f(state, "wall_s", ckpt.number, "a number [s]")
         self.cpu_s = f(state, "cpu_s", ckpt.number, "a number [s]")
         f(state, "actor", self.actor.load_state_dict, "the state_dict of this run's actor")
@@ -401,6 +404,7 @@ class APGTrainer:
         if self.run_dir is None:
             return
         ckpt.save_checkpoint(self.run_dir / CHECKPOINT_FILE, self.state())
+        self.checkpointed = self.iteration
         names = sorted({k for r in self.rows for k in r}, key=lambda k: (k != "iteration", k))
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=names)

@@ -194,6 +194,8 @@ class Trainer:
                                 theta=config.ou_theta, dt=self.env_config.dt)
         self.validation = road_set(self.env_config, validation_seeds(config.validation_roads))
         self.episode = 0
+        self.checkpointed: int | None = None
+        """Episode of the newest checkpoint this trainer wrote or resumed from (None: none)."""
         self.env_steps = 0
         self.grad_steps = 0
         self.credit = 0.0
@@ -278,6 +280,7 @@ class Trainer:
                 "the config the checkpoint was written with (only episodes and minutes may "
                 "change on resume)")
         self.episode = f(state, "episode", ckpt.count, "an integer >= 0")
+        self.checkpointed = self.episode
         self.env_steps = f(state, "env_steps", ckpt.count, "an integer >= 0")
         self.grad_steps = f(state, "grad_steps", ckpt.count, "an integer >= 0")
         self.credit = f(state, "credit", ckpt.number, "a number")
@@ -351,6 +354,7 @@ class Trainer:
                     write_csv(self.run_dir / LOG_FILE, self.rows)
                     if self.episode % c.checkpoint_every == 0 or last:
                         ckpt.save_checkpoint(self.run_dir / CHECKPOINT_FILE, self.state())
+                        self.checkpointed = self.episode
                 if tb is not None:
                     tb.log(row)
                 rate = steps / max(time.perf_counter() - t0, 1e-9)
