@@ -139,6 +139,7 @@ def _dispatch(argv: list[str], chosen: str | None) -> int:
 
 def _interrupted(command: str, exc: KeyboardInterrupt) -> int:
     """The one line of an interrupt (what was kept, how to continue) and its exit status."""
+    interrupts.handled()
     how = "terminated" if interrupts.terminated(exc) else "interrupted"
     try:
         sys.stdout.flush()

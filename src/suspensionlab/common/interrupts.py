@@ -4,27 +4,38 @@
 `KeyboardInterrupt` (as Python does), SIGTERM `Terminated` (a `KeyboardInterrupt`
 too). So the same ``finally`` blocks and ``except BaseException`` clean-ups run for
 either: an atomic write removes its temp file, a run lock is released, a progress bar
-is closed. No file is left half written (`common.files.atomic_write_bytes`). The first
-signal also puts both back to the system's default, so a second one during the clean-up
-stops the process at once (a user who presses Ctrl-C twice means it).
+is closed. No file is left half written (`common.files.atomic_write_bytes`).
+
+An exception raised while Python runs a ``__del__`` or a garbage-collector callback is
+dropped there ("Exception ignored in ..."; numba's compiler frees LLVM objects that way),
+which would lose the interrupt: `install` also hooks `sys.unraisablehook`, which takes such
+an interrupt and raises it again in the main thread a moment later (`_thread.interrupt_main`
+from a timer thread; dropped again, it is raised again), without the traceback.
 
 The entry point (`suspensionlab.cli`) catches the exception and prints one line, with
 what the running command kept and how to continue it (`when_interrupted`, set by the
 command), and exits `exit_code` (128 + the signal's number: 130 for SIGINT, 143 for
-SIGTERM).
+SIGTERM). From then on (`handled`) both signals have the system's default action, so that
+a second one while the process exits (atexit: Ray's shutdown) ends it at once.
 """
 
 from __future__ import annotations
 
+import _thread
 import signal
+import sys
 import threading
 from collections.abc import Callable
 
-__all__ = ["Terminated", "describe", "exit_code", "install", "reclaim_sigterm",
+__all__ = ["Terminated", "describe", "exit_code", "handled", "install", "reclaim_sigterm",
            "signal_name", "terminated", "when_interrupted"]
 
 NOTHING_KEPT = "nothing kept (its files are written whole, at the end); run it again"
 """What an interrupt keeps when the command said nothing else (`when_interrupted`)."""
+
+
+REPEAT_S = 0.01
+"""Delay before a dropped interrupt is raised again [s] (`_unraisable`)."""
 
 
 class Terminated(KeyboardInterrupt):
@@ -34,18 +45,34 @@ class Terminated(KeyboardInterrupt):
 def _interrupted(signum: int, frame) -> None:
     global _received
     _received = signum
-    _default_both()
     if signum == signal.SIGTERM:
         raise Terminated()
     raise KeyboardInterrupt()
 
 
-def _default_both() -> None:
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, signal.SIG_DFL)
+def _unraisable(info) -> None:
+    """`sys.unraisablehook` while installed: an interrupt that a ``__del__`` or a callback
+    dropped is raised again in the main thread; anything else goes to the previous hook."""
+    if isinstance(info.exc_value, KeyboardInterrupt) and _received is not None:
+        # From another thread, a moment later: raised from here (Python code in the main
+        # thread) it would be dropped again, in the hook itself.
+        again = threading.Timer(REPEAT_S, _thread.interrupt_main, (_received,))
+        again.daemon = True
+        again.start()
+        return
+    _previous_hook(info)
+
+
+def handled() -> None:
+    """The interrupt has reached the entry point: from now on SIGINT and SIGTERM have the
+    system's default action (a second one ends the process at once). Main thread only."""
+    if threading.current_thread() is threading.main_thread():
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_DFL)
 
 
 _installed = False
+_previous_hook = sys.unraisablehook
 _describe: Callable[[], str] | None = None
 _received: int | None = None
 """The signal `_interrupted` took, for a library that turns the exception into another
@@ -60,7 +87,7 @@ def install() -> Callable[[], None]:
     job) or that has someone else's handler stays as it is; outside the main thread
     nothing is changed (Python takes signals there only).
     """
-    global _installed
+    global _installed, _previous_hook
     if threading.current_thread() is not threading.main_thread():
         return lambda: None
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -68,6 +95,9 @@ def install() -> Callable[[], None]:
     for s, handler in previous.items():
         if handler is ours[s]:
             signal.signal(s, _interrupted)
+    hook = sys.unraisablehook
+    if hook is not _unraisable:
+        _previous_hook, sys.unraisablehook = hook, _unraisable
     _installed = True
 
     def restore() -> None:
@@ -75,6 +105,8 @@ def install() -> Callable[[], None]:
         for s, handler in previous.items():
             if handler is not None:
                 signal.signal(s, handler)
+        if sys.unraisablehook is _unraisable:
+            sys.unraisablehook = hook
         _installed, _describe, _received = False, None, None
 
     return restore
