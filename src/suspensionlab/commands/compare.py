@@ -147,7 +147,7 @@ def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
     from ..controllers.previewed import with_preview
     from ..controllers.registry import make_controller
     from ..evaluation.report import write_json
-    from ..evaluation.robustness import Cache, evaluate_robustness
+    from ..evaluation.robustness import evaluate_robustness_many
     from ..evaluation.robustness_report import (
         format_robustness_comparison,
         robustness_comparison_json,
@@ -159,10 +159,10 @@ def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
             "causal controllers for --protocol robustness (the road-aware optimum is "
             "computed for the nominal car only)")
     start = time.perf_counter()
-    cache = Cache()
     preview = preview_from_args(args)
-    results = [evaluate_robustness(with_preview(make_controller(n, vehicle=vehicle), preview),
-                                   args.k, vehicle, progress=True, cache=cache) for n in names]
+    results = evaluate_robustness_many(
+        [with_preview(make_controller(n, vehicle=vehicle), preview) for n in names], args.k,
+        vehicle, progress=True)
     print(format_robustness_comparison(results))
     figure = None
     if args.figure:

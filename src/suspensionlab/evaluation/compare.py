@@ -185,12 +185,13 @@ def check_objective(objective: str) -> None:
 
 def _oracle_factory(objective: str, protocol: str, vehicle: VehicleModel, config_kw: dict,
                     cache_dir: Path | None, info: dict, progress: bool,
-                    warm_starts: dict | None = None):
+                    warm_starts: dict | None = None, bar=None):
     """Scenario → ReplayController of the oracle's sequences (torch imported here).
 
     `warm_starts` (scenario name → controller name → its action sequences) is shared by
     the rows of one comparison: the causal rows evaluated before fill it, so each causal
-    controller is simulated once per scenario, not again per objective."""
+    controller is simulated once per scenario, not again per objective. `bar`: the
+    comparison's bar, advanced by one per scenario optimised (its line written above it)."""
     from ..agents.oracle import OracleConfig, oracle_sequences
     from ..controllers.oracle import ReplayController
     from ..rollout.engine import sample_roads
@@ -232,7 +233,13 @@ def _oracle_factory(objective: str, protocol: str, vehicle: VehicleModel, config
                                       "wall_seconds": wall, **_evidence(res)}
         if progress:
             how = "from cache" if cached else f"optimised in {res.seconds:.1f} s"
-            print(f"oracle:{objective} on {sc.name}: {sc.k} roads, {how}", file=sys.stderr)
+            line = f"oracle:{objective} on {sc.name}: {sc.k} roads, {how}"
+            if bar is None:
+                print(line, file=sys.stderr)
+            else:
+                bar.write(line, file=sys.stderr)
+        if bar is not None:
+            bar.update(1)
         return ReplayController(res.actions, name=f"{ORACLE}:{objective}")
 
     return build
@@ -280,13 +287,16 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     cache_dir : str or Path, optional
         Oracle cache folder (None: no cache).
     progress : bool
-        Progress on stderr.
+        Progress on stderr: one bar over every simulation of the comparison (passive's and
+        each row's, a scenario's K roads each) and each oracle scenario's optimisation, so
+        that its time left is the comparison's.
     preview : actuation.PreviewModel, optional
         The preview sensor of every controller with a preview observation
         (`controllers.previewed.with_preview`); None: each one's own (error-free by default).
     """
-    from ..controllers.previewed import note_unused_preview, with_preview
-    from .runner import baseline, evaluate
+    from ..controllers.previewed import with_preview
+    from .protocols import scenarios
+    from .runner import progress_bar
 
     vehicle = resolve_vehicle(vehicle)
     built = []                           # every row checked before the first simulation
@@ -305,7 +315,20 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
             check_fits(with_preview(ctrl, preview), vehicle,
                        DEFAULT_K.get(protocol, 1) if k is None else k)
             built.append(ctrl)
-    passive = baseline(protocol, k, vehicle, progress)
+    scs = tuple(scenarios(protocol, k))
+    n_oracle = sum(c is None for c in built)
+    with progress_bar(len(scs) * (1 + len(built) + n_oracle), progress, "compare") as bar:
+        return _compare(controllers, built, protocol, k, vehicle, oracle_config, cache_dir,
+                        progress, preview, scs, bar)
+
+
+def _compare(controllers, built, protocol, k, vehicle, oracle_config, cache_dir, progress,
+             preview, scs, bar) -> Comparison:
+    """`compare` once every row is checked, advancing its one `bar`."""
+    from ..controllers.previewed import note_unused_preview, with_preview
+    from .runner import baseline, evaluate
+
+    passive = baseline(protocol, k, vehicle, scenario_list=scs, bar=bar)
     cache = None if cache_dir is None else Path(cache_dir)
     rows = []
     warm_starts: dict = {}
@@ -324,7 +347,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
                 if protocol == "standard":
                     kw = {**ORACLE_STANDARD, **kw}
             ctrl = _oracle_factory(objective, protocol, vehicle, kw, cache, info, progress,
-                                   warm_starts)
+                                   warm_starts, bar)
             kind = "oracle"
         else:
             ctrl = ready
@@ -335,7 +358,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
                     "classic" if name in (*CLASSIC_NAMES, *PREVIEW_NAMES, *CAR_NAMES)
                     else "policy")
         t0 = time.perf_counter()
-        result = evaluate(ctrl, protocol, k, progress, vehicle, passive)
+        result = evaluate(ctrl, protocol, k, vehicle=vehicle, passive=passive, bar=bar)
         info["evaluate_seconds"] = time.perf_counter() - t0
         if kind != "oracle" and isinstance(spec, str) and spec in warm and ctrl is plain[spec]:
             for r in result.results:                        # the oracle's warm start

@@ -257,7 +257,8 @@ def _entry(metrics: dict, change: dict) -> dict:
 
 def run_point(point: Point, k: int, out_dir: str | Path, passive=None,
               oracle_cache: str | Path | None = None, progress: bool = False) -> dict:
-    """The point's metrics per scenario (cached in ``<out>/points/<id>.json`` for this K)."""
+    """The point's metrics per scenario (cached in ``<out>/points/<id>.json`` for this K);
+    `progress`: the comparison's bar for an optimum point (`run` shows its own instead)."""
     from .compare import compare
     from .runner import evaluate
 
@@ -362,16 +363,23 @@ def _point_json(point: Point) -> dict:
 
 def run(points: list[Point], k: int, out_dir: str | Path,
         oracle_cache: str | Path | None = None, progress: bool = False) -> dict:
-    """Every point (cached ones read back), their group summaries and the Table II cells."""
+    """Every point (cached ones read back), their group summaries and the Table II cells.
+
+    `progress`: one bar on stderr over the points (a cached one counts at once)."""
+    from tqdm import tqdm
+
     from .runner import baseline
 
     require(isinstance(k, int) and k >= 1, "k", k, "an integer >= 1")
-    passive = baseline("paper", k)
     results = []
-    for i, p in enumerate(points):
-        if progress:
-            print(f"frontier [{i + 1}/{len(points)}] {p.id}", file=sys.stderr)
-        results.append(run_point(p, k, out_dir, passive, oracle_cache, progress))
+    with tqdm(total=len(points), desc="frontier", unit="point", file=sys.stderr,
+              disable=not progress, leave=False) as bar:
+        bar.set_postfix_str("passive")
+        passive = baseline("paper", k)
+        for p in points:
+            bar.set_postfix_str(p.id)
+            results.append(run_point(p, k, out_dir, passive, oracle_cache))
+            bar.update(1)
     passive_metrics = {sc.name: {m: float(v[m]) for m in METRICS}
                        for sc, v in zip(passive.scenarios, passive.metrics, strict=True)}
     return {"format": FORMAT, "format_version": FORMAT_VERSION,
@@ -551,24 +559,28 @@ def train_grid(train_dir: str | Path, horizons, seeds, w_as, progress: bool = Fa
     """Train the grid's runs that have no summary yet (a run folder each, `ddpg_run_id`):
     horizon 0 at each of `w_as`, the preview horizons at each of `preview_w_as` (default
     `w_as`), seeds innermost; an interrupted run is resumed."""
+    from tqdm import tqdm
+
     from ..agents.ddpg.trainer import Trainer
 
+    grid = [(h, w, s) for h in horizons
+            for w in (w_as if h == 0 or preview_w_as is None else preview_w_as)
+            for s in seeds]
+    todo = [(h, w, s, Path(train_dir) / ddpg_run_id(h, w, s)) for h, w, s in grid]
+    todo = [t for t in todo if not (t[3] / "summary.json").is_file()]
     done = []
-    for h in horizons:
-        for w in (w_as if h == 0 or preview_w_as is None else preview_w_as):
-            for s in seeds:
-                run_dir = Path(train_dir) / ddpg_run_id(h, w, s)
-                if (run_dir / "summary.json").is_file():
-                    continue
-                if progress:
-                    print(f"frontier: training {run_dir.name}", file=sys.stderr)
-                if run_dir.exists() and (run_dir / "config.json").is_file():
-                    trainer = Trainer.resume(run_dir, progress=False, tensorboard=False)
-                else:
-                    trainer = Trainer(train_config(h, w, s), run_dir, progress=False,
-                                      tensorboard=False)
-                trainer.train()
-                done.append(run_dir.name)
+    with tqdm(total=len(todo), desc="frontier: train", unit="run", file=sys.stderr,
+              disable=not progress or not todo, leave=False) as bar:
+        for h, w, s, run_dir in todo:
+            bar.set_postfix_str(run_dir.name)
+            if run_dir.exists() and (run_dir / "config.json").is_file():
+                trainer = Trainer.resume(run_dir, progress=False, tensorboard=False)
+            else:
+                trainer = Trainer(train_config(h, w, s), run_dir, progress=False,
+                                  tensorboard=False)
+            trainer.train()
+            done.append(run_dir.name)
+            bar.update(1)
     return done
 
 

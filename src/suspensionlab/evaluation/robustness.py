@@ -44,6 +44,7 @@ import dataclasses
 import math
 import sys
 from collections.abc import Sequence
+from contextlib import nullcontext
 from dataclasses import dataclass
 
 import numpy as np
@@ -239,11 +240,38 @@ def _passive(sc: Scenario, cond: Condition, car: VehicleModel, cache: Cache
     return cache.passive[key]
 
 
+def _nominal(vehicle: VehicleModel | None) -> VehicleModel:
+    """The nominal car (the seed's quarter car if None); a vehicle FMU is refused."""
+    vehicle = resolve_vehicle(vehicle)
+    if getattr(vehicle, "fmu_map", None) is not None:
+        raise InputError("--protocol robustness: its grid changes the project's own model's "
+                         "parameters, not a vehicle FMU's")
+    return vehicle
+
+
+def evaluate_robustness_many(controllers: Sequence[Controller], k: int | None = None,
+                             vehicle: VehicleModel | None = None, seed: int | None = 0,
+                             progress: bool = False) -> list[RobustnessResult]:
+    """`evaluate_robustness` of each controller on the same roads and grid, passive's runs
+    shared (one `Cache`), under one progress bar over all their simulations (its time left
+    is the comparison's)."""
+    from tqdm import tqdm
+
+    vehicle = _nominal(vehicle)
+    k = DEFAULT_K["robustness"] if k is None else k
+    scs, conds = tuple(robustness_scenarios(k)), tuple(conditions(vehicle))
+    cache = Cache()
+    with tqdm(total=len(controllers) * len(scs) * len(conds), desc="robustness",
+              file=sys.stderr, disable=not progress, leave=False, unit="sim") as bar:
+        return [evaluate_robustness(c, k, vehicle, seed, cache=cache, scenario_list=scs,
+                                    condition_list=conds, bar=bar) for c in controllers]
+
+
 def evaluate_robustness(controller: Controller, k: int | None = None,
                         vehicle: VehicleModel | None = None, seed: int | None = 0,
                         progress: bool = False, cache: Cache | None = None,
                         scenario_list: Sequence[Scenario] | None = None,
-                        condition_list: Sequence[Condition] | None = None
+                        condition_list: Sequence[Condition] | None = None, *, bar=None
                         ) -> RobustnessResult:
     """Drive `controller` over every condition of the grid on the robustness road set.
 
@@ -263,13 +291,12 @@ def evaluate_robustness(controller: Controller, k: int | None = None,
         Passive runs and RMS to reuse (a comparison passes one for all controllers).
     scenario_list, condition_list : optional
         Another road set or grid (the tests' small ones); the default ones if None.
+    bar : tqdm, optional
+        An open bar to advance instead of a new one (`evaluate_robustness_many`).
     """
     from tqdm import tqdm
 
-    vehicle = resolve_vehicle(vehicle)
-    if getattr(vehicle, "fmu_map", None) is not None:
-        raise InputError("--protocol robustness: its grid changes the project's own model's "
-                         "parameters, not a vehicle FMU's")
+    vehicle = _nominal(vehicle)
     k = DEFAULT_K["robustness"] if k is None else k
     scs = tuple(robustness_scenarios(k) if scenario_list is None else scenario_list)
     conds = tuple(conditions(vehicle) if condition_list is None else condition_list)
@@ -281,14 +308,17 @@ def evaluate_robustness(controller: Controller, k: int | None = None,
     values: dict = {}
     passive: dict = {}
     rms: dict = {}
-    with tqdm(total=len(scs) * len(conds), desc=f"robustness {name}", file=sys.stderr,
-              disable=not progress, leave=False, unit="sim") as bar:
+    own = bar is None
+    with (tqdm(total=len(scs) * len(conds), desc=f"robustness {name}", file=sys.stderr,
+               disable=not progress, leave=False, unit="sim") if own else nullcontext(bar)
+          ) as bar:
         for i, sc in enumerate(scs):
             scale = _rms(sc, vehicle, observation, cache)
             rms[sc.name] = [float(v) for v in scale]
             values[sc.name], passive[sc.name] = {}, {}
             for j, cond in enumerate(conds):
-                bar.set_postfix_str(f"{sc.name} {cond.name}")
+                bar.set_postfix_str(f"{sc.name} {cond.name}" if own else
+                                    f"{name} on {sc.name} {cond.name}")
                 car = cond.vehicle(vehicle)
                 sensors = None
                 if cond.noise_fraction:

@@ -108,10 +108,12 @@ def _corners(record: SimulationRecord, passive: SimulationRecord, vehicle) -> di
             for c, vals in ours.items()}
 
 
-def _bar(total: int, progress: bool):
+def progress_bar(total: int, progress: bool, desc: str = "evaluate"):
+    """A progress bar on stderr over `total` simulations (one scenario's K roads each);
+    cleared when closed."""
     from tqdm import tqdm
 
-    return tqdm(total=total, desc="evaluate", file=sys.stderr, disable=not progress,
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not progress,
                 leave=False, unit="sim")
 
 
@@ -128,7 +130,7 @@ def baseline(protocol: str = "paper", k: int | None = None, vehicle: VehicleMode
     """
     vehicle = resolve_vehicle(vehicle)
     scs = tuple(scenarios(protocol, k) if scenario_list is None else scenario_list)
-    with _bar(len(scs), progress) if bar is None else nullcontext(bar) as bar:
+    with progress_bar(len(scs), progress) if bar is None else nullcontext(bar) as bar:
         records = run_scenarios([(Passive(vehicle.n_actuators), sc, None) for sc in scs],
                                 vehicle, _advance(bar))
     return _baseline_of(protocol, scs, records, vehicle)
@@ -153,7 +155,8 @@ def _baseline_of(protocol: str, scs: Sequence[Scenario], records: Sequence[Simul
 
 def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol: str = "paper",
              k: int | None = None, progress: bool = False, vehicle: VehicleModel | None = None,
-             passive: Baseline | None = None, seed: int | None = 0) -> EvaluationResult:
+             passive: Baseline | None = None, seed: int | None = 0, *, bar=None
+             ) -> EvaluationResult:
     """Evaluate a controller against passive on every scenario of a protocol.
 
     Parameters
@@ -176,6 +179,9 @@ def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol
     seed : int or None
         Scenario i resets the controller with ``default_rng((seed, i))`` (for
         stochastic controllers; deterministic ones ignore it).
+    bar : tqdm, optional
+        An open bar to advance instead of a new one (`compare`: one bar over all its
+        simulations), by one per simulation (a scenario's K roads).
     """
     per_scenario = callable(controller) and not hasattr(controller, "act")
     name = None if per_scenario else getattr(controller, "name", type(controller).__name__)
@@ -195,7 +201,7 @@ def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol
             for i, (ctrl, sc) in enumerate(zip(ctrls, scs, strict=True))]
     if passive is None:          # passive's jobs too: all of them may share one batch
         jobs = [(Passive(vehicle.n_actuators), sc, None) for sc in scs] + jobs
-    with _bar(len(jobs), progress) as bar:
+    with progress_bar(len(jobs), progress) if bar is None else nullcontext(bar) as bar:
         records = run_scenarios(jobs, vehicle, _advance(bar))
     if passive is None:
         passive = _baseline_of(protocol, scs, records[:len(scs)], vehicle)
