@@ -98,3 +98,23 @@ def test_compare_shows_one_bar_over_all_its_simulations(monkeypatch):
     assert len(comp.rows) == 3
     [bar] = _Recorder.made                          # one bar, not one per controller
     assert bar.desc == "compare" and bar.total == 3 * (1 + 3) and bar.n == bar.total
+
+
+def test_a_time_limited_train_counts_seconds_to_where_it_stops(capsys):
+    from suspensionlab.agents.ddpg.logging import TrainBar
+
+    timed = TrainBar(30, 0, 0.5, 0.0, "train")
+    assert timed.bar.unit == "s" and timed.bar.total == 30.0
+    assert timed.total_s(0, 0.0) == 30.0
+    assert timed.total_s(7, 28.0) == 30.0           # 4 s an episode: the budget stops it
+    assert timed.total_s(10, 10.0) == 30.0
+    assert timed.total_s(20, 10.0) == pytest.approx(15.0)   # 0.5 s an episode: 10 left
+    timed.update(20, 10.0, "x")
+    assert timed.bar.total == pytest.approx(15.0) and timed.bar.n == pytest.approx(10.0)
+    resumed = TrainBar(30, 10, 0.5, 20.0, "train")
+    assert resumed.bar.n == 20.0 and resumed.total_s(12, 22.0) == pytest.approx(30.0)
+    counted = TrainBar(30, 3, None, 0.0, "train")
+    assert counted.bar.unit == "ep" and counted.bar.total == 30 and counted.bar.n == 3
+    for bar in (timed, resumed, counted):
+        bar.close()
+    assert "15 s" in capsys.readouterr().err        # the timed bar's total, in seconds

@@ -1,4 +1,5 @@
-"""What a run writes besides checkpoints: the per-episode CSV, TensorBoard scalars, Fig. 3.
+"""What a run writes besides checkpoints: the per-episode CSV, TensorBoard scalars, Fig. 3,
+and what it shows while it runs (`TrainBar`).
 
 The CSV is rewritten whole and atomically after every episode (a few hundred
 short rows), so it is always complete up to some episode; on resume it is
@@ -77,3 +78,51 @@ class TensorBoardLog:
     def close(self) -> None:
         self.writer.flush()
         self.writer.close()
+
+
+class TrainBar:
+    """The trainer's progress bar on stderr, its total what stops the run.
+
+    With episodes alone the bar counts episodes. With a time budget (``minutes``) it counts
+    seconds of the run's clock (over resumes), so that it ends where the run ends: its total
+    is the budget, or sooner the time the episodes left take at this session's mean episode
+    time, if that is less; the episode count is in its postfix.
+    """
+
+    def __init__(self, episodes: int, episode: int, minutes: float | None, wall_s: float,
+                 desc: str, enabled: bool = True) -> None:
+        from tqdm import tqdm
+
+        self.episodes, self.first, self.wall0 = episodes, episode, wall_s
+        self.budget = None if minutes is None else 60.0 * minutes
+        if self.budget is None:
+            self.bar = tqdm(total=episodes, initial=episode, unit="ep", disable=not enabled,
+                            dynamic_ncols=True, desc=desc)
+        else:
+            self.bar = tqdm(total=self.budget, initial=min(wall_s, self.budget), unit="s",
+                            disable=not enabled, dynamic_ncols=True, desc=desc,
+                            bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s "
+                                       "[{elapsed}<{remaining}{postfix}]")
+
+    def total_s(self, episode: int, wall_s: float) -> float:
+        """The seconds the run will have taken when it stops: the budget, or the episodes
+        left at this session's mean episode time if they end sooner."""
+        done = episode - self.first
+        if done <= 0:
+            return self.budget
+        per_episode = (wall_s - self.wall0) / done
+        return min(self.budget, wall_s + (self.episodes - episode) * per_episode)
+
+    def update(self, episode: int, wall_s: float, postfix: str) -> None:
+        """After an episode: the count, or the run's time and the projected total."""
+        if self.budget is None:
+            self.bar.set_postfix_str(postfix, refresh=False)
+            self.bar.update(1)
+            return
+        self.bar.total = max(self.total_s(episode, wall_s), wall_s)
+        self.bar.set_postfix_str(f"episode {episode}/{self.episodes}, {postfix}",
+                                 refresh=False)
+        self.bar.update(wall_s - self.bar.n)
+
+    def close(self) -> None:
+        self.bar.close()

@@ -42,7 +42,6 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from ... import envs as _envs  # noqa: F401  (registers the env ids)
 from ...common.files import atomic_write_bytes, remove_stale_temps
@@ -55,7 +54,7 @@ from ...envs.episode_roads import draw_episodes
 from ...roads.seeds import validation_seeds
 from ...rollout import observations
 from . import checkpoint as ckpt
-from .logging import TensorBoardLog, write_csv
+from .logging import TensorBoardLog, TrainBar, write_csv
 from .networks import Actor, actor_to_policy
 from .noise import make_noise, sigma_at
 from .presets import DDPGConfig
@@ -156,7 +155,7 @@ class Trainer:
     run_dir : path, optional
         Where to write the run (nothing is written if None).
     progress : bool
-        Show a tqdm progress bar.
+        Show a progress bar (`logging.TrainBar`: episodes, or time with a budget).
     tensorboard : bool
         Write TensorBoard scalars (needs a run_dir).
 
@@ -332,8 +331,8 @@ class Trainer:
             write_csv(self.run_dir / LOG_FILE, self.rows)
             if self.tensorboard:
                 tb = TensorBoardLog(self.run_dir / TB_DIR, purge_step=self.episode + 1)
-        bar = tqdm(total=c.episodes, initial=self.episode, unit="ep", disable=not self.progress,
-                   dynamic_ncols=True, desc=f"train {c.preset}")
+        bar = TrainBar(c.episodes, self.episode, c.minutes, self.wall_s, f"train {c.preset}",
+                       self.progress)
         stopped_by = "episodes"
         try:
             while self.episode < c.episodes:
@@ -358,10 +357,10 @@ class Trainer:
                 if tb is not None:
                     tb.log(row)
                 rate = steps / max(time.perf_counter() - t0, 1e-9)
-                bar.set_postfix_str(f"{rate:,.0f} env-steps/s, return {row['return_mean']:.3f}"
-                                    + (f", best {self.best_score:.3f}" if self.best_actor
-                                       is not None else ""))
-                bar.update(1)
+                bar.update(self.episode, self.wall_s,
+                           f"{rate:,.0f} env-steps/s, return {row['return_mean']:.3f}"
+                           + (f", best {self.best_score:.3f}" if self.best_actor
+                              is not None else ""))
                 if last:
                     break
         finally:
