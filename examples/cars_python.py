@@ -37,6 +37,8 @@ def main(argv: list[str] | None = None) -> None:
           flush=True)
 
     road = iso8608_two_track("C", 150.0, np.random.default_rng(args.seed), track=1.5)
+    print("simulating passive, skyhook and LQR on ISO C at 20 m/s (the first run compiles "
+          f"the {car.name} car's kernel, once: up to a minute)", flush=True)
     for name in ("passive", "skyhook", "lqr"):
         rec = simulate(car, road, make_controller(name, vehicle=car), steps=300,
                        speed=20.0, substeps=10)
@@ -46,10 +48,12 @@ def main(argv: list[str] | None = None) -> None:
     protocol, k = ("paper", 1) if args.quick else ("standard", 2)
     scenario = "iso_E" if args.quick else "iso_E@20"
     print(f"evaluating LQR on the {protocol} protocol, K = {k}", flush=True)
-    lqr = evaluate(make_controller("lqr", vehicle=car), protocol, k=k, vehicle=car)[scenario]
+    lqr = evaluate(make_controller("lqr", vehicle=car), protocol, k=k, vehicle=car,
+                   progress=True)[scenario]
     print(f"  LQR on {scenario}: {lqr.change['wk_rms_a_seat']:+.1f} % seat a_w, "
           f"{lqr.change['rms_deflection']:+.1f} % RMS deflection vs passive", flush=True)
-    table = compare(["skyhook", "modal-skyhook"], protocol, k=k, vehicle=car)
+    print(f"comparing skyhook and modal-skyhook on the {protocol} protocol", flush=True)
+    table = compare(["skyhook", "modal-skyhook"], protocol, k=k, vehicle=car, progress=True)
     for row in table.rows:
         print(f"  {row.name:14s} on {scenario}: "
               f"{row.change[scenario]['wk_rms_a_seat']:+.1f} % seat a_w", flush=True)
@@ -60,7 +64,7 @@ def main(argv: list[str] | None = None) -> None:
                     steps=steps, batch_size=64, learning_starts=64, validation_roads=1,
                     noise_schedule=((1, 0.5),))
     run = Trainer(config, run_dir=tempfile.mkdtemp(prefix="suspensionlab-cars-"),
-                  progress=False, tensorboard=False).train()
+                  progress=True, tensorboard=False).train()
     print(f"  {run.env_steps} env steps; policy for the {run.policy.vehicle} car")
 
 

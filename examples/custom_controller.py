@@ -49,8 +49,10 @@ def main(argv: list[str] | None = None) -> None:
 
     mine = SoftSkyhook()
     assert isinstance(mine, Controller)            # the protocol is runtime-checkable
-    comparison = compare([mine, "passive", "skyhook", "lqr", "pretrained"],
-                         protocol="paper", k=k)
+    others = ["passive", "skyhook", "lqr", "pretrained"]
+    print(f"comparing {mine.name} with {', '.join(others)} on the paper protocol, K = {k} "
+          "roads per scenario (progress on stderr)", flush=True)
+    comparison = compare([mine, *others], protocol="paper", k=k, progress=True)
     print(format_comparison(comparison))
     row = next(r for r in comparison.rows if r.name == mine.name)
     v, a = row.change["iso_E"]["mean_abs_v_b"], row.change["iso_E"]["mean_abs_a_b"]

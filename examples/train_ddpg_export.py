@@ -41,7 +41,9 @@ def main(argv: list[str] | None = None) -> None:
     run_dir = args.out or Path(tempfile.mkdtemp(prefix="suspensionlab-ddpg-"))
     # The run folder gets config.json, checkpoint.pt, log.csv, TensorBoard scalars,
     # best_policy.safetensors and the reward curve; `Trainer.resume(run_dir)` continues it.
-    trainer = Trainer(config, run_dir=run_dir, progress=False, tensorboard=False)
+    print(f"training DDPG ({config.episodes} rounds of {config.envs} envs × {config.steps} "
+          f"steps) in {run_dir} (progress on stderr)", flush=True)
+    trainer = Trainer(config, run_dir=run_dir, progress=True, tensorboard=False)
     result = trainer.train()
     print(f"{result.episodes} rounds, {result.env_steps} env steps, {result.grad_steps} "
           f"gradient steps in {result.wall_s:.1f} s; best round {result.best_episode}")
@@ -49,13 +51,17 @@ def main(argv: list[str] | None = None) -> None:
     exported = result.policy.save(run_dir / "my_policy.safetensors",
                                   {"made_by": "examples/train_ddpg_export.py"})
     policy = load_policy(exported)                 # numpy forward pass, no torch needed
-    iso_e = evaluate(policy, protocol="paper", k=2 if args.quick else 10)["iso_E"]
+    k = 2 if args.quick else 10
+    print(f"evaluating the exported policy on the paper protocol, K = {k}", flush=True)
+    iso_e = evaluate(policy, protocol="paper", k=k, progress=True)["iso_E"]
     print(f"policy file {exported}")
     print(f"ISO E: {iso_e.change['mean_abs_v_b']:+.2f} % mean |ẋ_b|, "
           f"{iso_e.change['mean_abs_a_b']:+.2f} % mean |ẍ_b| vs passive")
 
     try:                                           # the `export` extra: onnx, onnxruntime
         from suspensionlab.export.bundle import export_policy
+
+        print("exporting to ONNX and checking it against numpy", flush=True)
 
         onnx = export_policy(str(exported), "onnx", run_dir / "onnx", name="my_policy")
     except ImportError as exc:
