@@ -280,3 +280,50 @@ def test_an_interrupt_that_a_finaliser_drops_is_raised_again(monkeypatch, capsys
     assert cli.main(["simulate"]) == 130
     err = capsys.readouterr().err
     assert err == f"suspensionlab simulate: interrupted (SIGINT); {interrupts.NOTHING_KEPT}\n"
+
+
+def test_each_command_says_what_it_kept(tmp_path):
+    """The describers behind the line, on the states the matrix does not reach."""
+    import argparse
+    import types
+
+    from suspensionlab.commands import compare, frontier, sweep, train
+    from suspensionlab.sweep.spec import parse_spec
+
+    args = argparse.Namespace(export=None)
+    run = tmp_path / "my run"
+    assert train._kept(args, run) == "nothing kept (no run started); run the command again"
+    run.mkdir()
+    (run / "apg.json").write_text("{}")
+    assert train._kept(args, run) == (f"kept {run} with its config, no checkpoint yet "
+                                      f"(iteration 0); resume with: suspensionlab train "
+                                      f"--resume '{run}'")
+    apg = types.SimpleNamespace(iteration=40, checkpointed=30,
+                                config=types.SimpleNamespace(iterations=200))
+    assert train._kept(argparse.Namespace(export="out dir"), run, apg) == (
+        f"kept {run} up to its checkpoint of iteration 30 of 200; resume with: "
+        f"suspensionlab train --resume '{run}' --export 'out dir'")
+
+    cache = tmp_path / "oracle"
+    assert compare._kept(str(cache), 0.0) == interrupts.NOTHING_KEPT
+    cache.mkdir()
+    for name, when in (("old.npz", 100.0), ("new.npz", 300.0), ("note.txt", 300.0)):
+        (cache / name).write_bytes(b"x")
+        os.utime(cache / name, (when, when))
+    assert compare._kept(str(cache), 200.0) == (
+        f"kept 1 optimised scenario(s) of the road-aware optimum in {cache} (read back by "
+        "the next run); run it again to continue")
+
+    train_dir = tmp_path / "train"
+    (train_dir / "ddpg_h0_wa0.01_s0").mkdir(parents=True)
+    (train_dir / "ddpg_h0_wa0.01_s0" / "summary.json").write_text("{}")
+    assert frontier._kept(tmp_path / "fr", train_dir) == (
+        f"kept 1 finished training runs in {train_dir} (an interrupted one resumes from its "
+        "checkpoint); run the same command again to continue")
+    assert frontier._kept(tmp_path / "fr", tmp_path / "none") == "nothing kept; run it again"
+
+    spec = parse_spec({"space": {"seed": [0, 1, 2]}})
+    (tmp_path / "sw" / "trials" / "t0002").mkdir(parents=True)
+    (tmp_path / "sw" / "trials" / "t0002" / "result.json").write_text("{}")
+    assert sweep._kept(spec, tmp_path / "sw", None).startswith(
+        f"kept 1 of 3 finished trials in {tmp_path / 'sw'} ")

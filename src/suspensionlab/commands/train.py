@@ -106,8 +106,8 @@ def _kept(args: argparse.Namespace, run_dir: Path, trainer=None) -> str:
 
     again = f"suspensionlab train --resume {shlex.quote(str(run_dir))}" + (
         f" --export {shlex.quote(args.export)}" if args.export is not None else "")
-    unit, total = ("iteration", "iterations") if hasattr(trainer, "iteration") else \
-        ("episode", "episodes")
+    apg = hasattr(trainer, "iteration") or (trainer is None and (run_dir / "apg.json").is_file())
+    unit, total = ("iteration", "iterations") if apg else ("episode", "episodes")
     done = getattr(trainer, "checkpointed", None)
     if done is not None:
         return (f"kept {run_dir} up to its checkpoint of {unit} {done} of "
