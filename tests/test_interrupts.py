@@ -183,6 +183,9 @@ def _check_whole(folder: Path) -> list[str]:
     return left
 
 
+# Under pytest-xdist every case runs on one worker (one `matrix`), beside the sweep tests'
+# Ray, not against it.
+@pytest.mark.xdist_group("ray")
 @pytest.mark.parametrize("name", list(SIGNALS))
 @pytest.mark.parametrize("command", list(CASES))
 def test_an_interrupt_is_one_line_an_exit_code_and_no_partial_file(matrix, command, name):
