@@ -71,7 +71,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_preview_arguments(p)
 
 
+def _kept(cache: str | None, since: float) -> str:
+    """What an interrupted compare keeps (`common.interrupts`): the road-aware optimum's
+    scenarios it cached, which the next run reads back."""
+    from pathlib import Path
+
+    from ..common.interrupts import NOTHING_KEPT
+
+    if cache is None or not Path(cache).is_dir():
+        return NOTHING_KEPT
+    new = [p for p in Path(cache).iterdir() if p.is_file() and p.suffix == ".npz"
+           and p.stat().st_mtime >= since]
+    if not new:
+        return NOTHING_KEPT
+    return (f"kept {len(new)} optimised scenario(s) of the road-aware optimum in {cache} "
+            "(read back by the next run); run it again to continue")
+
+
 def run(args: argparse.Namespace) -> int:
+    from ..common.interrupts import when_interrupted
     from ..evaluation.compare import (
         check_objective,
         compare,
@@ -104,6 +122,9 @@ def run(args: argparse.Namespace) -> int:
     names = parse_controllers(args.controllers, () if fmu else objectives,
                               car=vehicle.n_corners > 1)
     cache = cache_dir(args) if any(str(n).startswith("oracle") for n in names) else None
+    if cache is not None:
+        cached_since = time.time()
+        when_interrupted(lambda: _kept(cache, cached_since))
     oracle_kw = {}
     if args.oracle_iterations is not None:
         require(args.oracle_iterations >= 1, "--oracle-iterations", args.oracle_iterations,
@@ -164,7 +185,7 @@ def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
     from ..controllers.previewed import with_preview
     from ..controllers.registry import make_controller
     from ..evaluation.report import write_json
-    from ..evaluation.robustness import Cache, evaluate_robustness
+    from ..evaluation.robustness import evaluate_robustness_many
     from ..evaluation.robustness_report import (
         format_robustness_comparison,
         robustness_comparison_json,
@@ -176,11 +197,10 @@ def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
             "causal controllers for --protocol robustness (the road-aware optimum is "
             "computed for the nominal car only)")
     start = time.perf_counter()
-    cache = Cache()
     preview = preview_from_args(args)
-    results = [evaluate_robustness(with_preview(make_controller(n, vehicle=vehicle), preview),
-                                   args.k, vehicle, progress=not args.no_progress, cache=cache)
-               for n in names]
+    results = evaluate_robustness_many(
+        [with_preview(make_controller(n, vehicle=vehicle), preview) for n in names], args.k,
+        vehicle, progress=not args.no_progress)
     print(format_robustness_comparison(results))
     figure = None
     if args.figure_path:

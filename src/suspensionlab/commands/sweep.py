@@ -27,11 +27,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--export", default=None, metavar="DIR",
                    help="write the best configuration's policy and its JSON to DIR "
                         "(DDPG: pretrained.safetensors and pretrained.json, as train --export)")
-    add_progress(p, "its trials run without bars; Ray's own output is off either way")
+    add_progress(p, "no line per finished trial; Ray's own output is off either way")
+
+
+def _kept(spec, out: Path, export: str | None) -> str:
+    """What an interrupted sweep keeps (`common.interrupts`): its finished trials, and the
+    command that continues it."""
+    import shlex
+
+    from ..sweep.runner import TRIALS_DIR
+    from ..sweep.spec import trials
+    from ..sweep.trial import RESULT_FILE
+
+    keys = [t["key"] for t in trials(spec)]
+    done = sum((out / TRIALS_DIR / k / RESULT_FILE).is_file() for k in keys)
+    again = f"suspensionlab sweep --resume {shlex.quote(str(out))}" + (
+        "" if export is None else f" --export {shlex.quote(export)}")
+    return (f"kept {done} of {len(keys)} finished trials in {out} (an unfinished one resumes "
+            f"from its last checkpoint); resume with: {again}")
 
 
 def run(args: argparse.Namespace) -> int:
     from ..common.files import check_output_folder
+    from ..common.interrupts import when_interrupted
     from ..common.lock import RunLock
     from ..sweep.export import export_best
     from ..sweep.runner import SPEC_FILE, check_cpus, import_ray, load_saved_spec, run_sweep
@@ -66,10 +84,11 @@ def run(args: argparse.Namespace) -> int:
     check_cpus(spec, args.address, args.cpus)
     import_ray()                       # says how to install Ray before any work
     since = time.time()
+    when_interrupted(lambda: _kept(spec, out, args.export))
     with RunLock(out, create=args.resume is None,
                  field="--resume" if args.resume is not None else "--out"):
         summary = run_sweep(spec, out, address=args.address, resume=args.resume is not None,
-                            cpus=args.cpus)
+                            cpus=args.cpus, progress=not args.no_progress)
     from ..sweep.results import table
 
     print(table(summary))

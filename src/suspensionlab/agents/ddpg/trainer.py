@@ -44,7 +44,6 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from ... import envs as _envs  # noqa: F401  (registers the env ids)
 from ...common.files import atomic_write_bytes, remove_stale_temps
@@ -59,7 +58,7 @@ from ...rollout import observations
 from . import best as best_files
 from . import checkpoint as ckpt
 from .best import BEST_POLICY_FILE, SUMMARY_FILE
-from .logging import TensorBoardLog, write_csv
+from .logging import TensorBoardLog, TrainBar, write_csv
 from .networks import Actor, actor_to_policy
 from .noise import make_noise, sigma_at
 from .presets import DDPGConfig
@@ -158,7 +157,7 @@ class Trainer:
     run_dir : path, optional
         Where to write the run (nothing is written if None).
     progress : bool
-        Show a tqdm progress bar.
+        Show a progress bar (`logging.TrainBar`: episodes, or time with a budget).
     tensorboard : bool
         Write TensorBoard scalars (needs a run_dir).
 
@@ -196,6 +195,8 @@ class Trainer:
                                 theta=config.ou_theta, dt=self.env_config.dt)
         self.validation = road_set(self.env_config, validation_seeds(config.validation_roads))
         self.episode = 0
+        self.checkpointed: int | None = None
+        """Episode of the newest checkpoint this trainer wrote or resumed from (None: none)."""
         self.env_steps = 0
         self.grad_steps = 0
         self.credit = 0.0
@@ -287,6 +288,7 @@ class Trainer:
                 "the config the checkpoint was written with (only episodes and minutes may "
                 "change on resume)")
         self.episode = f(state, "episode", ckpt.count, "an integer >= 0")
+        self.checkpointed = self.episode
         self.env_steps = f(state, "env_steps", ckpt.count, "an integer >= 0")
         self.grad_steps = f(state, "grad_steps", ckpt.count, "an integer >= 0")
         self.credit = f(state, "credit", ckpt.number, "a number")
@@ -341,8 +343,8 @@ class Trainer:
             write_csv(self.run_dir / LOG_FILE, self.rows)
             if self.tensorboard:
                 tb = TensorBoardLog(self.run_dir / TB_DIR, purge_step=self.episode + 1)
-        bar = tqdm(total=c.episodes, initial=self.episode, unit="ep", disable=not self.progress,
-                   dynamic_ncols=True, desc=f"train {c.preset}")
+        bar = TrainBar(c.episodes, self.episode, c.minutes, self.wall_s, f"train {c.preset}",
+                       self.progress)
         stopped_by = "episodes"
         try:
             while self.episode < c.episodes:
@@ -363,13 +365,14 @@ class Trainer:
                     write_csv(self.run_dir / LOG_FILE, self.rows)
                     if self.episode % c.checkpoint_every == 0 or last:
                         ckpt.save_checkpoint(self.run_dir / CHECKPOINT_FILE, self.state())
+                        self.checkpointed = self.episode
                 if tb is not None:
                     tb.log(row)
                 rate = steps / max(time.perf_counter() - t0, 1e-9)
-                bar.set_postfix_str(f"{rate:,.0f} env-steps/s, return {row['return_mean']:.3f}"
-                                    + (f", best {self.best_score:.3f}" if self.best_actor
-                                       is not None else ""))
-                bar.update(1)
+                bar.update(self.episode, self.wall_s,
+                           f"{rate:,.0f} env-steps/s, return {row['return_mean']:.3f}"
+                           + (f", best {self.best_score:.3f}" if self.best_actor
+                              is not None else ""))
                 if last:
                     break
         finally:
