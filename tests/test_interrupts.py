@@ -330,3 +330,27 @@ def test_each_command_says_what_it_kept(tmp_path):
     (tmp_path / "sw" / "trials" / "t0002" / "result.json").write_text("{}")
     assert sweep._kept(spec, tmp_path / "sw", None).startswith(
         f"kept 1 of 3 finished trials in {tmp_path / 'sw'} ")
+
+
+@pytest.mark.parametrize("made", [RuntimeError, OSError])
+def test_an_interrupt_a_library_turned_into_its_own_error_is_still_one_line(
+        made, monkeypatch, capsys):
+    """numba's cache writer, interrupted while it compiles, raises RuntimeError ("no
+    compiled object yet"): the entry point still prints the one line and exits 130."""
+    def dispatch(argv, chosen):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+        except KeyboardInterrupt:
+            raise made("no compiled object yet for <Library '_action_map'>") from None
+        raise AssertionError("the signal did not arrive")
+
+    restore = interrupts.install()
+    try:
+        monkeypatch.setattr(cli, "_dispatch", dispatch)
+        assert cli._run(["compare", "--k", "1"]) == 130
+    finally:
+        restore()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "compare: interrupted (SIGINT)" in err[0]
+    assert "Traceback" not in err[0] and "compiled" not in err[0]

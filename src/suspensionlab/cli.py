@@ -114,6 +114,12 @@ def _run(argv: list[str]) -> int:
         return _dispatch(argv, chosen)
     except KeyboardInterrupt as exc:         # Ctrl-C, or SIGTERM (interrupts.Terminated)
         return _interrupted(chosen or "", exc)
+    except Exception:
+        if interrupts.received() is None:
+            raise
+        # A library made its own error of the interrupt (numba, interrupted while it
+        # compiles, raises RuntimeError): it is the interrupt still.
+        return _interrupted(chosen or "", KeyboardInterrupt())
 
 
 def _dispatch(argv: list[str], chosen: str | None) -> int:
@@ -131,6 +137,8 @@ def _dispatch(argv: list[str], chosen: str | None) -> int:
     except BrokenPipeError:          # output piped into `head` and closed early
         return 0
     except (InputError, OSError) as exc:
+        if interrupts.received() is not None:
+            raise KeyboardInterrupt from exc       # made of the interrupt: see `_run`
         # Bad input and what the file system refused (missing, not a folder, full disk...);
         # anything else is a bug and keeps its traceback.
         print(f"suspensionlab {args.command}: error: {_one_line(exc)}", file=sys.stderr)

@@ -27,8 +27,8 @@ import sys
 import threading
 from collections.abc import Callable
 
-__all__ = ["Terminated", "describe", "exit_code", "handled", "install", "reclaim_sigterm",
-           "signal_name", "terminated", "when_interrupted"]
+__all__ = ["Terminated", "describe", "exit_code", "handled", "install", "received",
+           "reclaim_sigterm", "signal_name", "terminated", "when_interrupted"]
 
 NOTHING_KEPT = "nothing kept (its files are written whole, at the end); run it again"
 """What an interrupt keeps when the command said nothing else (`when_interrupted`)."""
@@ -140,6 +140,13 @@ def describe() -> str:
         return _describe()
     except Exception:               # noqa: BLE001 - the one line must still be printed
         return "what was kept could not be listed; run the command again"
+
+
+def received() -> int | None:
+    """The signal taken since `install` (None: none): after it, an exception a library made
+    of the interrupt (numba's cache writer raises RuntimeError when one lands while it
+    compiles) is the interrupt still (`suspensionlab.cli`)."""
+    return _received
 
 
 def _signum(exc: BaseException) -> int:
