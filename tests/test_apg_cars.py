@@ -12,16 +12,12 @@ import pytest
 import torch
 
 from suspensionlab.agents.apg import comfort
-from suspensionlab.agents.apg.cars import (
-    HUMP_SPEED,
-    SPEEDS,
-    CarAPGConfig,
-    CarAPGTrainer,
-    training_roads,
-)
+from suspensionlab.agents.apg.cars import CarAPGConfig, CarAPGTrainer, training_roads
 from suspensionlab.common.validation import InputError
 from suspensionlab.evaluation.comfort import weighted_acceleration
 from suspensionlab.evaluation.metrics import metrics
+from suspensionlab.roads.standard import STANDARD_HUMP_SPEED as HUMP_SPEED
+from suspensionlab.roads.standard import STANDARD_SPEEDS as SPEEDS
 from suspensionlab.rollout.differentiable import TorchController
 from suspensionlab.rollout.simulate import simulate
 

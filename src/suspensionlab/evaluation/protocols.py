@@ -48,7 +48,15 @@ from ..roads.paper import (
     paper_iso_road,
 )
 from ..roads.profile import RoadProfile
-from ..roads.seeds import evaluation_seeds
+from ..roads.seeds import evaluation_seeds, road_set_base
+from ..roads.standard import (  # noqa: F401  (evaluation's public names too)
+    STANDARD_CLASSES,
+    STANDARD_DX,
+    STANDARD_HUMP_SPEED,
+    STANDARD_LENGTH,
+    STANDARD_SPEEDS,
+    hump_at,
+)
 from ..rollout.observations import parse as parse_observation
 from ..rollout.protocols import check_fits
 from ..rollout.simulate import SimulationRecord, simulate
@@ -56,17 +64,8 @@ from ..vehicle.model import VehicleModel
 from ..vehicle.registry import resolve_vehicle
 from .defaults import ALL_PROTOCOLS, DEFAULT_K, MAX_K, PROTOCOLS  # noqa: F401  (public here too)
 
-STANDARD_CLASSES = ("A", "B", "C", "D", "E")
-STANDARD_SPEEDS = (10.0, 20.0, 30.0)
-"""Speeds of the standard protocol's ISO cells [m/s]."""
-STANDARD_LENGTH = 200.0
-"""Length of the standard protocol's ISO roads [m]."""
-STANDARD_DX = 0.01
-"""Spatial step of the standard protocol's ISO roads [m]."""
 STANDARD_SUBSTEPS = 10
 """Road samples per control step in the standard protocol."""
-STANDARD_HUMP_SPEED = 5.0
-"""Speed of the standard protocol's hump scenarios [m/s]."""
 STANDARD_SEED_OFFSET = 100_000
 """Seed offset of the standard protocol's ISO roads (class i adds 1000·i)."""
 
@@ -107,14 +106,10 @@ def _humps(starts: tuple[float, ...]) -> tuple[tuple[float, float, float], ...]:
     return tuple((s, s + HUMP_DURATION, HUMP_HEIGHT) for s in starts)
 
 
-def _scaled(road: RoadProfile, speed: float, name: str) -> RoadProfile:
-    """A paper road (1 m/s grid) stretched in space so that at `speed` it gives the same x_r(t)."""
-    return RoadProfile(road.distance * (speed / PAPER_SPEED), road.height, name=name)
-
-
-def paper_scenarios(k: int = DEFAULT_K["paper"]) -> list[Scenario]:
-    """The seed's three scenarios with K runs each (see the module docstring)."""
-    seeds = tuple(evaluation_seeds(k))
+def paper_scenarios(k: int = DEFAULT_K["paper"], roads: str | int = "test") -> list[Scenario]:
+    """The seed's three scenarios with K runs each (see the module docstring), the ISO
+    roads from road set `roads` (`roads.seeds.road_set_base`)."""
+    seeds = tuple(evaluation_seeds(k, base=road_set_base(roads)))
     common = dict(speed=PAPER_SPEED, steps=PAPER_STEPS, dt=PAPER_DT, substeps=1)
     hump, multi = paper_hump_road(), paper_hump_road(MULTIHUMP_STARTS)
     iso = tuple(paper_iso_road("E", np.random.default_rng(s)) for s in seeds)
@@ -126,34 +121,37 @@ def paper_scenarios(k: int = DEFAULT_K["paper"]) -> list[Scenario]:
     ]
 
 
-def standard_scenarios(k: int = DEFAULT_K["standard"]) -> list[Scenario]:
-    """ISO classes A–E × 10, 20, 30 m/s on 200 m roads, and the humps at 5 m/s.
+def standard_scenarios(k: int = DEFAULT_K["standard"], roads: str | int = "test"
+                       ) -> list[Scenario]:
+    """ISO classes A–E × 10, 20, 30 m/s on 200 m roads from road set `roads`
+    (`roads.seeds.road_set_base`), and the humps at 5 m/s.
 
     The ISO roads have two tracks (`roads.two_track`, the isotropic coherence, 1.4 m
     apart) for the full car; their left track, which a quarter or half car reads, is the
     one-track road `iso8608_road` draws from the same seed.
     """
-    out = []
+    out, base = [], road_set_base(roads)
     for cls in STANDARD_CLASSES:
-        seeds, roads = _standard_roads(cls, k)
-        out += [_standard_cell(cls, speed, seeds, roads) for speed in STANDARD_SPEEDS]
+        seeds, iso = _standard_roads(cls, k, base)
+        out += [_standard_cell(cls, speed, seeds, iso) for speed in STANDARD_SPEEDS]
     v = STANDARD_HUMP_SPEED
     for name, label, starts in (("hump", "single hump", (1.0,)),
                                 ("multihump", "multi-hump", MULTIHUMP_STARTS)):
-        road = _scaled(paper_hump_road(starts), v, f"{name}@{v:g}")
+        road = hump_at(starts, v, f"{name}@{v:g}")
         out.append(Scenario(f"{name}@{v:g}", f"{label} {v:g} m/s", (road,) * k, speed=v,
                             steps=PAPER_STEPS, substeps=STANDARD_SUBSTEPS,
                             humps=_humps(starts)))
     return out
 
 
-def _standard_roads(cls: str, k: int) -> tuple[tuple[int, ...], tuple]:
-    """Seeds and two-track roads of the standard protocol's ISO class `cls`, K of them."""
+def _standard_roads(cls: str, k: int, base: int) -> tuple[tuple[int, ...], tuple]:
+    """Seeds and two-track roads of the standard protocol's ISO class `cls`, K of them, in
+    the road set of seed base `base`."""
     from ..roads.presets import TWO_TRACK_WIDTH
     from ..roads.two_track import iso8608_two_track
 
     i = STANDARD_CLASSES.index(cls)
-    seeds = tuple(evaluation_seeds(k, STANDARD_SEED_OFFSET + 1000 * i))
+    seeds = tuple(evaluation_seeds(k, STANDARD_SEED_OFFSET + 1000 * i, base))
     return seeds, tuple(iso8608_two_track(cls, STANDARD_LENGTH, np.random.default_rng(s),
                                           track=TWO_TRACK_WIDTH, dx=STANDARD_DX)
                         for s in seeds)
@@ -166,24 +164,29 @@ def _standard_cell(cls: str, speed: float, seeds: tuple[int, ...], roads: tuple)
                     steps=steps, substeps=STANDARD_SUBSTEPS, seeds=seeds, road_class=cls)
 
 
-def robustness_scenarios(k: int = DEFAULT_K["robustness"]) -> list[Scenario]:
+def robustness_scenarios(k: int = DEFAULT_K["robustness"], roads: str | int = "test"
+                         ) -> list[Scenario]:
     """The robustness protocol's fixed road set (`evaluation.robustness`): the paper
     protocol's ``iso_E`` (the seed's class-E roads at 1 m/s, where the shipped policy was
     trained) and the standard protocol's ``iso_C@20`` (ISO C at 20 m/s, 10 road samples per
-    step), K roads each, the same seeds as in those protocols."""
+    step), K roads each, the same seeds as in those protocols (of road set `roads`)."""
     require(isinstance(k, (int, np.integer)) and 1 <= k <= MAX_K, "k", k,
             f"an integer in 1..{MAX_K}")
-    seeds = tuple(evaluation_seeds(int(k)))
+    base = road_set_base(roads)
+    seeds = tuple(evaluation_seeds(int(k), base=base))
     iso_e = Scenario("iso_E", "ISO E", tuple(paper_iso_road("E", np.random.default_rng(s))
                                               for s in seeds),
                      speed=PAPER_SPEED, steps=PAPER_STEPS, dt=PAPER_DT, substeps=1,
                      seeds=seeds, road_class="E")
-    c_seeds, c_roads = _standard_roads("C", int(k))
+    c_seeds, c_roads = _standard_roads("C", int(k), base)
     return [iso_e, _standard_cell("C", 20.0, c_seeds, c_roads)]
 
 
-def scenarios(protocol: str = "paper", k: int | None = None) -> list[Scenario]:
-    """The scenarios of a protocol ("paper" or "standard") with K runs each (default per protocol).
+def scenarios(protocol: str = "paper", k: int | None = None, roads: str | int = "test"
+              ) -> list[Scenario]:
+    """The scenarios of a protocol ("paper" or "standard") with K runs each (default per
+    protocol), the random roads from road set `roads` (a name of `roads.seeds.ROAD_SETS` or
+    a seed base; "test" is every table's set unless it says otherwise).
 
     Raises
     ------
@@ -194,7 +197,8 @@ def scenarios(protocol: str = "paper", k: int | None = None) -> list[Scenario]:
     k = DEFAULT_K[protocol] if k is None else k
     require(isinstance(k, (int, np.integer)) and 1 <= k <= MAX_K, "k", k,
             f"an integer in 1..{MAX_K}")
-    return paper_scenarios(int(k)) if protocol == "paper" else standard_scenarios(int(k))
+    build = paper_scenarios if protocol == "paper" else standard_scenarios
+    return build(int(k), roads)
 
 
 def run_scenario(controller: Controller, scenario: Scenario, vehicle: VehicleModel | None = None,

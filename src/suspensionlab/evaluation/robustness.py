@@ -251,7 +251,8 @@ def _nominal(vehicle: VehicleModel | None) -> VehicleModel:
 
 def evaluate_robustness_many(controllers: Sequence[Controller], k: int | None = None,
                              vehicle: VehicleModel | None = None, seed: int | None = 0,
-                             progress: bool = False) -> list[RobustnessResult]:
+                             progress: bool = False, roads: str | int = "test"
+                             ) -> list[RobustnessResult]:
     """`evaluate_robustness` of each controller on the same roads and grid, passive's runs
     shared (one `Cache`), under one progress bar over all their simulations (its time left
     is the comparison's)."""
@@ -259,7 +260,7 @@ def evaluate_robustness_many(controllers: Sequence[Controller], k: int | None = 
 
     vehicle = _nominal(vehicle)
     k = DEFAULT_K["robustness"] if k is None else k
-    scs, conds = tuple(robustness_scenarios(k)), tuple(conditions(vehicle))
+    scs, conds = tuple(robustness_scenarios(k, roads)), tuple(conditions(vehicle))
     cache = Cache()
     with tqdm(total=len(controllers) * len(scs) * len(conds), desc="robustness",
               file=sys.stderr, disable=not progress, leave=False, unit="sim") as bar:
@@ -271,8 +272,8 @@ def evaluate_robustness(controller: Controller, k: int | None = None,
                         vehicle: VehicleModel | None = None, seed: int | None = 0,
                         progress: bool = False, cache: Cache | None = None,
                         scenario_list: Sequence[Scenario] | None = None,
-                        condition_list: Sequence[Condition] | None = None, *, bar=None
-                        ) -> RobustnessResult:
+                        condition_list: Sequence[Condition] | None = None,
+                        roads: str | int = "test", *, bar=None) -> RobustnessResult:
     """Drive `controller` over every condition of the grid on the robustness road set.
 
     Parameters
@@ -290,7 +291,9 @@ def evaluate_robustness(controller: Controller, k: int | None = None,
     cache : Cache, optional
         Passive runs and RMS to reuse (a comparison passes one for all controllers).
     scenario_list, condition_list : optional
-        Another road set or grid (the tests' small ones); the default ones if None.
+        Other scenarios or another grid (the tests' small ones); the default ones if None.
+    roads : str or int
+        The road set of the default scenarios (`roads.seeds.road_set_base`).
     bar : tqdm, optional
         An open bar to advance instead of a new one (`evaluate_robustness_many`).
     """
@@ -298,7 +301,7 @@ def evaluate_robustness(controller: Controller, k: int | None = None,
 
     vehicle = _nominal(vehicle)
     k = DEFAULT_K["robustness"] if k is None else k
-    scs = tuple(robustness_scenarios(k) if scenario_list is None else scenario_list)
+    scs = tuple(robustness_scenarios(k, roads) if scenario_list is None else scenario_list)
     conds = tuple(conditions(vehicle) if condition_list is None else condition_list)
     require(bool(conds) and conds[0].name == "nominal", "conditions",
             [c.name for c in conds], "a grid that starts with the nominal condition")

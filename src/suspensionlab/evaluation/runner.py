@@ -123,13 +123,14 @@ def _scenario_rng(seed: int | None, index: int) -> np.random.Generator | None:
 
 def baseline(protocol: str = "paper", k: int | None = None, vehicle: VehicleModel | None = None,
              progress: bool = False, scenario_list: Sequence[Scenario] | None = None,
-             *, bar=None) -> Baseline:
-    """Simulate passive on every scenario of `protocol` (or of `scenario_list`).
+             *, bar=None, roads: str | int = "test") -> Baseline:
+    """Simulate passive on every scenario of `protocol` on road set `roads` (or of
+    `scenario_list`).
 
     `bar` is an open tqdm bar to advance instead of a new one (used by `evaluate`).
     """
     vehicle = resolve_vehicle(vehicle)
-    scs = tuple(scenarios(protocol, k) if scenario_list is None else scenario_list)
+    scs = tuple(scenarios(protocol, k, roads) if scenario_list is None else scenario_list)
     with progress_bar(len(scs), progress) if bar is None else nullcontext(bar) as bar:
         records = run_scenarios([(Passive(vehicle.n_actuators), sc, None) for sc in scs],
                                 vehicle, _advance(bar))
@@ -155,8 +156,8 @@ def _baseline_of(protocol: str, scs: Sequence[Scenario], records: Sequence[Simul
 
 def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol: str = "paper",
              k: int | None = None, progress: bool = False, vehicle: VehicleModel | None = None,
-             passive: Baseline | None = None, seed: int | None = 0, *, bar=None
-             ) -> EvaluationResult:
+             passive: Baseline | None = None, seed: int | None = 0,
+             roads: str | int = "test", *, bar=None) -> EvaluationResult:
     """Evaluate a controller against passive on every scenario of a protocol.
 
     Parameters
@@ -179,6 +180,9 @@ def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol
     seed : int or None
         Scenario i resets the controller with ``default_rng((seed, i))`` (for
         stochastic controllers; deterministic ones ignore it).
+    roads : str or int
+        The road set of the random roads (`roads.seeds.road_set_base`: "test", the
+        held-out "fresh-1" … "fresh-4", or a seed base); a given `passive` brings its own.
     bar : tqdm, optional
         An open bar to advance instead of a new one (`compare`: one bar over all its
         simulations), by one per simulation (a scenario's K roads).
@@ -191,7 +195,7 @@ def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol
         raise InputError(f"passive baseline is for protocol {passive.protocol!r}, K = "
                          f"{passive.k} (and its own vehicle): must match protocol "
                          f"{protocol!r}, K = {k} and vehicle")
-    scs = passive.scenarios if passive is not None else tuple(scenarios(protocol, k))
+    scs = passive.scenarios if passive is not None else tuple(scenarios(protocol, k, roads))
     ctrls = [controller(sc) if per_scenario else controller for sc in scs]
     for ctrl, sc in zip(ctrls, scs, strict=True):   # refused before the first simulation
         if per_scenario or sc is scs[0]:
@@ -219,10 +223,10 @@ def evaluate(controller: Controller | Callable[[Scenario], Controller], protocol
 
 def evaluate_many(controllers: Sequence[Controller], protocol: str = "paper",
                   k: int | None = None, progress: bool = False,
-                  vehicle: VehicleModel | None = None, seed: int | None = 0
-                  ) -> list[EvaluationResult]:
+                  vehicle: VehicleModel | None = None, seed: int | None = 0,
+                  roads: str | int = "test") -> list[EvaluationResult]:
     """`evaluate` each controller on the same roads, with passive simulated once."""
-    passive = baseline(protocol, k, vehicle, progress)
+    passive = baseline(protocol, k, vehicle, progress, roads=roads)
     return [evaluate(c, protocol, k, progress, vehicle, passive, seed) for c in controllers]
 
 

@@ -30,9 +30,9 @@ from torch import nn
 from ...common.limits import require_seed, require_threads
 from ...common.validation import require
 from ...controllers.policy import MLPPolicy
-from ...roads.paper import MULTIHUMP_STARTS, PAPER_DT, paper_hump_road
+from ...roads.paper import MULTIHUMP_STARTS, PAPER_DT
 from ...roads.presets import TWO_TRACK_WIDTH
-from ...roads.profile import RoadProfile
+from ...roads.standard import STANDARD_CLASSES, STANDARD_HUMP_SPEED, STANDARD_SPEEDS, hump_at
 from ...roads.two_track import iso8608_two_track
 from ...rollout import observations
 from ...rollout.differentiable import DifferentiableRollout
@@ -42,9 +42,6 @@ from . import comfort
 
 CAR_ROAD_STREAM = 11
 """Entropy word that separates the car trainer's road stream from any other."""
-CLASSES = ("A", "B", "C", "D", "E")
-SPEEDS = (10.0, 20.0, 30.0)
-HUMP_SPEED = 5.0
 
 
 @dataclass(frozen=True)
@@ -100,15 +97,16 @@ class CarAPGConfig:
 def training_roads(config: CarAPGConfig, iteration: int) -> tuple[list, list[float]]:
     """The roads and speeds [m/s] of one iteration (a function of the seed and iteration)."""
     roads, speeds = [], []
-    length = max(SPEEDS) * config.steps * PAPER_DT + 20.0
+    length = max(STANDARD_SPEEDS) * config.steps * PAPER_DT + 20.0
     for i in range(config.roads):
         rng = np.random.default_rng([config.seed, CAR_ROAD_STREAM, iteration, i])
         if rng.random() < config.hump_fraction:
-            base = paper_hump_road(MULTIHUMP_STARTS if rng.random() < 0.5 else (1.0,))
-            roads.append(RoadProfile(base.distance * HUMP_SPEED, base.height, name="hump"))
-            speeds.append(HUMP_SPEED)
+            starts = MULTIHUMP_STARTS if rng.random() < 0.5 else (1.0,)
+            roads.append(hump_at(starts, STANDARD_HUMP_SPEED, "hump"))
+            speeds.append(STANDARD_HUMP_SPEED)
             continue
-        cls, v = CLASSES[rng.integers(len(CLASSES))], SPEEDS[rng.integers(len(SPEEDS))]
+        cls = STANDARD_CLASSES[rng.integers(len(STANDARD_CLASSES))]
+        v = STANDARD_SPEEDS[rng.integers(len(STANDARD_SPEEDS))]
         roads.append(iso8608_two_track(cls, length, rng, track=TWO_TRACK_WIDTH, dx=0.01))
         speeds.append(v)
     return roads, speeds
