@@ -33,6 +33,7 @@ USES = {
     "seed": {"simulate", "evaluate", "train"},
     "vehicle": {"simulate", "evaluate", "compare", "export"},
     "protocol": {"evaluate", "compare"},
+    "road_set": {"evaluate", "compare"},
     "progress": {"evaluate", "reproduce", "train", "compare", "frontier", "sweep"},
     "cache": {"compare", "frontier"},
 }

@@ -85,3 +85,25 @@ def test_evaluate_runs_on_the_road_set_asked_for():
     r = evaluate(make_controller("skyhook"), "paper", k=1, roads="fresh-2")
     assert r["iso_E"].scenario.seeds == (ROAD_SETS["fresh-2"],)
     assert r["iso_E"].passive_record is not None
+
+
+def test_the_cli_takes_a_road_set_and_records_it(tmp_path):
+    import json
+
+    from suspensionlab import cli
+
+    out = tmp_path / "e.json"
+    assert cli.main(["evaluate", "--controller", "skyhook", "--k", "1", "--road-set",
+                     "fresh-3", "--json", str(out), "--quiet"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["road_set"] == "fresh-3"
+    assert doc["scenarios"]["iso_E"]["seeds"] == [ROAD_SETS["fresh-3"]]
+
+
+@pytest.mark.parametrize("command", ["evaluate", "compare"])
+def test_a_bad_road_set_is_one_line_before_any_work(command, capsys):
+    from suspensionlab import cli
+
+    assert cli.main([command, "--road-set", "1500000", "--k", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--road-set" in err[0]

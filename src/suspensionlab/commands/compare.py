@@ -18,10 +18,12 @@ from .options import (
     add_out,
     add_progress,
     add_protocol,
+    add_road_set,
     cache_dir,
     figure_file,
     print_cache,
     print_written,
+    road_set,
 )
 
 TRADEOFF_FIGURE = "tradeoff.png"
@@ -45,6 +47,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                        "(= oracle:v_b,oracle:a_b), oracle:mix:W, all (default)")
     add_k(p, f"runs per scenario (default {DEFAULT_K['paper']} paper, "
              f"{DEFAULT_K['standard']} standard, {DEFAULT_K['robustness']} robustness)")
+    add_road_set(p)
     add_out(p, "output folder: comparison_<protocol>.json and figures/" + TRADEOFF_FIGURE
                + f" (robustness: figures/{HEATMAP_FIGURE}); --json and --figures name "
                "either elsewhere", metavar="DIR")
@@ -101,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.k is not None:
         require(args.k >= 1, "--k", args.k, "an integer >= 1")
+    args.road_set = road_set(args)
     _outputs(args)
     for path, field in ((args.json, args.json_field), (args.figure_path, args.figure_field)):
         if path is not None:
@@ -146,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
                 f"scenario names of protocol {args.protocol}: {', '.join(known)}")
     start, since = time.perf_counter(), time.time()
     comp = compare(names, args.protocol, args.k, vehicle=vehicle, oracle_config=oracle_kw,
-                   cache_dir=cache, progress=not args.no_progress, preview=preview)
+                   cache_dir=cache, progress=not args.no_progress, preview=preview,
+                   roads=args.road_set)
     print(format_comparison(comp))
     if args.json:
         from ..evaluation.report import write_json
@@ -200,7 +205,7 @@ def _run_robustness(args: argparse.Namespace, names: list[str], vehicle) -> int:
     preview = preview_from_args(args)
     results = evaluate_robustness_many(
         [with_preview(make_controller(n, vehicle=vehicle), preview) for n in names], args.k,
-        vehicle, progress=not args.no_progress)
+        vehicle, progress=not args.no_progress, roads=args.road_set)
     print(format_robustness_comparison(results))
     figure = None
     if args.figure_path:

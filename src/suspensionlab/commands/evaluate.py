@@ -23,8 +23,10 @@ from .options import (
     add_out,
     add_progress,
     add_protocol,
+    add_road_set,
     add_seed,
     print_written,
+    road_set,
 )
 
 
@@ -38,13 +40,14 @@ def load_controller(spec: str):
 def _evaluate_and_write(controller, policy: str, protocol: str, k: int | None,
                         json_path: str | None, figures: str | None, vehicle=None,
                         progress: bool = True, seed: int | None = 0,
-                        command: str | None = None) -> list[str]:
-    """Evaluate, print the report, write the figures and the JSON (recording `command`,
-    the command line that asked for it); the files written."""
+                        command: str | None = None, roads: str = "test") -> list[str]:
+    """Evaluate on road set `roads`, print the report, write the figures and the JSON
+    (recording `command`, the command line that asked for it); the files written."""
     from ..evaluation.report import format_report, to_json, write_figures, write_json
     from ..evaluation.runner import evaluate
 
-    result = evaluate(controller, protocol, k, progress=progress, vehicle=vehicle, seed=seed)
+    result = evaluate(controller, protocol, k, progress=progress, vehicle=vehicle, seed=seed,
+                      roads=roads)
     print(format_report(result))
     written = {}
     if figures:
@@ -58,9 +61,10 @@ def _evaluate_and_write(controller, policy: str, protocol: str, k: int | None,
 
 def _robustness_and_write(controller, policy: str, k: int | None, json_path: str | None,
                           figures: str | None, vehicle=None, progress: bool = True,
-                          seed: int | None = 0, command: str | None = None) -> list[str]:
-    """The robustness grid: print its table, write its figure and JSON (recording
-    `command`); the files written."""
+                          seed: int | None = 0, command: str | None = None,
+                          roads: str = "test") -> list[str]:
+    """The robustness grid on road set `roads`: print its table, write its figure and JSON
+    (recording `command`); the files written."""
     from ..evaluation.report import write_json
     from ..evaluation.robustness import evaluate_robustness
     from ..evaluation.robustness_report import (
@@ -69,7 +73,8 @@ def _robustness_and_write(controller, policy: str, k: int | None, json_path: str
         write_robustness_figure,
     )
 
-    result = evaluate_robustness(controller, k, vehicle, seed=seed, progress=progress)
+    result = evaluate_robustness(controller, k, vehicle, seed=seed, progress=progress,
+                                 roads=roads)
     print(format_robustness(result))
     figure = None
     if figures:
@@ -92,7 +97,8 @@ def add_evaluate_arguments(p: argparse.ArgumentParser) -> None:
     add_k(p, f"runs per scenario (default {DEFAULT_K['paper']} paper, "
              f"{DEFAULT_K['standard']} standard, {DEFAULT_K['robustness']} robustness)")
     add_seed(p, "seed of each run's controller reset (stochastic controllers; the roads are "
-                "the protocol's fixed evaluation roads) (default 0)")
+                "the road set's, --road-set) (default 0)")
+    add_road_set(p)
     add_out(p, "output folder: evaluation_<protocol>.json and figures/, as reproduce writes "
                "them (--json and --figures name either elsewhere)", metavar="DIR")
     add_json(p, "write every metric to this JSON file")
@@ -118,6 +124,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
     _check_k(args.k)
     require_seed(args.seed, "--seed")
+    roads = road_set(args)
     json_path, figures = args.json, args.figures
     json_field, figures_field = "--json", "--figures"
     if args.out is not None:
@@ -141,11 +148,11 @@ def run_evaluate(args: argparse.Namespace) -> int:
     if args.protocol == "robustness":
         written = _robustness_and_write(controller, args.controller, args.k, json_path,
                                         figures, vehicle, progress, args.seed,
-                                        command_line("evaluate"))
+                                        command_line("evaluate"), roads)
     else:
         written = _evaluate_and_write(controller, args.controller, args.protocol, args.k,
                                       json_path, figures, vehicle, progress, args.seed,
-                                      command_line("evaluate"))
+                                      command_line("evaluate"), roads)
     print_written(written)
     return 0
 

@@ -32,6 +32,7 @@ SHARED: dict[str, tuple[str, ...]] = {
     "seed": ("--seed",),
     "vehicle": ("--vehicle",),
     "protocol": ("--protocol",),
+    "road_set": ("--road-set",),
     "progress": ("--no-progress", "--quiet"),
     "cache": ("--cache-dir", "--no-cache"),
 }
@@ -56,6 +57,7 @@ SYNONYMS: dict[str, tuple[str, ...]] = {
     "seed": ("--rng", "--random-seed", "--road-seed", "--run-seed"),
     "vehicle": ("--car", "--model-vehicle", "--plant"),
     "protocol": ("--scenarios", "--suite", "--benchmark"),
+    "road_set": ("--road-seeds", "--seed-base", "--roadset", "--test-set"),
     "progress": ("--progress", "--silent", "--no-bar", "--verbose", "-q"),
     "cache": ("--oracle-cache", "--no-oracle-cache", "--cache", "--cache-folder"),
 }
@@ -148,6 +150,29 @@ def add_protocol(p, help: str, default: str = "paper") -> None:
     from ..evaluation.defaults import ALL_PROTOCOLS
 
     p.add_argument("--protocol", default=default, choices=ALL_PROTOCOLS, help=help)
+
+
+def add_road_set(p) -> None:
+    """``--road-set NAME|BASE``: the road set of the protocol's random roads
+    (`roads.seeds.road_set_base`), checked when the command starts."""
+    from ..roads.seeds import ROAD_SETS
+
+    p.add_argument("--road-set", default="test", metavar="NAME|BASE",
+                   help=f"the random roads: {', '.join(ROAD_SETS)} (held-out sets no "
+                        "training, tuning or selection uses) or a seed base (default test, "
+                        "every table's own)")
+
+
+def road_set(args: argparse.Namespace) -> str:
+    """``--road-set``, checked (an `InputError` naming it otherwise): the set's name or base."""
+    from ..common.validation import InputError
+    from ..roads.seeds import road_set_base
+
+    try:
+        road_set_base(args.road_set)
+    except InputError as exc:
+        raise InputError(str(exc).replace("roads = ", "--road-set = ", 1)) from None
+    return str(args.road_set).strip()
 
 
 def add_vehicle(p, help: str | None = None, default: str | None = "quarter",

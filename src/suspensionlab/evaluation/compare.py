@@ -268,7 +268,7 @@ def _evidence(res) -> dict:
 def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
             k: int | None = None, vehicle: VehicleModel | None = None,
             oracle_config: dict | None = None, cache_dir: str | Path | None = None,
-            progress: bool = False, preview=None) -> Comparison:
+            progress: bool = False, preview=None, roads: str | int = "test") -> Comparison:
     """Evaluate each controller (and oracle rows) on the same roads of a protocol.
 
     Parameters
@@ -293,6 +293,8 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
     preview : actuation.PreviewModel, optional
         The preview sensor of every controller with a preview observation
         (`controllers.previewed.with_preview`); None: each one's own (error-free by default).
+    roads : str or int
+        The road set of the random roads (`roads.seeds.road_set_base`).
     """
     from ..controllers.previewed import with_preview
     from .protocols import scenarios
@@ -315,7 +317,7 @@ def compare(controllers: Sequence[str | Controller], protocol: str = "paper",
             check_fits(with_preview(ctrl, preview), vehicle,
                        DEFAULT_K.get(protocol, 1) if k is None else k)
             built.append(ctrl)
-    scs = tuple(scenarios(protocol, k))
+    scs = tuple(scenarios(protocol, k, roads))
     n_oracle = sum(c is None for c in built)
     with progress_bar(len(scs) * (1 + len(built) + n_oracle), progress, "compare") as bar:
         return _compare(controllers, built, protocol, k, vehicle, oracle_config, cache_dir,
@@ -471,6 +473,7 @@ def comparison_json(comp: Comparison, command: str | None = None) -> dict:
         "suspensionlab_version": __version__,
         "command": command,
         "protocol": comp.protocol,
+        "road_set": comp.scenarios[0].road_set,
         "k": comp.k,
         "vehicle": comp.vehicle.name,
         "params": asdict(comp.vehicle.params),

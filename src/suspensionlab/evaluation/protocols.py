@@ -95,6 +95,8 @@ class Scenario:
     """Humps as (start [s], end [s], height [m]), for settling times; empty if none."""
     road_class: str | None = None
     """ISO class letter of the random roads, if any."""
+    road_set: str = "test"
+    """The road set its random roads come from (`roads.seeds.road_set_base`)."""
 
     @property
     def k(self) -> int:
@@ -110,7 +112,8 @@ def paper_scenarios(k: int = DEFAULT_K["paper"], roads: str | int = "test") -> l
     """The seed's three scenarios with K runs each (see the module docstring), the ISO
     roads from road set `roads` (`roads.seeds.road_set_base`)."""
     seeds = tuple(evaluation_seeds(k, base=road_set_base(roads)))
-    common = dict(speed=PAPER_SPEED, steps=PAPER_STEPS, dt=PAPER_DT, substeps=1)
+    common = dict(speed=PAPER_SPEED, steps=PAPER_STEPS, dt=PAPER_DT, substeps=1,
+                  road_set=str(roads))
     hump, multi = paper_hump_road(), paper_hump_road(MULTIHUMP_STARTS)
     iso = tuple(paper_iso_road("E", np.random.default_rng(s)) for s in seeds)
     return [
@@ -133,14 +136,14 @@ def standard_scenarios(k: int = DEFAULT_K["standard"], roads: str | int = "test"
     out, base = [], road_set_base(roads)
     for cls in STANDARD_CLASSES:
         seeds, iso = _standard_roads(cls, k, base)
-        out += [_standard_cell(cls, speed, seeds, iso) for speed in STANDARD_SPEEDS]
+        out += [_standard_cell(cls, speed, seeds, iso, str(roads)) for speed in STANDARD_SPEEDS]
     v = STANDARD_HUMP_SPEED
     for name, label, starts in (("hump", "single hump", (1.0,)),
                                 ("multihump", "multi-hump", MULTIHUMP_STARTS)):
         road = hump_at(starts, v, f"{name}@{v:g}")
         out.append(Scenario(f"{name}@{v:g}", f"{label} {v:g} m/s", (road,) * k, speed=v,
                             steps=PAPER_STEPS, substeps=STANDARD_SUBSTEPS,
-                            humps=_humps(starts)))
+                            humps=_humps(starts), road_set=str(roads)))
     return out
 
 
@@ -157,11 +160,14 @@ def _standard_roads(cls: str, k: int, base: int) -> tuple[tuple[int, ...], tuple
                         for s in seeds)
 
 
-def _standard_cell(cls: str, speed: float, seeds: tuple[int, ...], roads: tuple) -> Scenario:
-    """The standard protocol's scenario of class `cls` at `speed` [m/s] on `roads`."""
+def _standard_cell(cls: str, speed: float, seeds: tuple[int, ...], roads: tuple,
+                   road_set: str = "test") -> Scenario:
+    """The standard protocol's scenario of class `cls` at `speed` [m/s] on `roads` (of
+    `road_set`)."""
     steps = int(math.floor(STANDARD_LENGTH / (speed * PAPER_DT) + 1e-9))
     return Scenario(f"iso_{cls}@{speed:g}", f"ISO {cls} {speed:g} m/s", roads, speed=speed,
-                    steps=steps, substeps=STANDARD_SUBSTEPS, seeds=seeds, road_class=cls)
+                    steps=steps, substeps=STANDARD_SUBSTEPS, seeds=seeds, road_class=cls,
+                    road_set=road_set)
 
 
 def robustness_scenarios(k: int = DEFAULT_K["robustness"], roads: str | int = "test"
@@ -177,9 +183,9 @@ def robustness_scenarios(k: int = DEFAULT_K["robustness"], roads: str | int = "t
     iso_e = Scenario("iso_E", "ISO E", tuple(paper_iso_road("E", np.random.default_rng(s))
                                               for s in seeds),
                      speed=PAPER_SPEED, steps=PAPER_STEPS, dt=PAPER_DT, substeps=1,
-                     seeds=seeds, road_class="E")
+                     seeds=seeds, road_class="E", road_set=str(roads))
     c_seeds, c_roads = _standard_roads("C", int(k), base)
-    return [iso_e, _standard_cell("C", 20.0, c_seeds, c_roads)]
+    return [iso_e, _standard_cell("C", 20.0, c_seeds, c_roads, str(roads))]
 
 
 def scenarios(protocol: str = "paper", k: int | None = None, roads: str | int = "test"
