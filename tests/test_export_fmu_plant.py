@@ -66,12 +66,12 @@ def test_plant_fmu_is_valid_and_gives_the_native_record(plant, name, force_max):
     assert res["outputs"] == n_out                 # every output has a native counterpart
 
 
-def _drive(path, model, steps=200, parameters=None):
-    """(FMU record, native record) on a class-E road under the native closed loop of
-    `model` (its settings replayed into the FMU)."""
+def _drive(path, model, steps=200, parameters=None, road=None, speed=1.0):
+    """(FMU record, native record) on `road` (a class-E road if None) under the native closed
+    loop of `model` (its settings replayed into the FMU)."""
     law = "lqr" if model.force_max is not None else "skyhook"
-    rec = simulate(model, paper_iso_road("E", np.random.default_rng(3)),
-                   make_controller(law, vehicle=model), steps=steps)
+    road = paper_iso_road("E", np.random.default_rng(3)) if road is None else road
+    rec = simulate(model, road, make_controller(law, vehicle=model), steps=steps, speed=speed)
     corners = tuple(getattr(model, "corner_names", ())) or ("",)
     x_r = rec.x_r[0].reshape(steps, -1)
     with PlantRun(path, x_r[0], parameters=parameters) as run:
@@ -93,6 +93,24 @@ def test_parameters_are_live(plant, name, field, value, signal):
     assert np.abs(got[signal] - ref).max() <= PLANT_TOLERANCE * max(1.0, np.abs(ref).max())
     default, _ = _drive(path, changed)             # the FMU's own defaults, same settings
     assert np.abs(default[signal] - ref).max() > 1e-3
+
+
+def test_the_plant_fmu_keeps_iso_8855_on_two_tracks_with_the_seat_off_centre(plant):
+    """The FMU's geometry is the native one in ISO 8855 (pitch nose down, roll right side
+    down positive): the full car on a two-track road (it rolls) with the seat ahead of and
+    left of the centre of gravity, set as FMU parameters, gives the native pitch, roll and
+    seat signals."""
+    from suspensionlab.roads import road_from_spec
+
+    _, path = plant("full", None)
+    seat = {"x_seat": 0.6, "y_seat": 0.35}
+    model = VEHICLES["full"](dataclasses.replace(VEHICLES["full"]().params, **seat))
+    road = road_from_spec("iso2:D", np.random.default_rng(4), length=60.0)
+    got, rec = _drive(path, model, parameters=seat, road=road, speed=10.0)
+    for signal in ("theta", "phi", "a_pitch", "a_roll", "a_seat", "phi_dot"):
+        ref = np.asarray(getattr(rec, signal)[0])
+        assert np.abs(ref).max() > 1e-4, signal              # the road excites it
+        assert np.abs(got[signal] - ref).max() <= PLANT_TOLERANCE * max(1.0, np.abs(ref).max())
 
 
 def test_model_description_names_units_and_structure(plant):

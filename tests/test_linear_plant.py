@@ -5,7 +5,8 @@ file (not from the code's equations): the quarter car's 2-DOF equations of the s
 (PAPER_NOTES: suspension force F = −(k_b + k_a)(x_b − x_w) − (c_b + c_a)(ẋ_b − ẋ_w) on the
 body, −F on the wheel, the tyre adding k_w(x_r − x_w) + c_w(ẋ_r − ẋ_w)); the half car's
 heave and pitch with a spring and damper per axle; the full car's heave, pitch and roll
-from its energy (a spring and damper per corner, the tyres, two anti-roll bars). Every
+from its energy (both in ISO 8855's signs: pitch positive nose down, roll positive right
+side down, so a body point x ahead and y to the left moves by z − x·θ + y·φ) (a spring and damper per corner, the tyres, two anti-roll bars). Every
 parameter is distinct and nonzero (tyre damping and anti-roll bars included), so a wrong
 sign or a swapped term in a derivative changes an entry. Tolerance 1e-12 relative to the
 matrix's largest entry (measured: at most 1.2e-15)."""
@@ -125,18 +126,18 @@ def test_frequency_response_is_the_two_dof_transfer_function_with_tyre_damping()
 
 def _half_by_hand(p, kf, kr, cf, cr):
     """(A, B_road, B_force) of the half car, state [z, θ, z_wf, z_wr, ż, θ̇, ż_wf, ż_wr]:
-    F_f = −kf(z + aθ − z_wf) − cf(ż + aθ̇ − ż_wf) + u_f, F_r = −kr(z − bθ − z_wr) − … + u_r,
-    m_s z̈ = F_f + F_r, I_y θ̈ = a F_f − b F_r,
+    F_f = −kf(z − aθ − z_wf) − cf(ż − aθ̇ − ż_wf) + u_f, F_r = −kr(z + bθ − z_wr) − … + u_r
+    (ISO 8855 pitch, nose down positive), m_s z̈ = F_f + F_r, I_y θ̈ = −a F_f + b F_r,
     m_w z̈_w = −F + k_t(x_r − z_w) + c_t(ẋ_r − ż_w) per axle."""
     a, b, m, I = p.a, p.b, p.m_s, p.I_y
     mf, mr, ktf, ktr, ctf, ctr = p.m_wf, p.m_wr, p.k_tf, p.k_tr, p.c_tf, p.c_tr
 
     def block(kf, kr, ktf, ktr):         # the force rows per unit position (or velocity)
         return np.array([
-            [-(kf + kr) / m, -(a * kf - b * kr) / m, kf / m, kr / m],
-            [-(a * kf - b * kr) / I, -(a * a * kf + b * b * kr) / I, a * kf / I, -b * kr / I],
-            [kf / mf, a * kf / mf, -(kf + ktf) / mf, 0.0],
-            [kr / mr, -b * kr / mr, 0.0, -(kr + ktr) / mr],
+            [-(kf + kr) / m, (a * kf - b * kr) / m, kf / m, kr / m],
+            [(a * kf - b * kr) / I, -(a * a * kf + b * b * kr) / I, -a * kf / I, b * kr / I],
+            [kf / mf, -a * kf / mf, -(kf + ktf) / mf, 0.0],
+            [kr / mr, b * kr / mr, 0.0, -(kr + ktr) / mr],
         ])
 
     A = np.zeros((8, 8))
@@ -146,8 +147,8 @@ def _half_by_hand(p, kf, kr, cf, cr):
     B_road = np.zeros((8, 2))
     B_road[6, 0], B_road[7, 1] = 1.0 / mf, 1.0 / mr
     B_force = np.zeros((8, 2))
-    B_force[4:, 0] = [1.0 / m, a / I, -1.0 / mf, 0.0]
-    B_force[4:, 1] = [1.0 / m, -b / I, 0.0, -1.0 / mr]
+    B_force[4:, 0] = [1.0 / m, -a / I, -1.0 / mf, 0.0]
+    B_force[4:, 1] = [1.0 / m, b / I, 0.0, -1.0 / mr]
     return A, B_road, B_force
 
 
@@ -167,8 +168,8 @@ def test_half_car_read_off_its_derivative_is_the_heave_pitch_model():
         k, d = (p.k_sf, p.c_sf) if c == 0 else (p.k_sr, p.c_sr)
         _close(lin.AK[c], (_half_by_hand(p, *(k * unit), 0.0, 0.0)[0] - A0) / k)
         _close(lin.AC[c], (_half_by_hand(p, 0.0, 0.0, *(d * unit))[0] - A0) / d)
-    _close(lin.deflection, [[1.0, p.a, -1.0, 0.0, 0, 0, 0, 0],
-                            [1.0, -p.b, 0.0, -1.0, 0, 0, 0, 0]])
+    _close(lin.deflection, [[1.0, -p.a, -1.0, 0.0, 0, 0, 0, 0],
+                            [1.0, p.b, 0.0, -1.0, 0, 0, 0, 0]])
     Am, B, Cm, D = HalfCar(p).linear_model()
     _close(Am, A)
     _close(B, np.hstack([B_road * [p.k_tf, p.k_tr], B_force]))
@@ -182,7 +183,7 @@ def test_half_car_read_off_its_derivative_is_the_heave_pitch_model():
 def _full_by_hand(p, k, c):
     """(A, B_road, B_force) of the full car from its energy, state [z, θ, φ, z_w (fl, fr,
     rl, rr), rates]: with q = [z, θ, φ, z_w] and corner c at (x_c, y_c) = (a, ±t_f/2),
-    (−b, ±t_r/2), its deflection d_c = g_c·q, g_c = (1, x_c, y_c, −e_c); potential
+    (−b, ±t_r/2), its deflection d_c = g_c·q, g_c = (1, −x_c, y_c, −e_c) (ISO 8855); potential
     ½Σ k_c d_c² + ½Σ k_t,c z_w,c² + ½k_arb,f (d_fl − d_fr)² + ½k_arb,r (d_rl − d_rr)²,
     dissipation ½Σ c_c ḋ_c² + ½Σ c_t,c ż_w,c²; a force u_c does work u_c·d_c, the road force
     f_r,c work f_r,c·z_w,c. M q̈ = −K q − C q̇ + Σ g_c u_c + Σ e_c f_r,c."""
@@ -190,7 +191,7 @@ def _full_by_hand(p, k, c):
     y = [p.t_f / 2, -p.t_f / 2, p.t_r / 2, -p.t_r / 2]
     kt = [p.k_tf, p.k_tf, p.k_tr, p.k_tr]
     ct = [p.c_tf, p.c_tf, p.c_tr, p.c_tr]
-    g = [np.r_[1.0, x[i], y[i], -np.eye(4)[i]] for i in range(4)]
+    g = [np.r_[1.0, -x[i], y[i], -np.eye(4)[i]] for i in range(4)]
     w = [np.r_[0.0, 0.0, 0.0, np.eye(4)[i]] for i in range(4)]
     K = sum(k[i] * np.outer(g[i], g[i]) + kt[i] * np.outer(w[i], w[i]) for i in range(4))
     K = K + p.k_arb_f * np.outer(g[0] - g[1], g[0] - g[1])

@@ -84,7 +84,7 @@ def test_dynamic_index_one_half_car_is_two_quarter_cars_in_the_oracles_dynamics(
 
     q = QuarterCarParams(m_b=p.m_s / 2, m_w=p.m_wf, k_b=p.k_sf, c_b=p.c_sf, k_w=p.k_tf)
     qex = linear.expand(quarter_plant(q), dt / m / n_int)
-    lever = np.array([[1.0, p.a], [1.0, -p.b]])
+    lever = np.array([[1.0, -p.a], [1.0, p.b]])     # z − aθ, z + bθ (ISO 8855 pitch)
     for c in range(2):
         qs0 = np.zeros((n, 4))
         qs0[:, 0] = qs0[:, 1] = heights[:, c, 0]

@@ -73,9 +73,10 @@ def _mass_stiffness(p: FullCarParams):
     M = np.diag([p.m_s, p.I_y, p.I_x] + [m for *_, m in pos])
     K = np.zeros((7, 7))
     for c, (x, y, k, kt, _) in enumerate(pos):
-        # Spring energy ½k(z + xθ + yφ − z_w)²; tyre ½k_t z_w².
+        # Spring energy ½k(z − xθ + yφ − z_w)² (ISO 8855: pitch nose down, roll right side
+        # down positive); tyre ½k_t z_w².
         e = np.zeros(7)
-        e[:3] = (1.0, x, y)
+        e[:3] = (1.0, -x, y)
         e[3 + c] = -1.0
         K += k * np.outer(e, e)
         K[3 + c, 3 + c] += kt
@@ -107,8 +108,8 @@ def test_half_car_with_dynamic_index_one_is_two_quarter_cars():
     actions = np.random.default_rng(4).uniform(-1, 1, (1, T, 4))
     half = simulate(HalfCar(p), road, ReplayController(actions, "r"), steps=T, speed=speed,
                     substeps=4)
-    z_f = half.z + p.a * half.theta
-    z_r = half.z - p.b * half.theta
+    z_f = half.z - p.a * half.theta                 # ISO 8855: pitch positive nose down
+    z_r = half.z + p.b * half.theta
     for corner, m_b, r, z_c in ((0, p.m_s * p.b / L, road, z_f),
                                 (1, p.m_s * p.a / L, _delayed(road, L), z_r)):
         qc = QuarterCarParams(m_b=m_b, m_w=45.0, k_b=15000.0, c_b=1500.0, k_w=150000.0)

@@ -14,7 +14,8 @@ inputs         x_r_<c> [m] road height under each wheel, v_r_<c> [m/s] its veloc
                through the tyre damping only); the setting in the model's order: c_a_<c>
                [N.s/m], k_a_<c> [N/m] clipped to the bounds, or u_<c> [N] clipped to ±F_max
 outputs        the state by the model's names (z, theta[, phi] [m, rad], z_w_<c> [m], their
-               rates); a_b [m/s2] heave, a_pitch[, a_roll] [rad/s2], a_seat [m/s2];
+               rates; ISO 8855: z up, pitch positive nose down, roll positive right side
+               down); a_b [m/s2] heave, a_pitch[, a_roll] [rad/s2], a_seat [m/s2];
                per corner deflection_<c> [m], suspension_force_<c>, actuator_force_<c>,
                tyre_force_<c> [N], actuator_power_<c> [W]; and a_b_mid, a_pitch_mid[,
                a_roll_mid], a_seat_mid: the body's accelerations at the middle of the last
@@ -32,6 +33,7 @@ least squares (`CornerCar.initial_state`; exactly level when all heights are equ
 
 from __future__ import annotations
 
+from ..vehicle.car import PITCH_ARM, ROLL_ARM
 from ..vehicle.corner_car import CornerCar
 from ..vehicle.full_car import FullCarParams
 from ..vehicle.quarter_car import MAX_INTERNAL_DT
@@ -56,21 +58,31 @@ def _fields(vehicle: CornerCar) -> tuple[str, ...]:
 
 
 def _geometry_c(full: bool) -> str:
-    """C statements filling the geometry from r[] as ``geometry()`` does (half or full)."""
+    """C statements filling the geometry from r[] as ``geometry()`` does (half or full): each
+    corner's position (x forward, y to the left) and the seat's, turned into rows of T by
+    `car.point_lever`'s arms (`car.PITCH_ARM`, `car.ROLL_ARM`: ISO 8855, the one place the
+    sign convention is stated; the same products, so the same numbers to the bit)."""
+    arms = f"""    const double pitch_arm = {PITCH_ARM!r}, roll_arm = {ROLL_ARM!r};  /* ISO 8855 */"""
     if not full:
-        return """    g->T[0][0] = 1.0; g->T[0][1] = r[VR_a];
-    g->T[1][0] = 1.0; g->T[1][1] = -r[VR_b];
+        return arms + """
+    const double x[2] = {r[VR_a], -r[VR_b]};   /* front, rear axle ahead of the CG */
+    int c;
+    for (c = 0; c < 2; ++c) { g->T[c][0] = 1.0; g->T[c][1] = pitch_arm * x[c]; }
+    (void)roll_arm;
     g->m_body[0] = r[VR_m_s]; g->m_body[1] = r[VR_I_y];
     g->k_s[0] = r[VR_k_sf]; g->k_s[1] = r[VR_k_sr];
     g->c_s[0] = r[VR_c_sf]; g->c_s[1] = r[VR_c_sr];
     g->m_w[0] = r[VR_m_wf]; g->m_w[1] = r[VR_m_wr];
     g->k_t[0] = r[VR_k_tf]; g->k_t[1] = r[VR_k_tr];
     g->c_t[0] = r[VR_c_tf]; g->c_t[1] = r[VR_c_tr];
-    g->seat[0] = 1.0; g->seat[1] = r[VR_x_seat];"""
-    return """    const double a = r[VR_a], b = r[VR_b], yf = r[VR_t_f] / 2.0, yr = r[VR_t_r] / 2.0;
-    const double T[4][3] = {{1.0, a, yf}, {1.0, a, -yf}, {1.0, -b, yr}, {1.0, -b, -yr}};
-    int c, d;
-    for (c = 0; c < 4; ++c) for (d = 0; d < 3; ++d) g->T[c][d] = T[c][d];
+    g->seat[0] = 1.0; g->seat[1] = pitch_arm * r[VR_x_seat];"""
+    return arms + """
+    const double a = r[VR_a], b = r[VR_b], yf = r[VR_t_f] / 2.0, yr = r[VR_t_r] / 2.0;
+    const double x[4] = {a, a, -b, -b}, y[4] = {yf, -yf, yr, -yr};   /* fl, fr, rl, rr */
+    int c;
+    for (c = 0; c < 4; ++c) {
+        g->T[c][0] = 1.0; g->T[c][1] = pitch_arm * x[c]; g->T[c][2] = roll_arm * y[c];
+    }
     g->m_body[0] = r[VR_m_s]; g->m_body[1] = r[VR_I_y]; g->m_body[2] = r[VR_I_x];
     for (c = 0; c < 4; ++c) {
         const int front = c < 2;
@@ -84,7 +96,8 @@ def _geometry_c(full: bool) -> str:
     g->k_arb[0][1] = g->k_arb[1][0] = -r[VR_k_arb_f];
     g->k_arb[2][2] = g->k_arb[3][3] = r[VR_k_arb_r];
     g->k_arb[2][3] = g->k_arb[3][2] = -r[VR_k_arb_r];
-    g->seat[0] = 1.0; g->seat[1] = r[VR_x_seat]; g->seat[2] = r[VR_y_seat];"""
+    g->seat[0] = 1.0; g->seat[1] = pitch_arm * r[VR_x_seat];
+    g->seat[2] = roll_arm * r[VR_y_seat];"""
 
 
 def _checks(vehicle: CornerCar, inputs: tuple[str, ...]) -> str:

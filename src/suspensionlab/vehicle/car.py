@@ -1,11 +1,16 @@
 """A rigid sprung body on C suspension corners: the equations of the half and full car.
 
-The body has D degrees of freedom q = (z, θ[, φ]): heave z [m] (up positive),
-pitch θ [rad] (nose up positive) and, for the full car, roll φ [rad] (left side
-up positive), small angles. Corner c sits at (x_c, y_c) from the centre of
-gravity (x forward, y to the left), so its body point moves by
+The body has D degrees of freedom q = (z, θ[, φ]) in the axes of ISO 8855 (x forward,
+y to the left, z up, rotations right-handed about them), small angles: heave z [m] of
+the centre of gravity (up positive), pitch θ [rad] about y (positive nose down) and, for
+the full car, roll φ [rad] about x (positive right side down, left side up). A body
+point at (x, y) from the centre of gravity therefore moves up by
 
-    z_c = z + x_c·θ + y_c·φ,    i.e.  z_corner = T q,  T[c] = (1, x_c, y_c)[:D].
+    z_P = z + PITCH_ARM·x·θ + ROLL_ARM·y·φ = z − x·θ + y·φ      (`point_lever`),
+
+and corner c at (x_c, y_c) by z_corner = T q, T[c] = (1, −x_c, y_c)[:D]. The state, the
+outputs, the linear model and every controller read this one convention (T and the seat's
+lever are the only places the sign enters); docs/guide/physics.md tabulates each signal.
 
 Each corner has a wheel (mass m_w, vertical z_w) and, between body and wheel,
 the passive spring k_s and damper c_s in parallel with the controlled k_a and
@@ -53,6 +58,22 @@ from .threads import pick_kernel
 
 LANES = 64
 """Cars per block in the kernels (each block's arrays are (rows, LANES), cars last)."""
+
+PITCH_ARM = -1.0
+"""Upward displacement of a body point per unit pitch and per metre ahead of the centre of
+gravity [m/(rad·m)]: ISO 8855 pitch is a right-handed rotation about y (to the left), so a
+positive θ lowers the nose, and a point x ahead moves by −x·θ."""
+ROLL_ARM = 1.0
+"""Upward displacement per unit roll and per metre to the left [m/(rad·m)]: ISO 8855 roll is
+right-handed about x (forward), so a positive φ lowers the right side and lifts a point y to
+the left by y·φ."""
+
+
+def point_lever(x: float, y: float = 0.0, n_dof: int = 3) -> np.ndarray:
+    """Upward displacement of the body point at (x, y) [m] from the centre of gravity per
+    body DOF (z, θ[, φ]): (1, PITCH_ARM·x, ROLL_ARM·y)[:n_dof], a row of T (x forward, y to
+    the left, ISO 8855); the corners' rows and the seat's lever are built with it."""
+    return np.array([1.0, PITCH_ARM * x, ROLL_ARM * y][:n_dof])
 
 
 @dataclass(frozen=True, eq=False)

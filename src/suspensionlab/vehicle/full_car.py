@@ -2,7 +2,9 @@
 
 The equations are `vehicle.car`'s with D = 3 body DOFs and C = 4 corners,
 front-left, front-right, rear-left, rear-right at (a, ±t_f/2) and (−b, ±t_r/2)
-from the centre of gravity (y to the left), each with one (c_a, k_a) actuator
+from the centre of gravity in ISO 8855's axes (x forward, y to the left, z up; pitch θ
+positive nose down, roll φ positive right side down, so corner (x, y) moves by
+z − x·θ + y·φ), each with one (c_a, k_a) actuator
 with the seed's bounds, and optional anti-roll bars front and rear.
 
 Defaults (`COMMONROAD`): the CommonRoad benchmark vehicle 1 (a Ford Escort;
@@ -21,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .car import Geometry
+from .car import Geometry, point_lever
 from .nonlinear import OFF, Nonlinearities
 from .params import FULL_CAR_RANGES, ActuatorBounds, coerce_nonlinear
 
@@ -100,13 +102,12 @@ class FullCarParams(ActuatorBounds):
         return self.a + self.b
 
     def geometry(self) -> Geometry:
-        a, b, yf, yr = self.a, self.b, self.t_f / 2, self.t_r / 2
         k_arb = np.zeros((4, 4))
         for (left, right), k in (((0, 1), self.k_arb_f), ((2, 3), self.k_arb_r)):
             k_arb[left, left] = k_arb[right, right] = k
             k_arb[left, right] = k_arb[right, left] = -k
         return Geometry(
-            T=np.array([[1.0, a, yf], [1.0, a, -yf], [1.0, -b, yr], [1.0, -b, -yr]]),
+            T=np.stack([point_lever(x, y, 3) for x, y in self.corner_positions]),
             m_body=np.array([self.m_s, self.I_y, self.I_x]),
             k_s=np.array([self.k_sf, self.k_sf, self.k_sr, self.k_sr]),
             c_s=np.array([self.c_sf, self.c_sf, self.c_sr, self.c_sr]),
@@ -123,6 +124,13 @@ class FullCarParams(ActuatorBounds):
         return self.g * np.array([front, front, rear, rear])
 
     @property
+    def corner_positions(self) -> tuple[tuple[float, float], ...]:
+        """(x, y) of each wheel (fl, fr, rl, rr) from the centre of gravity [m], x forward and
+        y to the left (ISO 8855): (a, ±t_f/2), (−b, ±t_r/2)."""
+        yf, yr = self.t_f / 2, self.t_r / 2
+        return ((self.a, yf), (self.a, -yf), (-self.b, yr), (-self.b, -yr))
+
+    @property
     def corner_offsets(self) -> tuple[float, ...]:
         """Distance of each wheel behind the front axle [m]."""
         return (0.0, 0.0, self.wheelbase, self.wheelbase)
@@ -134,8 +142,9 @@ class FullCarParams(ActuatorBounds):
 
     @property
     def seat_lever(self) -> np.ndarray:
-        """Seat displacement per body DOF (z, θ, φ)."""
-        return np.array([1.0, self.x_seat, self.y_seat])
+        """Seat displacement per body DOF (z, θ, φ): (1, −x_seat, y_seat)
+        (`car.point_lever`)."""
+        return point_lever(self.x_seat, self.y_seat, 3)
 
 
 COMMONROAD = FullCarParams()

@@ -1,7 +1,9 @@
 """Half car (4 DOF: heave z, pitch θ, front and rear wheel): parameters and presets.
 
 The equations are `vehicle.car`'s with D = 2 body DOFs and C = 2 corners at
-x = +a (front) and x = −b (rear) from the centre of gravity. Each corner is an
+x = +a (front) and x = −b (rear) from the centre of gravity, in ISO 8855's axes (x
+forward, z up; pitch θ positive nose down, so the front moves by z − a·θ and the rear by
+z + b·θ). Each corner is an
 axle's two wheels lumped (stiffness, damping and masses summed over the axle),
 carrying one (c_a, k_a) actuator with the seed's bounds.
 
@@ -23,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .car import Geometry
+from .car import Geometry, point_lever
 from .nonlinear import OFF, Nonlinearities
 from .params import HALF_CAR_RANGES, ActuatorBounds, coerce_nonlinear
 
@@ -85,7 +87,7 @@ class HalfCarParams(ActuatorBounds):
         return self.a + self.b
 
     def geometry(self) -> Geometry:
-        return Geometry(T=np.array([[1.0, self.a], [1.0, -self.b]]),
+        return Geometry(T=np.stack([point_lever(x, y, 2) for x, y in self.corner_positions]),
                         m_body=np.array([self.m_s, self.I_y]),
                         k_s=np.array([self.k_sf, self.k_sr]),
                         c_s=np.array([self.c_sf, self.c_sr]),
@@ -101,14 +103,20 @@ class HalfCarParams(ActuatorBounds):
                                   self.m_s * self.a / L + self.m_wr])
 
     @property
+    def corner_positions(self) -> tuple[tuple[float, float], ...]:
+        """(x, y) of each corner (front, rear) from the centre of gravity [m], x forward and y
+        to the left (ISO 8855): (a, 0), (−b, 0)."""
+        return ((self.a, 0.0), (-self.b, 0.0))
+
+    @property
     def corner_offsets(self) -> tuple[float, float]:
         """Distance of each axle behind the front axle [m]: (0, L)."""
         return (0.0, self.wheelbase)
 
     @property
     def seat_lever(self) -> np.ndarray:
-        """Seat displacement per body DOF (z, θ)."""
-        return np.array([1.0, self.x_seat])
+        """Seat displacement per body DOF (z, θ): (1, −x_seat) (`car.point_lever`)."""
+        return point_lever(self.x_seat, 0.0, 2)
 
 
 COMMONROAD = HalfCarParams()
