@@ -124,8 +124,9 @@ def test_half_car_at_dynamic_index_one_is_two_nonlinear_quarter_cars(nl, tol):
             z, _ = qc.step(z, setting[2 * c + 1], setting[2 * c], x_r[k:k + 1, c], q, dt)
             out.append(z[0])
         z = np.array(out)
-        body = s[:, 0] + (1.25 if c == 0 else -1.25) * s[:, 1]
-        body_v = s[:, 4] + (1.25 if c == 0 else -1.25) * s[:, 5]
+        lever = -1.25 if c == 0 else 1.25              # z − aθ, z + bθ (ISO 8855 pitch)
+        body = s[:, 0] + lever * s[:, 1]
+        body_v = s[:, 4] + lever * s[:, 5]
         err = max(np.abs(body - z[:, 0]).max(), np.abs(s[:, 2 + c] - z[:, 1]).max())
         print("dynamic index 1, axle", c, "residual", err)
         assert err <= tol

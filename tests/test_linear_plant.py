@@ -5,11 +5,12 @@ file (not from the code's equations): the quarter car's 2-DOF equations of the s
 (PAPER_NOTES: suspension force F = −(k_b + k_a)(x_b − x_w) − (c_b + c_a)(ẋ_b − ẋ_w) on the
 body, −F on the wheel, the tyre adding k_w(x_r − x_w) + c_w(ẋ_r − ẋ_w)); the half car's
 heave and pitch with a spring and damper per axle; the full car's heave, pitch and roll
-from its energy (both in ISO 8855's signs: pitch positive nose down, roll positive right
-side down, so a body point x ahead and y to the left moves by z − x·θ + y·φ) (a spring and damper per corner, the tyres, two anti-roll bars). Every
-parameter is distinct and nonzero (tyre damping and anti-roll bars included), so a wrong
-sign or a swapped term in a derivative changes an entry. Tolerance 1e-12 relative to the
-matrix's largest entry (measured: at most 1.2e-15)."""
+from its energy (a spring and damper per corner, the tyres, two anti-roll bars); both in
+ISO 8855's signs (pitch positive nose down, roll positive right side down: a body point x
+ahead and y to the left moves by z − x·θ + y·φ). Every parameter is distinct and nonzero
+(tyre damping and anti-roll bars included), so a wrong sign or a swapped term in a
+derivative changes an entry. Tolerance 1e-12 relative to the matrix's largest entry
+(measured: at most 1.2e-15)."""
 
 import dataclasses
 

@@ -62,7 +62,8 @@ def _geometry_c(full: bool) -> str:
     corner's position (x forward, y to the left) and the seat's, turned into rows of T by
     `car.point_lever`'s arms (`car.PITCH_ARM`, `car.ROLL_ARM`: ISO 8855, the one place the
     sign convention is stated; the same products, so the same numbers to the bit)."""
-    arms = f"""    const double pitch_arm = {PITCH_ARM!r}, roll_arm = {ROLL_ARM!r};  /* ISO 8855 */"""
+    arms = (f"    const double pitch_arm = {PITCH_ARM!r}, roll_arm = {ROLL_ARM!r};"
+            "  /* ISO 8855 */")
     if not full:
         return arms + """
     const double x[2] = {r[VR_a], -r[VR_b]};   /* front, rear axle ahead of the CG */
