@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_car_plant.py [--n 1024] [--rounds 5] [--vehicles half full]
 
-For each vehicle, ``gymnasium.make_vec("suspensionlab/HalfCar-v0" | "FullCar-v0",
+For each vehicle, ``gymnasium.make_vec("suspensionlab/HalfCar-v1" | "FullCar-v1",
 num_envs=N)`` stepping random actions, with: every feature off (the nominal kernel),
 ``nonlinear`` (the unilateral tyre and bump stops on every corner, `STOPS_AND_LIFT_OFF`),
 ``spread`` (payload+tyre+damper-wear drawn per episode: per-car parameter rows),
@@ -28,7 +28,7 @@ import suspensionlab  # noqa: F401
 from suspensionlab.vehicle.nonlinear import STOPS_AND_LIFT_OFF
 
 VARIANTS = ("off", "nonlinear", "spread", "force", "all")
-ENV_IDS = {"half": "suspensionlab/HalfCar-v0", "full": "suspensionlab/FullCar-v0"}
+ENV_IDS = {"half": "suspensionlab/HalfCar-v1", "full": "suspensionlab/FullCar-v1"}
 
 
 def make(vehicle: str, variant: str, n: int):

@@ -1,4 +1,4 @@
-"""Env-steps per second of QuarterCarVectorEnv, and a per-step solve_ivp loop for scale.
+"""Env-steps per second of SuspensionVectorEnv, and a per-step solve_ivp loop for scale.
 
     .venv/bin/python benchmarks/bench_env.py            # the table in BENCHMARKS.md
     .venv/bin/python benchmarks/bench_env.py --issue13  # every issue-13 figure, one run
@@ -8,7 +8,7 @@
 For each env (paper, iso) and N:
 
 - ``physics``: `vehicle.quarter_car.step` alone on the same batch (the floor);
-- ``steady``: `QuarterCarVectorEnv.step` with random actions inside an episode
+- ``steady``: `SuspensionVectorEnv.step` with random actions inside an episode
   (no episode ends, no road generation); ``steady/CPU-s`` the same per second
   of CPU time of all threads (robust to other jobs on a shared machine);
 - ``with resets``: whole 1000-step episodes back to back, NEXT_STEP autoreset,
@@ -69,7 +69,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from suspensionlab.envs import QuarterCarVectorEnv
+from suspensionlab.envs import SuspensionVectorEnv
 from suspensionlab.roads import paper_iso_road
 from suspensionlab.vehicle import PAPER, action_to_actuator, derivatives, quarter_car, threads
 from suspensionlab.vehicle.threads import ENV_VAR
@@ -97,7 +97,7 @@ def bench_vector(config: str, n: int, episodes: int, chunk: int = 50) -> dict[st
     with resets: best of `episodes` whole episodes, each 1000 steps plus the
     autoreset step (a reset of all n envs with new roads).
     """
-    env = QuarterCarVectorEnv(n, config)
+    env = SuspensionVectorEnv(n, config)
     steps = env.config.max_steps
     n_chunks = (steps - 10) // chunk
     pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
@@ -142,7 +142,7 @@ def profile_step(config: str, n: int, repeat: int = 300) -> dict[str, float]:
     The parts are timed on their own on the env's own arrays; "rest" is the
     step minus the parts (bookkeeping, checks, info, Python glue).
     """
-    env = QuarterCarVectorEnv(n, config)
+    env = SuspensionVectorEnv(n, config)
     loop, m = env._batch.loop, env.config.substeps
     model = loop.model
     action = np.random.default_rng(0).uniform(-1, 1, (n, 2)).astype(np.float32)
@@ -196,7 +196,7 @@ def load_study(config: str, n: int, chunk: int = 50, repeat: int = 15) -> dict[s
     """Rates [env-steps/s] at n envs: the kernel at 1 / all / auto threads, the env (steady and
     with resets) under the auto policy, and the share of the kernel's calls the policy ran
     on one thread."""
-    env = QuarterCarVectorEnv(n, config)
+    env = SuspensionVectorEnv(n, config)
     steps, m = env.config.max_steps, env.config.substeps
     pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
     state, k_a, x_sub = np.zeros((n, 4)), np.zeros(n), np.zeros((n, m))
@@ -264,7 +264,7 @@ def policy_study(config: str, n: int, hog: bool, pairs: int = 15, chunk: int = 2
     `chunk` steps under the policy alternate with chunks on one thread
     (``SUSPENSIONLAB_NUM_THREADS=1``). Medians of the chunks' rates [env-steps/s].
     """
-    env = QuarterCarVectorEnv(n, config)
+    env = SuspensionVectorEnv(n, config)
     pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
     saved = os.environ.get(ENV_VAR)
     os.environ.pop(ENV_VAR, None)
@@ -337,7 +337,7 @@ FEATURES = {
 
 def feature_study(config: str, n: int, rounds: int = 7, chunk: int = 50) -> None:
     """Steady env-steps per CPU-s and the reset time with each of `FEATURES`, alternated."""
-    envs = {name: QuarterCarVectorEnv(n, config, **kw) for name, kw in FEATURES.items()}
+    envs = {name: SuspensionVectorEnv(n, config, **kw) for name, kw in FEATURES.items()}
     pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
     rates: dict[str, list[float]] = {name: [] for name in envs}
     resets: dict[str, list[float]] = {name: [] for name in envs}
@@ -399,7 +399,7 @@ def reset_cost(config: str, n: int, repeat: int = 3) -> dict[str, float]:
     the env and its first reset."""
     import tracemalloc
 
-    env = QuarterCarVectorEnv(n, config)
+    env = SuspensionVectorEnv(n, config)
     env.reset(seed=0)                                  # compile / cache load
     wall, cpu = [], []
     for r in range(repeat):
@@ -409,7 +409,7 @@ def reset_cost(config: str, n: int, repeat: int = 3) -> dict[str, float]:
         cpu.append(time.process_time() - c0)
     del env
     tracemalloc.start()
-    env = QuarterCarVectorEnv(n, config)
+    env = SuspensionVectorEnv(n, config)
     env.reset(seed=7)
     held, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
@@ -435,7 +435,7 @@ def run_reset(n: int, configs: list[str], compare: str | None) -> None:
 
 def steady_cpu(config: str, n: int, rounds: int = 11, chunk: int = 40) -> tuple[float, float]:
     """Steady env-steps and kernel car-steps per CPU-s at n envs, alternated, medians."""
-    env = QuarterCarVectorEnv(n, config)
+    env = SuspensionVectorEnv(n, config)
     env.reset(seed=0)
     pool = np.random.default_rng(0).uniform(-1, 1, (16, n, 2)).astype(np.float32)
     for k in range(3):

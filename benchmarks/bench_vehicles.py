@@ -9,8 +9,8 @@ that every vehicle sees the same load:
 - ``model.step``: the physics alone (the numba kernel with its argument handling) on N
   cars at rest with random settings and random road heights over `substeps` road
   samples per 0.01 s step (10 is the ISO env's);
-- ``env.step``: `QuarterCarVectorEnv(N, config)` (configs ``iso``, ``half``, ``full``:
-  the envs behind QuarterCar-v0, HalfCar-v0 and FullCar-v0, 10 road sub-steps each)
+- ``env.step``: `SuspensionVectorEnv(N, config)` (configs ``iso``, ``half``, ``full``:
+  the envs behind QuarterCar-v0, HalfCar-v1 and FullCar-v1, 10 road sub-steps each)
   stepped mid-episode with random actions, info dict and all.
 
 Each figure is the best of its rounds (each round the best of 5 × 10 calls) in wall
@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from suspensionlab.envs import QuarterCarVectorEnv
+from suspensionlab.envs import SuspensionVectorEnv
 from suspensionlab.vehicle import QuarterCar
 from suspensionlab.vehicle.corner_car import FullCar, HalfCar
 
@@ -65,7 +65,7 @@ def physics_call(model, n: int, substeps: int):
 
 def env_call(config: str, n: int):
     """A mid-episode `env.step` call of the vector env (warmed up)."""
-    env = QuarterCarVectorEnv(n, config)
+    env = SuspensionVectorEnv(n, config)
     n_act = env.single_action_space.shape[0]
     pool = np.random.default_rng(0).uniform(-1, 1, (16, n, n_act)).astype(np.float32)
     env.reset(seed=0)
@@ -85,7 +85,7 @@ def env_call(config: str, n: int):
 def profile(config: str, n: int, repeat: int = 50) -> dict[str, float]:
     """CPU time of one env step and of its parts [µs] (best of 5 × `repeat` calls); "rest"
     is the step minus the parts (bookkeeping, reward, checks, info, Python glue)."""
-    env = QuarterCarVectorEnv(n, config)
+    env = SuspensionVectorEnv(n, config)
     loop, m = env._batch.loop, env.config.substeps
     model = loop.model
     action = np.random.default_rng(0).uniform(-1, 1, (n, model.n_actuators)).astype(np.float32)

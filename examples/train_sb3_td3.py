@@ -7,7 +7,7 @@ batched `Controller` for `evaluate` and `compare`.
     python examples/train_sb3_td3.py [--quick] [--steps N] [--seed S] [--envs N]
 
 With ``--envs N`` (N > 1) TD3 collects from N cars at once through `SB3VecEnv`, the SB3
-VecEnv over the natively batched `QuarterCarVectorEnv` (one batched physics call per
+VecEnv over the natively batched `SuspensionVectorEnv` (one batched physics call per
 step instead of N Python envs).
 
 The default 20 000 steps take a few minutes on 2 CPU cores and give a policy

@@ -23,7 +23,7 @@ from suspensionlab.actuation import (
     setting_ranges,
 )
 from suspensionlab.common.validation import InputError
-from suspensionlab.envs import EnvConfig, QuarterCarEnv, QuarterCarVectorEnv
+from suspensionlab.envs import EnvConfig, SuspensionEnv, SuspensionVectorEnv
 from suspensionlab.roads import road_from_spec
 from suspensionlab.rollout import Rollout, simulate
 from suspensionlab.vehicle import QuarterCar
@@ -226,7 +226,7 @@ def test_default_actuator_is_the_ideal_one_bit_for_bit():
     exactly what it did without one; a lag, for contrast, changes the record."""
     assert ActuatorModel().build(4, QuarterCar()) is None
     assert EnvConfig().actuator == ActuatorModel()
-    assert QuarterCarVectorEnv(2)._batch.loop.actuator is None
+    assert SuspensionVectorEnv(2)._batch.loop.actuator is None
     roads = [_road(3), _road(4)]
     plain = simulate(None, roads, Feedback(), steps=120, speed=12.0, substeps=2)
     for spec in (None, ActuatorModel(), ActuatorModel(lag=0.0, delay=0, rate=None)):
@@ -271,7 +271,7 @@ def test_vector_env_replays_simulate_exactly_with_an_actuator(spec):
     ctrl = Recorder()
     rec = simulate(QuarterCar(), roads, ctrl, dt=DT, steps=steps, speed=speed, substeps=m,
                    actuator=config.actuator)
-    env = QuarterCarVectorEnv(2, config)
+    env = SuspensionVectorEnv(2, config)
     env.reset(seed=0, options={"road": roads})
     for k in range(steps):
         _, r, _, _, info = env.step(ctrl.actions[k])
@@ -286,7 +286,7 @@ def test_vector_env_replays_simulate_exactly_with_an_actuator(spec):
 
 def test_env_reset_restarts_the_actuator():
     """A second episode of the single env starts with the passive setting for d steps."""
-    env = QuarterCarEnv(EnvConfig(roads=("iso:C",), max_steps=20, stroke=None,
+    env = SuspensionEnv(EnvConfig(roads=("iso:C",), max_steps=20, stroke=None,
                                   actuator_delay=3))
     for _ in range(2):
         env.reset(seed=1)

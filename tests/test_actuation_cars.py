@@ -11,7 +11,7 @@ import pytest
 
 from suspensionlab.actuation import ActuatorModel, setting_ranges
 from suspensionlab.controllers import ReplayController
-from suspensionlab.envs import EnvConfig, QuarterCarVectorEnv
+from suspensionlab.envs import EnvConfig, SuspensionVectorEnv
 from suspensionlab.roads import road_from_spec
 from suspensionlab.rollout import Rollout, simulate
 from suspensionlab.vehicle.corner_car import FullCar, HalfCar
@@ -113,7 +113,7 @@ def test_semi_active_full_car_only_dissipates_at_every_corner():
 def test_full_car_env_delays_every_corner():
     """FullCar env with actuator_delay = 2: each corner's c_a and k_a in the step info are
     the passive 0 for two steps, then the commanded setting."""
-    env = QuarterCarVectorEnv(2, EnvConfig(params=FULL, max_steps=10, stroke=None,
+    env = SuspensionVectorEnv(2, EnvConfig(params=FULL, max_steps=10, stroke=None,
                                            actuator_delay=2))
     env.reset(seed=0)
     a = np.linspace(-0.9, 0.9, 8)[None].repeat(2, axis=0)

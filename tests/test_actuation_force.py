@@ -9,7 +9,7 @@ from scipy.linalg import expm
 from suspensionlab.actuation import ActuatorModel
 from suspensionlab.common.validation import InputError
 from suspensionlab.controllers.registry import make_controller
-from suspensionlab.envs import QuarterCarVectorEnv
+from suspensionlab.envs import SuspensionVectorEnv
 from suspensionlab.envs.config import EnvConfig
 from suspensionlab.roads.presets import road_from_spec
 from suspensionlab.rollout.engine import Rollout, sample_roads
@@ -19,7 +19,7 @@ from suspensionlab.vehicle.model import QuarterCar
 
 
 def test_actions_map_into_the_bounds_and_power_is_u_times_the_deflection_rate():
-    env = QuarterCarVectorEnv(4, EnvConfig(roads=("iso:D",), max_steps=30,
+    env = SuspensionVectorEnv(4, EnvConfig(roads=("iso:D",), max_steps=30,
                                            actuator_force_max=1200.0))
     assert env.single_action_space.shape == (1,)
     env.reset(seed=1)

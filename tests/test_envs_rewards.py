@@ -5,9 +5,9 @@ import pytest
 from scipy import signal
 
 from suspensionlab.envs import (
-    QuarterCarEnv,
     RewardConfig,
     StepOutputs,
+    SuspensionEnv,
     WkFilter,
     acceleration_reward,
     comfort_reward,
@@ -85,7 +85,7 @@ def test_wk_filter_at_the_control_rate_follows_the_standard():
 def test_env_rewards_are_the_functions_of_the_step_outputs(reward):
     """Reward of step t from its info and the next step's (start of t+1 = end of t)."""
     cfg = RewardConfig(reward, w_v=0.2, w_a=0.05, w_c=0.3, travel_limit=0.01)
-    env = QuarterCarEnv("iso", roads="iso:D", reward=cfg, max_steps=200, stroke=None)
+    env = SuspensionEnv("iso", roads="iso:D", reward=cfg, max_steps=200, stroke=None)
     env.reset(seed=2)
     rng = np.random.default_rng(1)
     rewards, infos, v_b = [], [], []

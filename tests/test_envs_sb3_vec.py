@@ -1,4 +1,4 @@
-"""SB3VecEnv against SB3's DummyVecEnv over single QuarterCarEnvs; SB3 TD3 trains on it."""
+"""SB3VecEnv against SB3's DummyVecEnv over single SuspensionEnvs; SB3 TD3 trains on it."""
 
 import subprocess
 import sys
@@ -12,7 +12,7 @@ from gymnasium.vector import AutoresetMode  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv  # noqa: E402
 
 from suspensionlab.common.validation import InputError  # noqa: E402
-from suspensionlab.envs import QuarterCarEnv, QuarterCarVectorEnv  # noqa: E402
+from suspensionlab.envs import SuspensionEnv, SuspensionVectorEnv  # noqa: E402
 from suspensionlab.envs.sb3_vec_env import SB3VecEnv  # noqa: E402
 
 N = 5
@@ -34,7 +34,7 @@ INFO_TOL = 1e-7
 def _pair(case):
     config, kwargs = CASES[case]
     ours = SB3VecEnv(N, config, max_steps=MAX_STEPS, **kwargs)
-    theirs = DummyVecEnv([lambda: QuarterCarEnv(config, max_steps=MAX_STEPS, **kwargs)
+    theirs = DummyVecEnv([lambda: SuspensionEnv(config, max_steps=MAX_STEPS, **kwargs)
                           for _ in range(N)])
     return ours, theirs
 
@@ -107,8 +107,8 @@ def test_attr_method_render_and_options():
     obs, rew, done, infos = env.step(np.zeros((3, 2), dtype=np.float32))
     assert set(infos[0]) == {"TimeLimit.truncated"}            # step_info=False
     with pytest.raises(InputError, match="autoreset_mode"):
-        SB3VecEnv(QuarterCarVectorEnv(2, "paper"))
-    same = QuarterCarVectorEnv(2, "paper", autoreset_mode=AutoresetMode.SAME_STEP)
+        SB3VecEnv(SuspensionVectorEnv(2, "paper"))
+    same = SuspensionVectorEnv(2, "paper", autoreset_mode=AutoresetMode.SAME_STEP)
     assert SB3VecEnv(same).venv is same
 
 

@@ -1,4 +1,4 @@
-"""QuarterCarEnv: Gymnasium contract, seeding, observations, actions, episode ends."""
+"""SuspensionEnv: Gymnasium contract, seeding, observations, actions, episode ends."""
 
 import warnings
 
@@ -10,7 +10,7 @@ from gymnasium.utils.env_checker import check_env
 import suspensionlab.envs as envs
 from suspensionlab.common.validation import InputError
 from suspensionlab.controllers import Passive
-from suspensionlab.envs import QuarterCarEnv, QuarterCarVectorEnv
+from suspensionlab.envs import SuspensionEnv, SuspensionVectorEnv
 from suspensionlab.roads import RoadProfile, paper_hump_road, paper_iso_road
 from suspensionlab.rollout.simulate import simulate
 
@@ -50,9 +50,47 @@ def test_register_envs_is_idempotent_and_make_vec_is_native():
     for env_id in (PAPER_ID, ISO_ID):
         assert env_id in gym.registry
         vec = gym.make_vec(env_id, num_envs=3, max_steps=20)
-        assert isinstance(vec.unwrapped, QuarterCarVectorEnv)
+        assert isinstance(vec.unwrapped, SuspensionVectorEnv)
         assert vec.num_envs == 3
-    assert isinstance(gym.make(PAPER_ID).unwrapped, QuarterCarEnv)
+    assert isinstance(gym.make(PAPER_ID).unwrapped, SuspensionEnv)
+
+
+def test_the_car_ids_are_v1_and_v0_names_its_successor():
+    """HalfCar-v1 and FullCar-v1 (ISO 8855 pitch) serve the cars; v0 (pitch nose up) is not
+    registered, so Gymnasium's DeprecatedEnv error names v1 (as for its own envs)."""
+    for name, n_obs in (("HalfCar", 12), ("FullCar", 24)):
+        env = gym.make(f"suspensionlab/{name}-v1", max_steps=5)
+        assert isinstance(env.unwrapped, SuspensionEnv)
+        assert env.observation_space.shape == (n_obs,)
+        assert f"suspensionlab/{name}-v0" not in gym.registry
+        with pytest.raises(gym.error.DeprecatedEnv, match=f"{name}-v1"), \
+                pytest.warns(DeprecationWarning, match="out of date"):  # Gymnasium's own note
+            gym.make(f"suspensionlab/{name}-v0")
+
+
+def test_the_old_class_names_are_deprecated_aliases_of_the_same_classes():
+    import importlib
+    import sys
+
+    for module in ("suspensionlab.envs", "suspensionlab"):
+        sys.modules[module].__dict__.pop("QuarterCarEnv", None)       # warn afresh
+        sys.modules[module].__dict__.pop("QuarterCarVectorEnv", None)
+        mod = importlib.import_module(module)
+        with pytest.warns(DeprecationWarning, match="QuarterCarEnv is deprecated: it is "
+                                                    "SuspensionEnv"):
+            old = mod.QuarterCarEnv
+        assert old is SuspensionEnv
+        with pytest.warns(DeprecationWarning, match="SuspensionVectorEnv"):
+            assert mod.QuarterCarVectorEnv is SuspensionVectorEnv
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")                                 # once only
+            assert mod.QuarterCarEnv is SuspensionEnv
+        assert "QuarterCarEnv" not in mod.__all__
+    sys.modules["suspensionlab.envs"].__dict__.pop("QuarterCarEnv")
+    ns: dict = {}
+    with pytest.warns(DeprecationWarning):
+        exec("from suspensionlab.envs import QuarterCarEnv as Old", ns)  # noqa: S102
+    assert ns["Old"] is SuspensionEnv
 
 
 def test_paper_env_is_the_seed_set_up():
@@ -73,7 +111,7 @@ def test_same_seed_same_rollout_and_other_seed_differs():
 
 
 def test_paper_road_is_paper_iso_road_of_the_env_generator():
-    env = QuarterCarEnv("paper", observation="state")
+    env = SuspensionEnv("paper", observation="state")
     obs, info = env.reset(seed=11)
     # reset(seed=s) seeds np_random as Generator(PCG64(SeedSequence(s))), = default_rng(s)
     road = paper_iso_road("E", np.random.default_rng(11))
@@ -110,7 +148,7 @@ def test_action_mapping_and_clipping(action, k_a, c_a):
 
 
 def test_non_finite_action_raises():
-    env = QuarterCarEnv("paper")
+    env = SuspensionEnv("paper")
     env.reset(seed=0)
     with pytest.raises(ValueError, match="non-finite"):
         env.step(np.array([np.nan, 0.0]))
@@ -119,14 +157,14 @@ def test_non_finite_action_raises():
 
 
 def test_time_limit_is_truncation_not_termination():
-    env = QuarterCarEnv("paper", max_steps=5)
+    env = SuspensionEnv("paper", max_steps=5)
     env.reset(seed=0)
     ends = [env.step(np.zeros(2))[2:4] for _ in range(5)]
     assert ends == [(False, False)] * 4 + [(False, True)]
 
 
 def test_stroke_terminates_with_reason_and_penalty():
-    env = QuarterCarEnv("iso", roads="iso:D", stroke=0.005, max_steps=1000)
+    env = SuspensionEnv("iso", roads="iso:D", stroke=0.005, max_steps=1000)
     env.reset(seed=0)
     n_steps = 0
     term = False
@@ -144,7 +182,7 @@ def test_stroke_terminates_with_reason_and_penalty():
 def test_non_finite_state_terminates():
     x = np.linspace(0.0, 20.0, 3)
     road = RoadProfile(x, np.array([0.0, 1e307, 1e307]), name="cliff")
-    env = QuarterCarEnv("paper")
+    env = SuspensionEnv("paper")
     env.reset(seed=0, options={"road": road})
     for _ in range(10):
         _, r, term, trunc, info = env.step(np.zeros(2))
@@ -158,7 +196,7 @@ def test_non_finite_state_terminates():
 def test_rollout_matches_simulate_on_a_given_road():
     """With options={"road": ...}, the env drives that road exactly as `simulate` does."""
     road = paper_hump_road()
-    env = QuarterCarEnv("paper", max_steps=300)
+    env = SuspensionEnv("paper", max_steps=300)
     obs, info = env.reset(seed=0, options={"road": road, "speed": 1.0})
     rec = simulate(None, road, Passive(), steps=300)
     infos, rewards = [], []
@@ -175,7 +213,7 @@ def test_rollout_matches_simulate_on_a_given_road():
 
 
 def test_given_road_too_short_is_refused():
-    env = QuarterCarEnv("iso")
+    env = SuspensionEnv("iso")
     with pytest.raises(InputError, match="must cover the episode"):
         env.reset(seed=0, options={"road": paper_hump_road()})     # 10 m, 200 m needed
     with pytest.raises(InputError, match="speed"):
@@ -183,7 +221,7 @@ def test_given_road_too_short_is_refused():
 
 
 def test_roads_and_speed_range_are_drawn_per_episode():
-    env = QuarterCarEnv("iso", roads=("iso:A", "iso:D"), speed=(10.0, 30.0))
+    env = SuspensionEnv("iso", roads=("iso:A", "iso:D"), speed=(10.0, 30.0))
     speeds, classes = set(), set()
     env.reset(seed=5)
     for _ in range(8):
@@ -196,7 +234,7 @@ def test_roads_and_speed_range_are_drawn_per_episode():
 
 @pytest.mark.parametrize("observation, dim", [("state", 6), ("extended", 8), ("preview:5", 11)])
 def test_observation_sets(observation, dim):
-    env = QuarterCarEnv("paper", observation=observation, max_steps=20)
+    env = SuspensionEnv("paper", observation=observation, max_steps=20)
     obs, _ = env.reset(seed=1)
     assert obs.shape == (dim,) and env.observation_space.shape == (dim,)
     zr = env._batch.loop.road[:-1, 0, 0]
@@ -221,4 +259,4 @@ def test_observation_sets(observation, dim):
 ])
 def test_bad_config_names_the_field(kwargs, field):
     with pytest.raises(InputError, match=field):
-        QuarterCarEnv("paper", **kwargs)
+        SuspensionEnv("paper", **kwargs)

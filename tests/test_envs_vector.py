@@ -1,11 +1,11 @@
-"""QuarterCarVectorEnv against N single envs, autoreset modes, batched roads, partial resets."""
+"""SuspensionVectorEnv against N single envs, autoreset modes, batched roads, partial resets."""
 
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
-from suspensionlab.envs import PAPER_ENV, QuarterCarEnv, QuarterCarVectorEnv
+from suspensionlab.envs import PAPER_ENV, SuspensionEnv, SuspensionVectorEnv
 from suspensionlab.envs.episode_roads import draw_episodes
 from suspensionlab.roads import paper_iso_road
 
@@ -46,8 +46,8 @@ def _single_step(env, action, done, mode):
 @pytest.mark.parametrize("case", list(CASES))
 def test_vector_env_matches_single_envs_through_autoreset(case, mode):
     config, kwargs = CASES[case]
-    vec = QuarterCarVectorEnv(N, config, autoreset_mode=mode, max_steps=MAX_STEPS, **kwargs)
-    singles = [QuarterCarEnv(config, max_steps=MAX_STEPS, **kwargs) for _ in range(N)]
+    vec = SuspensionVectorEnv(N, config, autoreset_mode=mode, max_steps=MAX_STEPS, **kwargs)
+    singles = [SuspensionEnv(config, max_steps=MAX_STEPS, **kwargs) for _ in range(N)]
     obs, info = vec.reset(seed=100)
     for i, env in enumerate(singles):
         o, inf = env.reset(seed=100 + i)
@@ -103,7 +103,7 @@ def test_batched_paper_roads_equal_paper_iso_road():
 def test_make_vec_passes_autoreset_mode_and_config():
     vec = gym.make_vec("suspensionlab/QuarterCarPaper-v0", num_envs=4,
                        autoreset_mode=AutoresetMode.SAME_STEP, max_steps=30)
-    assert isinstance(vec, QuarterCarVectorEnv)
+    assert isinstance(vec, SuspensionVectorEnv)
     assert vec.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
     assert vec.config.max_steps == 30 and vec.config.roads == ("paper:E",)
     assert vec.observation_space.shape == (4, 6) and vec.action_space.shape == (4, 2)
@@ -111,7 +111,7 @@ def test_make_vec_passes_autoreset_mode_and_config():
 
 
 def test_step_info_layout():
-    vec = QuarterCarVectorEnv(3, "paper", max_steps=2)
+    vec = SuspensionVectorEnv(3, "paper", max_steps=2)
     vec.reset(seed=0)
     vec.step(np.zeros((3, 2)))
     obs, rew, term, trunc, info = vec.step(np.zeros((3, 2)))
@@ -127,7 +127,7 @@ def test_step_info_layout():
 
 
 def test_partial_reset_with_mask():
-    vec = QuarterCarVectorEnv(3, "paper", autoreset_mode="Disabled", max_steps=20)
+    vec = SuspensionVectorEnv(3, "paper", autoreset_mode="Disabled", max_steps=20)
     vec.reset(seed=0)
     for _ in range(20):
         last, *_ = vec.step(np.full((3, 2), 0.5))
@@ -140,7 +140,7 @@ def test_partial_reset_with_mask():
     np.testing.assert_array_equal(obs[[0, 2]], last[[0, 2]])
     np.testing.assert_array_equal(obs[1], np.zeros(6, dtype=np.float32))
     np.testing.assert_array_equal(vec._batch.loop.state[[0, 2]], state[[0, 2]])
-    single = QuarterCarEnv("paper", max_steps=20)
+    single = SuspensionEnv("paper", max_steps=20)
     single.reset(seed=51)               # env 1 takes seed 50 + 1
     np.testing.assert_allclose(vec._batch.loop.road[:-1, 1, 0], single._batch.loop.road[:-1, 0, 0],
                                rtol=0, atol=TOL)
@@ -149,7 +149,7 @@ def test_partial_reset_with_mask():
 
 
 def test_bad_actions_and_reset_options():
-    vec = QuarterCarVectorEnv(2, "paper")
+    vec = SuspensionVectorEnv(2, "paper")
     with pytest.raises(RuntimeError, match="before reset"):
         vec.step(np.zeros((2, 2)))
     vec.reset(seed=0)

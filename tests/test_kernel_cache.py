@@ -19,11 +19,11 @@ SCRIPT = textwrap.dedent("""
     import json, os, sys
     from dataclasses import replace
     import numpy as np
-    from suspensionlab.envs import QuarterCarVectorEnv
+    from suspensionlab.envs import SuspensionVectorEnv
     from suspensionlab.vehicle import PAPER
 
     kw = dict(max_steps=30, params=replace(PAPER, c_w=80.0))
-    fast, general = QuarterCarVectorEnv(4, "iso", **kw), QuarterCarVectorEnv(4, "iso", **kw)
+    fast, general = SuspensionVectorEnv(4, "iso", **kw), SuspensionVectorEnv(4, "iso", **kw)
     assert fast._batch.loop.fused
     general._batch.loop.fused = False
     o1, _ = fast.reset(seed=5)

@@ -12,7 +12,7 @@ from suspensionlab.actuation.preview import PreviewModel
 from suspensionlab.common.validation import InputError
 from suspensionlab.controllers.preview_lqr import PreviewLQR
 from suspensionlab.controllers.previewed import WithPreview, with_preview
-from suspensionlab.envs import EnvConfig, QuarterCarEnv, QuarterCarVectorEnv
+from suspensionlab.envs import EnvConfig, SuspensionEnv, SuspensionVectorEnv
 from suspensionlab.roads import RoadProfile, paper_iso_road
 from suspensionlab.rollout import simulate
 from suspensionlab.rollout.observations import layout
@@ -151,12 +151,12 @@ def test_range_limit(beyond):
 def test_envs_single_and_vector_agree_with_a_noisy_distance_preview():
     kw = dict(config="paper", observation="preview:6", max_steps=20, preview_basis="distance",
               preview_spacing=0.03, preview_noise=0.002, preview_range=0.15)
-    venv = QuarterCarVectorEnv(3, **kw)
+    venv = SuspensionVectorEnv(3, **kw)
     obs_v, _ = venv.reset(seed=11)
     act = np.tile([[0.3, -0.2]], (3, 1)).astype(np.float32)
     steps_v = [venv.step(act)[0] for _ in range(5)]
     for i in range(3):
-        env = QuarterCarEnv(**kw)
+        env = SuspensionEnv(**kw)
         obs, _ = env.reset(seed=11 + i)
         np.testing.assert_array_equal(obs, obs_v[i])
         for k in range(5):
@@ -167,8 +167,8 @@ def test_envs_single_and_vector_agree_with_a_noisy_distance_preview():
 
 def test_error_free_env_draws_no_extra_numbers():
     """Zero noise: the episodes (roads) are those of an env without the preview fields."""
-    a = QuarterCarEnv("paper", observation="preview:5", max_steps=10)
-    b = QuarterCarEnv("paper", observation="preview:5", max_steps=10, preview_bias=0.01)
+    a = SuspensionEnv("paper", observation="preview:5", max_steps=10)
+    b = SuspensionEnv("paper", observation="preview:5", max_steps=10, preview_bias=0.01)
     oa, _ = a.reset(seed=4)
     ob, _ = b.reset(seed=4)
     for _ in range(3):

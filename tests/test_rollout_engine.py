@@ -10,7 +10,7 @@ road velocity, the reward's inputs) fails here.
 import numpy as np
 import pytest
 
-from suspensionlab.envs import EnvConfig, QuarterCarVectorEnv, RewardConfig
+from suspensionlab.envs import EnvConfig, RewardConfig, SuspensionVectorEnv
 from suspensionlab.roads import paper_iso_road, road_from_spec
 from suspensionlab.rollout import Rollout, sample_roads, simulate
 from suspensionlab.rollout.observations import dimension, layout
@@ -49,7 +49,7 @@ def test_simulate_and_vector_env_agree(observation, reward, c_w):
                    substeps=m, reward=RewardConfig(name=reward))
     config = EnvConfig(params=params, roads=("iso:D",), speed=speed, max_steps=steps,
                        substeps=m, observation=observation, reward=reward, stroke=None)
-    env = QuarterCarVectorEnv(2, config)
+    env = SuspensionVectorEnv(2, config)
     obs, _ = env.reset(seed=0, options={"road": roads})
     for k in range(steps):       # the env gets the actions simulate's controller chose
         np.testing.assert_array_equal(obs, ctrl.seen[k].astype(np.float32))

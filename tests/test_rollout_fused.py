@@ -6,14 +6,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from suspensionlab.envs import QuarterCarVectorEnv
+from suspensionlab.envs import SuspensionVectorEnv
 from suspensionlab.rollout.engine import NON_FINITE, STROKE
 from suspensionlab.vehicle import PAPER
 from suspensionlab.vehicle.threads import ENV_VAR
 
 
 def _pair(config, n, **kw):
-    fast, general = QuarterCarVectorEnv(n, config, **kw), QuarterCarVectorEnv(n, config, **kw)
+    fast, general = SuspensionVectorEnv(n, config, **kw), SuspensionVectorEnv(n, config, **kw)
     assert fast._batch.loop.fused
     general._batch.loop.fused = False
     return fast, general
@@ -86,10 +86,10 @@ def test_fused_step_refuses_what_the_general_path_refuses():
 
 
 def test_fused_step_only_on_the_common_path():
-    assert QuarterCarVectorEnv(2, "iso")._batch.loop.fused
+    assert SuspensionVectorEnv(2, "iso")._batch.loop.fused
     for kw in ({"sensor_noise": 0.01}, {"observation": "extended"}, {"reward": "comfort"},
                {"actuator_lag": 0.01}, {"actuator_force_max": 1000.0}, {"spread": "payload"},
                {"observation": "preview:3"}):
-        env = QuarterCarVectorEnv(2, "iso", **kw)
+        env = SuspensionVectorEnv(2, "iso", **kw)
         env.reset(seed=0)                     # a spread's parameters come with the reset
         assert not env._batch.loop.fused, kw

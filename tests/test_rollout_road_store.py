@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import suspensionlab.envs.core as core
-from suspensionlab.envs import QuarterCarVectorEnv
+from suspensionlab.envs import SuspensionVectorEnv
 from suspensionlab.roads.profile import RoadProfile
 from suspensionlab.rollout.road_store import RoadStore
 
@@ -55,9 +55,9 @@ def test_held_rows_step_like_the_whole_grid(monkeypatch, config):
     and reward equals the whole-grid rollout's."""
     n, rng = 5, np.random.default_rng(0)
     kw = {"max_steps": 300, "autoreset_mode": "Disabled", "stroke": None}
-    chunked = QuarterCarVectorEnv(n, config, **kw)
+    chunked = SuspensionVectorEnv(n, config, **kw)
     monkeypatch.setattr(core, "ROAD_CHUNK", None)
-    whole = QuarterCarVectorEnv(n, config, **kw)
+    whole = SuspensionVectorEnv(n, config, **kw)
     assert chunked._batch.loop.road_held == 1024 and whole._batch.loop.road_held == 3002
     a = rng.uniform(-1, 1, (300, n, chunked.single_action_space.shape[0]))
     o1, _ = chunked.reset(seed=3)

@@ -14,7 +14,7 @@ import pytest
 from suspensionlab.actuation import SensorModel
 from suspensionlab.common.validation import InputError
 from suspensionlab.controllers.registry import make_controller
-from suspensionlab.envs import EnvConfig, QuarterCarEnv, QuarterCarVectorEnv
+from suspensionlab.envs import EnvConfig, SuspensionEnv, SuspensionVectorEnv
 from suspensionlab.evaluation.metrics import metrics
 from suspensionlab.roads.paper import paper_iso_road
 from suspensionlab.rollout import simulate
@@ -141,9 +141,9 @@ def test_preview_block_passes_through():
 
 def test_single_and_vector_env_agree_with_sensor_noise():
     kw = dict(sensor_noise=0.02, sensor_delay=1, sensor_quantum=0.001, max_steps=30)
-    venv = QuarterCarVectorEnv(2, **kw)
+    venv = SuspensionVectorEnv(2, **kw)
     obs_v, _ = venv.reset(seed=11)
-    envs = [QuarterCarEnv(**kw) for _ in range(2)]
+    envs = [SuspensionEnv(**kw) for _ in range(2)]
     obs_s = [e.reset(seed=11 + i)[0] for i, e in enumerate(envs)]
     assert np.array_equal(obs_v, np.stack(obs_s))
     for _ in range(10):
@@ -151,12 +151,12 @@ def test_single_and_vector_env_agree_with_sensor_noise():
         ov = venv.step(a)[0]
         os_ = np.stack([e.step(a[0])[0] for e in envs])
         assert np.array_equal(ov, os_)
-    clean = QuarterCarEnv(max_steps=30)
+    clean = SuspensionEnv(max_steps=30)
     assert not np.array_equal(clean.reset(seed=11)[0], envs[0].reset(seed=11)[0])
 
 
 def test_default_env_fields_are_the_ideal_sensor():
-    a, b = QuarterCarEnv(max_steps=20), QuarterCarEnv(max_steps=20, sensor_noise=0.0,
+    a, b = SuspensionEnv(max_steps=20), SuspensionEnv(max_steps=20, sensor_noise=0.0,
                                                        sensor_delay=0)
     oa, ob = a.reset(seed=5)[0], b.reset(seed=5)[0]
     assert np.array_equal(oa, ob)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from suspensionlab.controllers import Passive
-from suspensionlab.envs import QuarterCarEnv
+from suspensionlab.envs import SuspensionEnv
 from suspensionlab.roads import RoadProfile
 from suspensionlab.rollout.simulate import simulate
 from suspensionlab.vehicle import QuarterCar, QuarterCarParams
@@ -39,7 +39,7 @@ def test_env_and_simulate_agree_with_tyre_damping():
     params = QuarterCarParams(c_w=300.0)
     road = _ramp()
     rec = simulate(QuarterCar(params), road, Passive(), steps=50, speed=10.0, substeps=4)
-    env = QuarterCarEnv("iso", params=params, speed=10.0, substeps=4, max_steps=50)
+    env = SuspensionEnv("iso", params=params, speed=10.0, substeps=4, max_steps=50)
     env.reset(seed=0, options={"road": road, "speed": 10.0})
     for k in range(50):
         _, _, _, _, info = env.step(np.zeros(2, dtype=np.float32))

@@ -114,9 +114,9 @@ _MAKE_ALL = ("import gymnasium as gym\n"
              "missing = [i for i in ids if i not in gym.registry]\n"
              "assert not missing, missing\n"
              "env = gym.make('suspensionlab/QuarterCarPaper-v0')\n"
-             "assert type(env.unwrapped).__name__ == 'QuarterCarEnv'\n"
+             "assert type(env.unwrapped).__name__ == 'SuspensionEnv'\n"
              "vec = gym.make_vec('suspensionlab/QuarterCar-v0', num_envs=2)\n"
-             "assert type(vec).__name__ == 'QuarterCarVectorEnv'\n")
+             "assert type(vec).__name__ == 'SuspensionVectorEnv'\n")
 
 
 @pytest.mark.parametrize("first", ["import suspensionlab", "import suspensionlab.envs",
@@ -130,7 +130,7 @@ def test_the_ids_are_registered_whichever_is_imported_first(first):
 def test_gymnasium_module_prefix_needs_no_import_of_ours():
     code = ("import gymnasium as gym\n"
             "env = gym.make('suspensionlab:suspensionlab/QuarterCar-v0')\n"
-            "assert type(env.unwrapped).__name__ == 'QuarterCarEnv'\n")
+            "assert type(env.unwrapped).__name__ == 'SuspensionEnv'\n")
     _heavy_after(code)
 
 

@@ -8,7 +8,7 @@ import pytest
 from scipy import stats
 
 from suspensionlab.common.validation import InputError
-from suspensionlab.envs import QuarterCarEnv, QuarterCarVectorEnv
+from suspensionlab.envs import SuspensionEnv, SuspensionVectorEnv
 from suspensionlab.envs.config import HALF_ENV, EnvConfig
 from suspensionlab.vehicle.nonlinear import STOPS_AND_LIFT_OFF
 from suspensionlab.vehicle.params import PAPER
@@ -45,14 +45,14 @@ def test_draws_follow_the_stated_distributions():
 
 
 def test_same_seed_same_draws_per_episode():
-    a, b = QuarterCarVectorEnv(3, CFG), QuarterCarVectorEnv(3, CFG)
+    a, b = SuspensionVectorEnv(3, CFG), SuspensionVectorEnv(3, CFG)
     ia = a.reset(seed=11)[1]
     ib = b.reset(seed=11)[1]
     for key in ("m_b", "k_w", "c_b"):
         assert np.array_equal(ia[key], ib[key]) and len(set(ia[key])) == 3
-    ic = QuarterCarVectorEnv(3, CFG).reset(seed=12)[1]
+    ic = SuspensionVectorEnv(3, CFG).reset(seed=12)[1]
     assert not np.array_equal(ia["m_b"], ic["m_b"])
-    assert "m_b" not in QuarterCarEnv(config=dataclasses.replace(CFG, spread=None)).reset(
+    assert "m_b" not in SuspensionEnv(config=dataclasses.replace(CFG, spread=None)).reset(
         seed=11)[1]
 
 
@@ -64,7 +64,7 @@ def test_a_car_with_drawn_params_equals_a_fresh_car_with_those_params(nonlinear)
     cfg = CFG if not nonlinear else dataclasses.replace(
         CFG, params=dataclasses.replace(PAPER, nonlinear=STOPS_AND_LIFT_OFF))
     n, steps = 3, 50
-    vec = QuarterCarVectorEnv(n, cfg)
+    vec = SuspensionVectorEnv(n, cfg)
     _, info = vec.reset(seed=3)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (steps, n, 2)).astype(np.float32)
@@ -76,7 +76,7 @@ def test_a_car_with_drawn_params_equals_a_fresh_car_with_those_params(nonlinear)
     for i in range(n):
         drawn = dataclasses.replace(cfg.params, m_b=float(info["m_b"][i]),
                                     k_w=float(info["k_w"][i]), c_b=float(info["c_b"][i]))
-        env = QuarterCarEnv(config=dataclasses.replace(cfg, spread=None, params=drawn))
+        env = SuspensionEnv(config=dataclasses.replace(cfg, spread=None, params=drawn))
         env.reset(seed=3 + i)
         for k in range(cfg.max_steps):
             o, r, *_ = env.step(actions[k, i])
@@ -102,7 +102,7 @@ def test_a_half_car_env_with_spread_nonlinear_terms_and_force_actuator():
     cfg = dataclasses.replace(HALF_ENV, params=params, spread="payload+tyre+damper-wear",
                               actuator_force_max=1500.0, max_steps=30, roads=("iso:D",))
     n = 2
-    vec = QuarterCarVectorEnv(n, cfg)
+    vec = SuspensionVectorEnv(n, cfg)
     assert vec.single_action_space.shape == (2,)
     _, info = vec.reset(seed=5)
     f = info["m_s"] / params.m_s
@@ -117,7 +117,7 @@ def test_a_half_car_env_with_spread_nonlinear_terms_and_force_actuator():
     for i in range(n):
         drawn = dataclasses.replace(params, **{k: float(info[k][i]) for k in
                                                ("m_s", "I_y", "k_tf", "k_tr", "c_sf", "c_sr")})
-        env = QuarterCarEnv(config=dataclasses.replace(cfg, spread=None, params=drawn))
+        env = SuspensionEnv(config=dataclasses.replace(cfg, spread=None, params=drawn))
         env.reset(seed=5 + i)
         for k in range(cfg.max_steps):
             o, *_ = env.step(actions[k, i])

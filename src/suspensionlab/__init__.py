@@ -35,8 +35,8 @@ _PUBLIC: dict[str, str] = {
     "MLPPolicy": "controllers.policy",
     "load_policy": "controllers.policy",
     "EnvConfig": "envs",
-    "QuarterCarEnv": "envs",
-    "QuarterCarVectorEnv": "envs",
+    "SuspensionEnv": "envs",
+    "SuspensionVectorEnv": "envs",
     "evaluate": "evaluation",
     "compare": "evaluation.compare",
     "scenarios": "evaluation",
@@ -65,6 +65,15 @@ __all__ = sorted([*_PUBLIC, "__version__", "envs"])
 def __getattr__(name: str) -> Any:
     if name == "envs":
         return importlib.import_module(".envs", __name__)
+    if name in ("QuarterCarEnv", "QuarterCarVectorEnv"):    # deprecated: envs.DEPRECATED
+        import warnings
+
+        envs = importlib.import_module(".envs", __name__)
+        warnings.warn(f"suspensionlab.{name} is deprecated: it is {envs.DEPRECATED[name]} "
+                      "(the same class, for every vehicle)", DeprecationWarning, stacklevel=2)
+        value = getattr(envs, envs.DEPRECATED[name])
+        globals()[name] = value
+        return value
     if name in _PUBLIC:
         value = getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
         globals()[name] = value

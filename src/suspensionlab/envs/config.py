@@ -1,4 +1,4 @@
-"""Configuration of the quarter-car environments: one frozen dataclass and its presets."""
+"""Configuration of the environments (any vehicle): one frozen dataclass and its presets."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ from ..vehicle.spread import ParameterSpread, spread_from_spec
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """Everything that defines a quarter-car environment; the defaults are the ISO env.
+    """Everything that defines an environment (of any vehicle); the defaults are the ISO env.
 
     ``roads`` and ``reward`` also accept a single string (``roads="iso:C"``,
     ``reward="comfort"``); they are normalized to a tuple and a `RewardConfig`.

@@ -1,6 +1,6 @@
 """The envs' batch: the one closed loop (`rollout.Rollout`) plus episode drawing.
 
-`QuarterCarEnv` is this batch with n = 1 and `QuarterCarVectorEnv` with
+`SuspensionEnv` is this batch with n = 1 and `SuspensionVectorEnv` with
 n = num_envs, so a single env, each sub-env of a vector env and `simulate`
 run the same arithmetic. Here only what is the env's own: drawing each
 episode's road and speed from the env's Generators, and float32 observations.

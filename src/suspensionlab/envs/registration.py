@@ -1,6 +1,11 @@
 """The Gymnasium ids of the envs (the quarter car, ISO and the seed's set-up; half and full
 car), and how they are registered without importing Gymnasium early.
 
+Only each id's current version is registered (docs/changelog.md, "Environment versions"):
+``gymnasium.make("suspensionlab/HalfCar-v0")`` then fails with Gymnasium's own
+``DeprecatedEnv`` error naming ``HalfCar-v1`` (v0 had pitch positive nose up; ISO 8855's
+nose down is v1), as Gymnasium does for its own retired versions.
+
 Gymnasium 1.x knows a third-party id only once something has called `gymnasium.register`
 for it: it reads no plugin entry points (0.26–0.29 called the ``gymnasium.envs``
 entry-point group at import; 1.0 removed that loader, and nothing in 1.x reads the group).
@@ -22,14 +27,14 @@ import importlib.util
 import sys
 import warnings
 
-ENTRY_POINT = "suspensionlab.envs.quarter_car_env:QuarterCarEnv"
-VECTOR_ENTRY_POINT = "suspensionlab.envs.vector_env:QuarterCarVectorEnv"
+ENTRY_POINT = "suspensionlab.envs.suspension_env:SuspensionEnv"
+VECTOR_ENTRY_POINT = "suspensionlab.envs.vector_env:SuspensionVectorEnv"
 
 ENV_IDS: dict[str, str] = {
     "suspensionlab/QuarterCar-v0": "iso",
     "suspensionlab/QuarterCarPaper-v0": "paper",
-    "suspensionlab/HalfCar-v0": "half",
-    "suspensionlab/FullCar-v0": "full",
+    "suspensionlab/HalfCar-v1": "half",
+    "suspensionlab/FullCar-v1": "full",
 }
 """Registered id → `EnvConfig` preset."""
 

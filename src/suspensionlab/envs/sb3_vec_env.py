@@ -1,4 +1,4 @@
-"""Stable-Baselines3 on the native batched env: an SB3 ``VecEnv`` over `QuarterCarVectorEnv`.
+"""Stable-Baselines3 on the native batched env: an SB3 ``VecEnv`` over `SuspensionVectorEnv`.
 
 SB3 does not accept Gymnasium vector envs; wrapping N single envs in its
 ``DummyVecEnv`` steps them one by one in Python. `SB3VecEnv` gives SB3 the
@@ -7,10 +7,10 @@ same transitions from one batched step of the physics::
     from stable_baselines3 import TD3
     from suspensionlab.envs.sb3_vec_env import SB3VecEnv
 
-    env = SB3VecEnv(64, "paper")                  # or SB3VecEnv(QuarterCarVectorEnv(...))
+    env = SB3VecEnv(64, "paper")                  # or SB3VecEnv(SuspensionVectorEnv(...))
     TD3("MlpPolicy", env, seed=0).learn(10_000)
 
-**Semantics** (SB3 2.x ``VecEnv``, exactly ``DummyVecEnv([QuarterCarEnv, ...])``;
+**Semantics** (SB3 2.x ``VecEnv``, exactly ``DummyVecEnv([SuspensionEnv, ...])``;
 tests/test_envs_sb3_vec.py compares them step by step):
 
 - ``reset()`` returns the observations only (float32 (n, d)); it uses the
@@ -49,7 +49,7 @@ from gymnasium.vector import AutoresetMode
 
 from ..common.validation import InputError, require
 from .config import EnvConfig
-from .vector_env import QuarterCarVectorEnv
+from .vector_env import SuspensionVectorEnv
 
 INSTALL_HINT = "pip install 'stable-baselines3>=2.3'"
 """How to get SB3 when it is missing."""
@@ -72,16 +72,16 @@ def _value(v: Any) -> Any:
 class _Adapter:
     """The adapter's behaviour; `SB3VecEnv` adds SB3's ``VecEnv`` as a base class."""
 
-    def __init__(self, env: QuarterCarVectorEnv | int = 1, config: EnvConfig | str | None = None,
+    def __init__(self, env: SuspensionVectorEnv | int = 1, config: EnvConfig | str | None = None,
                  step_info: bool = True, **overrides: Any) -> None:
-        if isinstance(env, QuarterCarVectorEnv):
+        if isinstance(env, SuspensionVectorEnv):
             require(config is None and not overrides, "config", config,
-                    "None when a QuarterCarVectorEnv is given (configure that env)")
+                    "None when a SuspensionVectorEnv is given (configure that env)")
             require(env.autoreset_mode is AutoresetMode.SAME_STEP, "autoreset_mode",
                     str(env.autoreset_mode), "SAME_STEP (SB3 resets inside the ending step)")
             venv = env
         else:
-            venv = QuarterCarVectorEnv(env, config, autoreset_mode=AutoresetMode.SAME_STEP,
+            venv = SuspensionVectorEnv(env, config, autoreset_mode=AutoresetMode.SAME_STEP,
                                        **overrides)
         self.venv = venv
         self.step_info = bool(step_info)

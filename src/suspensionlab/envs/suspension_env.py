@@ -1,4 +1,7 @@
-"""`QuarterCarEnv`: the quarter car with an active spring and damper as a Gymnasium env."""
+"""`SuspensionEnv`: a quarter, half or full car with active springs and dampers as a Gymnasium env.
+
+`QuarterCarEnv`, its name before the half and full car, is the same class under a deprecated
+name (`suspensionlab.envs`)."""
 
 from __future__ import annotations
 
@@ -40,10 +43,12 @@ def check_speed(speed: Any) -> float:
     return float(speed)
 
 
-class QuarterCarEnv(gym.Env):
-    """Active suspension of a 2-DOF quarter car: the agent sets k_a and c_a every dt.
+class SuspensionEnv(gym.Env):
+    """Active suspension of a vehicle: the agent sets k_a and c_a of every corner every dt.
 
-    Registered as ``suspensionlab/QuarterCar-v0`` (``config="iso"``: ISO 8608
+    The tables below are the 2-DOF quarter car's (one corner); the half and full car
+    follow them per corner (see below). Registered as ``suspensionlab/QuarterCar-v0``
+    (``config="iso"``: ISO 8608
     roads of classes B–D at their geometric means, 20 m/s, 10 road samples per
     step, 0.15 m stroke) and ``suspensionlab/QuarterCarPaper-v0``
     (``config="paper"``: the seed's set-up, a fresh class-E road of the
@@ -58,12 +63,15 @@ class QuarterCarEnv(gym.Env):
     switches on plant nonlinearities and ``spread`` draws the car per episode
     (`vehicle.nonlinear`, `vehicle.spread`), all off by default.
 
-    The same class serves ``suspensionlab/HalfCar-v0`` (``config="half"``) and
-    ``suspensionlab/FullCar-v0`` (``config="full"``): the vehicle follows from
+    The same class serves ``suspensionlab/HalfCar-v1`` (``config="half"``) and
+    ``suspensionlab/FullCar-v1`` (``config="full"``): the vehicle follows from
     ``params`` (`vehicle.registry`), and the tables below then hold per corner
-    (C = 2 or 4): the observation has each block C wide (block-major, 6C for
-    ``paper``), the action is (c_a, k_a) per corner (2C), the state is the
-    car's (docs/guide/physics.md) and the info holds the car's outputs.
+    (C = 2 or 4, in the order f, r or fl, fr, rl, rr): the observation has each block C
+    wide (block-major, 6C for ``paper``), the action is (c_a, k_a) per corner (2C), the
+    state is the car's (z, θ[, φ], the wheels, their rates) and the info holds the car's
+    outputs (``a_pitch``[, ``a_roll``], ``a_seat`` and per-corner arrays). Every signal of a
+    car follows ISO 8855: x forward, y left, z up, pitch positive nose down, roll positive
+    right side down (the table of docs/guide/physics.md).
 
     **Dynamics.** State [x_b, x_w, ẋ_b, ẋ_w] (absolute, from the static
     equilibrium); suspension force F = −(k_b + k_a)(x_b − x_w) − (c_b + c_a)(ẋ_b
@@ -121,6 +129,13 @@ class QuarterCarEnv(gym.Env):
     ``k_a`` [N/m]. Info of `reset`: ``speed`` [m/s]; with a parameter spread (``spread``)
     also the episode's drawn ``m_b`` [kg], ``k_w`` [N/m] and ``c_b`` [N·s/m].
 
+    **Versions** (docs/changelog.md, "Environment versions"). ``QuarterCar-v0`` and
+    ``QuarterCarPaper-v0``: the first versions. ``HalfCar-v1`` and ``FullCar-v1``: pitch
+    positive nose down (ISO 8855; v0 had it nose up), which flips the sign of θ and θ̇ in
+    the ``state`` observations and of ``a_pitch`` in the info; the ``paper``,
+    ``extended`` and ``preview`` observations, the rewards and the dynamics are those of
+    v0. The v0 car ids are gone (``gymnasium.make`` names v1).
+
     **Randomness.** All draws come from ``self.np_random`` (seeded by
     ``reset(seed=...)``): per episode the road spec (if several), the speed (if
     a range), then the road. ``reset(options={"road": RoadProfile, "speed":
@@ -151,7 +166,7 @@ class QuarterCarEnv(gym.Env):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if not self._started:
-            raise RuntimeError("QuarterCarEnv.step called before reset")
+            raise RuntimeError(f"{type(self).__name__}.step called before reset")
         action = np.asarray(action, dtype=np.float64)
         shape = self.action_space.shape
         if action.shape != shape:

@@ -1,4 +1,8 @@
-"""`QuarterCarVectorEnv`: N quarter cars stepped as one batch, with Gymnasium 1.x autoreset."""
+"""`SuspensionVectorEnv`: N vehicles (quarter, half or full cars) stepped as one batch, with
+Gymnasium 1.x autoreset.
+
+`QuarterCarVectorEnv`, its name before the half and full car, is the same class under a
+deprecated name (`suspensionlab.envs`)."""
 
 from __future__ import annotations
 
@@ -15,7 +19,7 @@ from ..roads.profile import RoadProfile
 from ..roads.two_track import TwoTrackRoad
 from .config import EnvConfig, resolve_config
 from .core import EnvBatch
-from .quarter_car_env import check_options, check_speed, spaces
+from .suspension_env import check_options, check_speed, spaces
 
 
 def _np_random(seed: int | None) -> np.random.Generator:
@@ -32,10 +36,10 @@ def _put(info: dict[str, Any], key: str, values: Any, mask: np.ndarray) -> None:
     info[f"_{key}"] = mask
 
 
-class QuarterCarVectorEnv(VectorEnv):
-    """`QuarterCarEnv` × num_envs, stepped in one batched call of the quarter-car physics.
+class SuspensionVectorEnv(VectorEnv):
+    """`SuspensionEnv` × num_envs, stepped in one batched call of the vehicle's physics.
 
-    Sub-env i behaves exactly as a `QuarterCarEnv` with the same config
+    Sub-env i behaves exactly as a `SuspensionEnv` with the same config
     reset with seed s + i when the vector env is reset with seed s (or with
     seed[i] for a list): each sub-env has its own Generator, seeded as
     Gymnasium seeds ``Env.np_random``, so the roads, speeds and every step
@@ -46,7 +50,7 @@ class QuarterCarVectorEnv(VectorEnv):
     ----------
     num_envs : int
     config : EnvConfig or str or None
-        An `EnvConfig` or a preset name ("iso", "paper"); "iso" if None.
+        An `EnvConfig` or a preset name ("iso", "paper", "half", "full"); "iso" if None.
     autoreset_mode : AutoresetMode or str
         NEXT_STEP (default): the step after an episode's end resets that
         sub-env, ignores its action and returns its first observation with
@@ -121,7 +125,7 @@ class QuarterCarVectorEnv(VectorEnv):
     def step(self, actions: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if not self._started:
-            raise RuntimeError("QuarterCarVectorEnv.step called before reset")
+            raise RuntimeError(f"{type(self).__name__}.step called before reset")
         n, mode = self.num_envs, self.autoreset_mode
         pending = self._ended.copy()
         if mode is AutoresetMode.DISABLED and pending.any():

@@ -306,15 +306,15 @@ actor kept by the seed's two ISO E claims; a 5-minute wall-clock cap (about 72 s
 2-core machine, BENCHMARKS.md; a run that hits the cap stops early, so only then does its
 result depend on the machine's speed)."""
 
-FAST_HALF = dataclasses.replace(FAST, preset="fast-half", env_id="suspensionlab/HalfCar-v0",
+FAST_HALF = dataclasses.replace(FAST, preset="fast-half", env_id="suspensionlab/HalfCar-v1",
                                 select_on="velocity")
-"""`FAST` on the half car (`HalfCar-v0`: CommonRoad vehicle 1, ISO B–D at 20 m/s): the
+"""`FAST` on the half car (`HalfCar-v1`: CommonRoad vehicle 1, ISO B–D at 20 m/s): the
 actor reads the seed's six velocities per axle (12) and sets (c_a, k_a) per axle (4);
 the observation scale applies per block to every corner; the best actor is kept on the
 validation roads' mean |ẋ_b| (the seed's ISO E claims are a quarter car's)."""
 
-FAST_FULL = dataclasses.replace(FAST_HALF, preset="fast-full", env_id="suspensionlab/FullCar-v0")
-"""`FAST_HALF` on the full car (`FullCar-v0`): 24 observations, 8 actions."""
+FAST_FULL = dataclasses.replace(FAST_HALF, preset="fast-full", env_id="suspensionlab/FullCar-v1")
+"""`FAST_HALF` on the full car (`FullCar-v1`): 24 observations, 8 actions."""
 
 PREVIEW_SCALE = 40.0
 """Scale of the preview block [1/m]: about 1/std of x_r(t + j·dt) − x_r(t) on the seed's
