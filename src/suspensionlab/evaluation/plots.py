@@ -337,9 +337,9 @@ def car_panels(records: Sequence[SimulationRecord], labels: Sequence[str], path:
     corner, body heave, pitch (and roll), and every corner's suspension deflection."""
     names = list(vehicle.corner_names)
     rows = [("x_r", "road $x_r$ [m]", None), ("z", "heave $z$ [m]", None),
-            ("theta", "pitch $\\theta$ [mrad]", 1e3)]
+            ("theta", "pitch $\\theta$ [mrad]\nnose down +", 1e3)]      # ISO 8855
     if "phi" in records[0].signals:
-        rows.append(("phi", "roll $\\phi$ [mrad]", 1e3))
+        rows.append(("phi", "roll $\\phi$ [mrad]\nright down +", 1e3))
     fig, axes = plt.subplots(len(rows) + 1, 1, figsize=(10, 2.1 * (len(rows) + 1)),
                              sharex=True)
     ref = records[0]

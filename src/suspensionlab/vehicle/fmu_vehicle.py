@@ -32,6 +32,10 @@ outputs        the state by the model's ``state_names``; a_b, deflection, suspen
                middle of the last communication step's last internal step
 =============  ==========================================================================
 
+The car's signals are the project's, in its signs (ISO 8855: z up, pitch positive nose
+down, roll positive right side down; `vehicle.car`); the map renames variables, it flips
+no sign.
+
 Inputs are held over a communication step. A control step with m road sub-steps is m
 communication steps of dt/m; with true-time outputs (`step_dense`) each is split into
 ``quarter_car.internal_steps`` steps, and the true-time samples are the FMU's ``*_mid``
