@@ -1,11 +1,10 @@
 """Half car (4 DOF: heave z, pitch θ, front and rear wheel): parameters and presets.
 
-The equations are `vehicle.car`'s with D = 2 body DOFs and C = 2 corners at
-x = +a (front) and x = −b (rear) from the centre of gravity, in ISO 8855's axes (x
-forward, z up; pitch θ positive nose down, so the front moves by z − a·θ and the rear by
-z + b·θ). Each corner is an
-axle's two wheels lumped (stiffness, damping and masses summed over the axle),
-carrying one (c_a, k_a) actuator with the seed's bounds.
+The equations are `vehicle.car`'s with D = 2 body DOFs and C = 2 corners at x = +a
+(front) and x = −b (rear) from the centre of gravity, in ISO 8855's axes (x forward, z
+up; pitch θ positive nose down, so the front moves by z − a·θ and the rear by z + b·θ).
+Each corner is an axle's two wheels lumped (stiffness, damping and masses summed over the
+axle), carrying one (c_a, k_a) actuator with the seed's bounds.
 
 Defaults (`COMMONROAD`): the CommonRoad benchmark vehicle 1 (a Ford Escort),
 M. Althoff, M. Koschi, S. Manzinger, "CommonRoad: Composable benchmarks for
