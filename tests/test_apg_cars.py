@@ -100,6 +100,47 @@ def test_training_roads_are_the_protocols_mix():
 
 
 def test_bad_configs_are_refused():
-    for kw in (dict(vehicle="quarter"), dict(roads=0), dict(hump_fraction=2.0)):
+    for kw in (dict(vehicle="quarter"), dict(roads=0), dict(hump_fraction=2.0),
+               dict(init_law="passive"), dict(init_law="nope"), dict(init_epochs=0)):
         with pytest.raises(InputError):
             CarAPGConfig(**kw)
+
+
+def test_a_law_that_reads_another_observation_is_refused_before_any_work():
+    with pytest.raises(InputError, match="init_law") as e:
+        CarAPGTrainer(CarAPGConfig(init_law="skyhook", **TINY))      # skyhook reads paper
+    assert "\n" not in str(e.value)
+
+
+def test_imitation_starts_the_actor_at_the_law():
+    """After the cloning fit the actor acts as LQR does on LQR's own closed loop (mean
+    squared action error below a quarter of passive's), deterministically; the first row
+    reports the fit."""
+    from suspensionlab.controllers.car_lqr import CarLQR
+
+    c = CarAPGConfig(init_law="lqr", init_iterations=2, init_epochs=400,
+                     **{**TINY, "hidden": (32,)})
+    a, b = CarAPGTrainer(c), CarAPGTrainer(c)
+    row = a.step()
+    b.step()
+    for p, q in zip(a.actor.parameters(), b.actor.parameters(), strict=True):
+        assert torch.equal(p, q)
+    assert 0 <= row["imitation_mse"] < 0.25
+    fresh = CarAPGTrainer(c)
+    roads, speeds = training_roads(c, 0)
+    with torch.no_grad():
+        fresh.actor.scale.copy_(a.actor.scale)
+    fresh.imitate()
+    law = CarLQR(fresh.model)
+    seen = []
+
+    def drive(obs):
+        seen.append(obs)
+        return torch.as_tensor(law.act(obs.numpy()))
+
+    with torch.no_grad():
+        fresh.twin.run(drive, fresh.heights(roads, speeds), roads, speeds)
+        X = torch.cat(seen)
+        want = torch.as_tensor(law.act(X.numpy()))
+        err = ((fresh.actor(X) - want) ** 2).mean()
+    assert float(err) < 0.25 * float((want ** 2).mean())

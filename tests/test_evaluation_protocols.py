@@ -92,7 +92,7 @@ def test_passive_against_passive_is_exactly_zero_everywhere():
 
 def test_passive_baseline_is_simulated_once(monkeypatch):
     scs = short(k=1, steps=50)
-    monkeypatch.setattr(evaluate_module, "scenarios", lambda protocol, k: scs)
+    monkeypatch.setattr(evaluate_module, "scenarios", lambda protocol, k, roads="test": scs)
     calls = []
     real = evaluate_module.run_scenarios
 

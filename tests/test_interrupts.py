@@ -78,7 +78,7 @@ CASES = {
                   "--no-progress"], "fr/points/*.json",
                  r"kept [1-8] of 9 points in fr/points; run the same command again to "
                  r"continue$", ["fr/frontier.json", "fr/frontier.txt", "fr/frontier.png"]),
-    "evaluate": (["evaluate", "--policy", "lqr", "--protocol", "standard", "--k", "2",
+    "evaluate": (["evaluate", "--controller", "lqr", "--protocol", "standard", "--k", "2",
                   "--json", "e.json", "--figures", "figs"], _bar,
                  r"nothing kept \(its files are written whole, at the end\); run it again$",
                  ["e.json", "figs"]),

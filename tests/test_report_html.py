@@ -288,7 +288,7 @@ def results(tmp_path_factory):
 def car_results(tmp_path_factory):
     """(evaluation JSON, comparison JSON) of the full car, written by the real commands."""
     d = tmp_path_factory.mktemp("car_results")
-    run_command(["evaluate", "--vehicle", "full", "--policy", "modal-skyhook", "--k", "1",
+    run_command(["evaluate", "--vehicle", "full", "--controller", "modal-skyhook", "--k", "1",
                  "--json", str(d / "evaluation_full.json")])
     run_command(["compare", "--vehicle", "full", "--k", "1", "--controllers",
                  "passive,skyhook,modal-skyhook", "--json", str(d / "compare_full.json")])

@@ -262,7 +262,7 @@ def test_robustness_honours_the_preview_options(tmp_path, monkeypatch):
 
     scs, _ = _small()
     short = [c for c in conditions() if c.name in ("nominal", "delay_20ms")]
-    monkeypatch.setattr(rob, "robustness_scenarios", lambda k: scs)
+    monkeypatch.setattr(rob, "robustness_scenarios", lambda k, roads="test": scs)
     monkeypatch.setattr(rob, "conditions", lambda vehicle=None, combined=True: short)
     out = {}
     for key, extra in (("clean", []), ("noisy", ["--preview-noise", "0.01"])):

@@ -42,6 +42,10 @@ from . import comfort
 
 CAR_ROAD_STREAM = 11
 """Entropy word that separates the car trainer's road stream from any other."""
+IMITATION_BATCH = 4096
+"""Samples per Adam step of the behaviour-cloning fit (`CarAPGTrainer.imitate`)."""
+IMITATION_TARGET = 0.995
+"""Cloning targets are clipped to ±this: the actor's tanh reaches ±1 only at infinity."""
 
 
 @dataclass(frozen=True)
@@ -72,6 +76,16 @@ class CarAPGConfig:
     """Probability that a training road is the 5 m/s hump or multi-hump [-]."""
     weights: comfort.Weights = comfort.Weights()
     """The objective's weights (`comfort.Weights`)."""
+    init_law: str | None = None
+    """A classic law (`controllers.registry.make_controller`'s name, e.g. "lqr") the actor
+    is first fitted to by behaviour cloning in its own closed loop (`CarAPGTrainer.imitate`),
+    so the gradient steps start from it; None starts near passive. The law must read the
+    actor's observation set."""
+    init_iterations: int = 4
+    """The law drives the roads of iterations 0 … init_iterations − 1 for the cloning data
+    [-]."""
+    init_epochs: int = 1500
+    """Adam steps of the cloning fit, batches of `IMITATION_BATCH` samples [-]."""
     seed: int = 0
     """Seed of the initial weights and the training roads [-]."""
     torch_threads: int = 1
@@ -79,7 +93,8 @@ class CarAPGConfig:
 
     def __post_init__(self) -> None:
         require(self.vehicle in ("half", "full"), "vehicle", self.vehicle, "half or full")
-        for name in ("roads", "steps", "substeps", "iterations", "torch_threads"):
+        for name in ("roads", "steps", "substeps", "iterations", "torch_threads",
+                     "init_iterations", "init_epochs"):
             require(isinstance(getattr(self, name), int) and getattr(self, name) >= 1, name,
                     getattr(self, name), "an integer >= 1")
         require(0.0 <= self.hump_fraction <= 1.0, "hump_fraction", self.hump_fraction,
@@ -89,6 +104,12 @@ class CarAPGConfig:
         require_seed(self.seed, "seed")
         require_threads(self.torch_threads, "torch_threads")
         observations.parse(self.observation)
+        if self.init_law is not None:
+            from ...controllers.names import CAR_NAMES, CLASSIC_NAMES
+
+            laws = [n for n in (*CLASSIC_NAMES, *CAR_NAMES) if n != "passive"]
+            require(self.init_law in laws, "init_law", self.init_law,
+                    f"one of {', '.join(laws)} (or None: start near passive)")
         require(len(self.hidden) >= 1 and all(isinstance(h, int) and h >= 1
                                               for h in self.hidden),
                 "hidden", self.hidden, "one or more integer widths >= 1")
@@ -155,6 +176,14 @@ class CarAPGTrainer:
         self.rows: list[dict] = []
         self._passive = lambda obs: torch.zeros(obs.shape[0], self.model.n_actuators,
                                                 dtype=torch.float64)
+        self.law = None
+        if c.init_law is not None:                  # refused before any work if unfit
+            from ...controllers.registry import make_controller
+
+            self.law = make_controller(c.init_law, vehicle=self.model)
+            require(getattr(self.law, "observation", None) == c.observation, "init_law",
+                    c.init_law, f"a law that reads the actor's observation {c.observation!r} "
+                    f"(it reads {getattr(self.law, 'observation', None)!r})")
 
     def heights(self, roads, speeds) -> np.ndarray:
         return sample_roads(roads, speeds, self.model, PAPER_DT / self.config.substeps,
@@ -177,6 +206,7 @@ class CarAPGTrainer:
             if self.iteration == 0:
                 rms = tr.obs.reshape(-1, tr.obs.shape[-1]).pow(2).mean(0).sqrt()
                 self.actor.scale.copy_(torch.where(rms > 0, 1.0 / rms, torch.ones_like(rms)))
+        imitation = self.imitate() if self.iteration == 0 and self.law is not None else None
         got, _ = self.objective_values(self.actor, roads, speeds, h)
         loss = comfort.loss(got, passive, c.weights)
         self.optimizer.zero_grad()
@@ -185,14 +215,52 @@ class CarAPGTrainer:
         self.optimizer.step()
         self.iteration += 1
         self.cpu_s += time.process_time() - p0
-        ratio = torch.where(passive > 0, got / passive.clamp_min(1e-300), torch.nan).mean(
-            0).detach().numpy()
+        ratio = comfort.ratios(got, passive).mean(0).detach().numpy()   # as the loss sees
         row = {"iteration": self.iteration, "loss": float(loss.detach()),
                "grad_norm": float(norm),
                "cpu_s": round(self.cpu_s, 3),
-               **{f"{t}_ratio": float(r) for t, r in zip(comfort.TERMS, ratio, strict=True)}}
+               **{f"{t}_ratio": float(r) for t, r in zip(comfort.TERMS, ratio, strict=True)},
+               **({} if imitation is None else {"imitation_mse": imitation})}
         self.rows.append(row)
         return row
+
+    def imitate(self) -> float:
+        """Fit the actor to `init_law` by behaviour cloning; the final batch's mean squared
+        error in action units.
+
+        The law drives the twin (the closed loop `Rollout` runs: tests pin them) over the
+        roads of the first `init_iterations` iterations; the actor is then fitted to its
+        actions (clipped to ±`IMITATION_TARGET`) on the observations it met, `init_epochs`
+        Adam steps of `IMITATION_BATCH` samples drawn by a generator of the seed, at the
+        trainer's learning rate. A function of the config, as the gradient steps are.
+        """
+        c = self.config
+        obs, act = [], []
+
+        def law(o: torch.Tensor) -> torch.Tensor:
+            a = torch.as_tensor(self.law.act(o.detach().numpy()), dtype=torch.float64)
+            obs.append(o.detach())
+            act.append(a)
+            return a
+
+        with torch.no_grad():
+            for i in range(c.init_iterations):
+                roads, speeds = training_roads(c, i)
+                self.law.reset(len(roads))
+                self.twin.run(law, self.heights(roads, speeds), roads, speeds)
+        X = torch.cat(obs)
+        Y = torch.cat(act).clamp(-IMITATION_TARGET, IMITATION_TARGET)
+        fit = torch.optim.Adam(self.actor.parameters(), lr=c.lr)
+        draw = torch.Generator().manual_seed(c.seed)
+        with torch.enable_grad():
+            for _ in range(c.init_epochs):
+                idx = torch.randint(0, X.shape[0], (min(IMITATION_BATCH, X.shape[0]),),
+                                    generator=draw)
+                mse = ((self.actor(X[idx]) - Y[idx]) ** 2).mean()
+                fit.zero_grad()
+                mse.backward()
+                fit.step()
+        return float(mse.detach())
 
     def train(self, progress: bool = True) -> list[dict]:
         """All `iterations` (the budget: no wall-clock limit)."""

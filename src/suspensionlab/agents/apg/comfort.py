@@ -80,10 +80,14 @@ passive value of the term: a road that gives the passive car (almost) none of a 
 full car's roll on a hump, level across the car) does not blow that term's ratio up."""
 
 
-def loss(got: torch.Tensor, passive: torch.Tensor, weights: Weights) -> torch.Tensor:
-    """Mean over cars of the weighted ratios to passive, each car's passive value floored
-    at `FLOOR` × the batch mean (a term the batch's passive runs do not have drops)."""
+def ratios(got: torch.Tensor, passive: torch.Tensor) -> torch.Tensor:
+    """(n, 5): each car's terms over passive's, passive's value floored at `FLOOR` × the
+    batch mean (0 where the batch's passive runs do not have the term)."""
     p = passive.detach()
     p = torch.maximum(p, FLOOR * p.mean(0, keepdim=True))
-    ratio = torch.where(p > 0, got / torch.where(p > 0, p, 1.0), torch.zeros_like(got))
-    return (ratio * weights.vector()).sum(1).mean()
+    return torch.where(p > 0, got / torch.where(p > 0, p, 1.0), torch.zeros_like(got))
+
+
+def loss(got: torch.Tensor, passive: torch.Tensor, weights: Weights) -> torch.Tensor:
+    """Mean over cars of the weighted `ratios` to passive."""
+    return (ratios(got, passive) * weights.vector()).sum(1).mean()
