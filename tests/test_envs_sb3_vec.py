@@ -1,5 +1,6 @@
 """SB3VecEnv against SB3's DummyVecEnv over single SuspensionEnvs; SB3 TD3 trains on it."""
 
+import json
 import subprocess
 import sys
 
@@ -171,3 +172,18 @@ def test_sb3_run_stops_on_its_cpu_budget_and_scales_observations(tmp_path):
     np.testing.assert_allclose(out["policy"].act(obs),
                                np.clip(model.policy.predict(obs * scale, deterministic=True)[0],
                                        -1, 1), atol=1e-6)
+
+
+def test_sb3_checkpoint_is_one_pair_and_a_run_resumes_from_it(tmp_path):
+    """After each chunk the parameters and the counters are replaced as one pair
+    (`common.fileset`); a second call on the run folder continues from the counters."""
+    pytest.importorskip("stable_baselines3")
+    from suspensionlab.agents.sb3_trainer import PARAMS_FILE, STATE_FILE, train_sb3
+
+    kw = dict(n_envs=2, learning_starts=20, batch_size=16, noise_sigma=0.1)
+    first = train_sb3("td3", tmp_path, "paper", {"max_steps": 20}, timesteps=40, **kw)
+    state = json.loads((tmp_path / STATE_FILE).read_text())
+    assert (tmp_path / PARAMS_FILE).is_file() and state["timesteps"] == first["timesteps"]
+    again = train_sb3("td3", tmp_path, "paper", {"max_steps": 20}, timesteps=60, **kw)
+    assert again["timesteps"] == 60 > first["timesteps"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([PARAMS_FILE, STATE_FILE])

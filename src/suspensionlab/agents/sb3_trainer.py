@@ -3,7 +3,9 @@
 A run trains ``SB3VecEnv(n_envs, env config)`` for ``timesteps`` env steps in chunks of
 ``chunk`` steps; after each chunk the model's parameters (policy and optimizer state
 dicts, `get_parameters`) go to ``RUN/sb3_params.pt`` and the counters to
-``RUN/sb3_state.json``, both atomically, so a killed run resumes from the last chunk
+``RUN/sb3_state.json``, replaced as one pair (`common.fileset`: after a kill, the old
+pair or the new one, never one chunk's parameters beside another's counters), so a killed
+run resumes from the last chunk
 (the weights load with ``weights_only=True``: no pickled objects). A resumed off-policy
 run starts with an empty replay buffer and fresh exploration noise: it continues, it is
 not bit-identical to the uninterrupted run.
@@ -22,7 +24,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from ..common.files import atomic_write_bytes
+from ..common import fileset
 from ..common.validation import InputError
 from ..controllers.sb3 import SB3Policy
 from .sb3_options import check_sb3_options
@@ -31,6 +33,8 @@ ALGOS = ("td3", "sac", "ppo", "ddpg")
 """SB3 algorithms a run can use."""
 PARAMS_FILE = "sb3_params.pt"
 STATE_FILE = "sb3_state.json"
+CHECKPOINT_TAG = "sb3.checkpoint"
+"""The `common.fileset` tag of the parameters and state pair (replaced as a whole)."""
 DEFAULTS: dict[str, dict[str, Any]] = {
     "td3": {"learning_starts": 1000, "batch_size": 256, "policy_kwargs": {"net_arch": [64, 64]}},
     "sac": {"learning_starts": 1000, "batch_size": 256, "policy_kwargs": {"net_arch": [64, 64]}},
@@ -198,6 +202,7 @@ def train_sb3(algo: str, run_dir: str | Path, env_preset: str = "paper",
         raise InputError(f"{algo} arguments = {sorted(kwargs)}: {exc}") from None
     done, wall, cpu = 0, 0.0, 0.0
     state_path, params_path = run_dir / STATE_FILE, run_dir / PARAMS_FILE
+    fileset.recover(run_dir, CHECKPOINT_TAG, follow=(PARAMS_FILE, STATE_FILE))
     if state_path.is_file() and params_path.is_file():
         state = json.loads(state_path.read_text())
         params = torch.load(params_path, weights_only=True)
@@ -237,9 +242,10 @@ def train_sb3(algo: str, run_dir: str | Path, env_preset: str = "paper",
         cpu += time.process_time() - mark["c0"]
         buf = io.BytesIO()
         torch.save(model.get_parameters(), buf)
-        atomic_write_bytes(params_path, buf.getvalue())
-        atomic_write_bytes(state_path, json.dumps({"algo": algo, "timesteps": done,
-                                                   "wall_s": wall, "cpu_s": cpu}).encode())
+        fileset.replace_files(run_dir, CHECKPOINT_TAG, {   # the pair as a whole, state last
+            PARAMS_FILE: buf.getvalue(),
+            STATE_FILE: json.dumps({"algo": algo, "timesteps": done, "wall_s": wall,
+                                    "cpu_s": cpu}).encode()})
     if seconds is not None and spent() >= seconds:
         stopped_by = "seconds"
     return {"policy": SB3Policy(_ScaledModel(model, scale), observation, name=f"sb3-{algo}"),
