@@ -9,7 +9,10 @@ probability `hump_fraction` the standard protocol's hump or multi-hump at 5 m/s,
 ISO 8608 road of a class drawn from A–E at a speed drawn from {10, 20, 30} m/s, two tracks
 1.4 m apart (`iso8608_two_track`, the protocol's generator; a half car reads the left one).
 It runs the batch passive and with the actor, and takes one Adam step on `comfort.loss`
-(each term over passive on the same road), the gradient norm clipped to `grad_clip`.
+(each term over passive on the same road), the gradient norm clipped to `grad_clip`. With
+`init_law` the actor is first fitted to a classic law by behaviour cloning (`imitate`), so
+the gradient steps start from that law instead of near passive (`pretrained-full` starts
+from the car's LQR).
 
 The actor reads the observation scaled per column by 1/RMS of that column on the passive
 run of iteration 0's roads (fixed thereafter, a function of the seed), then a ReLU MLP with
