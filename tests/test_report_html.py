@@ -425,7 +425,7 @@ def test_report_of_a_full_car_holds_every_car_table(car_results, car_report_html
             assert set(r["corners"]) == set(corners)
             assert row(pc, name, 4) == [f"{r['corners'][c]['rms_deflection'] * 1000:.1f}"
                                         for c in corners]
-    assert ev["command"].startswith("suspensionlab evaluate --vehicle full --policy ")
+    assert ev["command"].startswith("suspensionlab evaluate --vehicle full --controller ")
     params = next(t for t in page.tables if t["cells"][:4] == ["field", "value", "unit",
                                                                  "meaning"])
     assert row(params, "I_x", 2)[1] == "kg·m²"               # the full car's own units
