@@ -24,7 +24,12 @@ PRETRAINED_FULL_NAME = "pretrained-full"
 """`policy.load_policy("pretrained-full")` loads the shipped full-car policy (causal, the
 seed's actuator per corner), pretrained-full.safetensors (its provenance in
 "pretrained-full.json")."""
-SHIPPED_NAMES = (PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME, PRETRAINED_FULL_NAME)
+PRETRAINED_HALF_NAME = "pretrained-half"
+"""`policy.load_policy("pretrained-half")` loads the shipped half-car policy (causal, the
+seed's actuator per axle), pretrained-half.safetensors (its provenance in
+"pretrained-half.json")."""
+SHIPPED_NAMES = (PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME, PRETRAINED_HALF_NAME,
+                 PRETRAINED_FULL_NAME)
 """Names of the shipped policies."""
 CONTROLLER_NAMES: tuple[str, ...] = (*CLASSIC_NAMES, *PREVIEW_NAMES, *CAR_NAMES, *SHIPPED_NAMES)
 """Every name `make_controller` accepts besides a policy file path."""
