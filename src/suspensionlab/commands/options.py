@@ -165,13 +165,9 @@ def add_road_set(p) -> None:
 
 def road_set(args: argparse.Namespace) -> str:
     """``--road-set``, checked (an `InputError` naming it otherwise): the set's name or base."""
-    from ..common.validation import InputError
     from ..roads.seeds import road_set_base
 
-    try:
-        road_set_base(args.road_set)
-    except InputError as exc:
-        raise InputError(str(exc).replace("roads = ", "--road-set = ", 1)) from None
+    road_set_base(args.road_set, "--road-set")
     return str(args.road_set).strip()
 
 

@@ -50,9 +50,9 @@ RESERVED = ((0, VALIDATION_SEED_BASE + ROAD_SET_SPAN), (TUNING_SEED_BASE,
 there would evaluate on roads a trainer or a tuner may have seen."""
 
 
-def road_set_base(spec: str | int) -> int:
+def road_set_base(spec: str | int, field: str = "roads") -> int:
     """The seed base of a road set: a name of `ROAD_SETS`, or a seed base (an integer, or
-    its digits) whose span lies outside `RESERVED` and below 2**63.
+    its digits) whose span lies outside `RESERVED` and below 2**63; a refusal names `field`.
 
     Raises
     ------
@@ -65,14 +65,14 @@ def road_set_base(spec: str | int) -> int:
     if text in ROAD_SETS:
         return ROAD_SETS[text]
     if not text.isdigit():
-        raise InputError(f"roads = {spec!r}: must be one of {', '.join(ROAD_SETS)} or a "
+        raise InputError(f"{field} = {spec!r}: must be one of {', '.join(ROAD_SETS)} or a "
                          "seed base (a non-negative integer)")
     base = int(text)
     for lo, hi in RESERVED:
         if base < hi and lo < base + ROAD_SET_SPAN:
-            raise InputError(f"roads = {spec!r}: seeds {base}…{base + ROAD_SET_SPAN - 1} "
+            raise InputError(f"{field} = {spec!r}: seeds {base}…{base + ROAD_SET_SPAN - 1} "
                              f"reach the training, validation or tuning seeds [{lo}, {hi}): "
                              f"use a base >= {hi} or a name ({', '.join(ROAD_SETS)})")
     if base + ROAD_SET_SPAN > 2**63 - 1:
-        raise InputError(f"roads = {spec!r}: must be at most {2**63 - 1 - ROAD_SET_SPAN}")
+        raise InputError(f"{field} = {spec!r}: must be at most {2**63 - 1 - ROAD_SET_SPAN}")
     return base
