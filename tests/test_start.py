@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -96,8 +97,8 @@ def test_top_level_help_names_every_command():
 def test_the_light_name_lists_are_the_registrys():
     from suspensionlab.controllers import names, registry
 
-    assert tuple(registry._CLASSIC) == names.CLASSIC_NAMES
-    assert tuple(registry._PREVIEW) == names.PREVIEW_NAMES
+    assert tuple(registry.LAWS) == (*names.CLASSIC_NAMES, *names.PREVIEW_NAMES,
+                                    *names.CAR_NAMES)
     assert registry.CONTROLLER_NAMES is names.CONTROLLER_NAMES
 
 
@@ -262,3 +263,19 @@ def test_six_panels_draws_the_plain_figure(tmp_path):
         a, b = (np.asarray(Image.open(p).convert("RGBA")) for p in (path, tmp_path / f"b{i}.png"))
         assert a.shape == (960, 1320, 4)
         np.testing.assert_array_equal(a, b, err_msg=str(path))
+
+
+def test_every_command_module_is_in_the_entry_points_list():
+    """A module of `commands/` with a ``COMMANDS`` table is a command the CLI must list."""
+    import pkgutil
+
+    from suspensionlab import commands
+    from suspensionlab.cli import COMMAND_MODULES
+
+    found = set()
+    for info in pkgutil.iter_modules(commands.__path__):
+        text = (Path(commands.__path__[0]) / f"{info.name}.py").read_text()
+        if "\nCOMMANDS" in text:
+            found.add(f"suspensionlab.commands.{info.name}")
+    assert found == set(COMMAND_MODULES)
+    assert len(COMMAND_MODULES) == len(set(COMMAND_MODULES))

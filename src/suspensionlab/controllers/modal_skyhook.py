@@ -8,7 +8,8 @@ and the corner forces f that produce Q with the least effort (Tᵀ f = Q, f = T 
 with T the corner geometry, `vehicle.car`) are each realised by that corner's bounded
 (k_a, c_a) as the clipped LQR realises its force (`actuator.realise_force`: the
 achievable force closest to f_c at the corner's deflection and rate, the least-effort
-setting). Where a corner cannot reach its share, the body gets less than Q.
+setting); on the fully active force actuator (``force_max``) f_c is commanded as it is,
+clipped to ±F_max. Where a corner cannot reach its share, the body gets less than Q.
 
 Gains: the seed's tuned skyhook (`tuned`, c_sky for its 450 kg quarter body) per unit of
 mass, c_z = c_sky·m_s/450, c_θ = c_sky·I_y/450, c_φ = c_sky·I_x/450 [N·m·s/rad]: the same
@@ -78,6 +79,9 @@ class ModalSkyhook:
         d = s[:, :D] @ self.T.T - s[:, D:D + C]
         d_dot = s[:, D + C:2 * D + C] @ self.T.T - s[:, 2 * D + C:]
         f = self.forces(obs)
+        force_max = getattr(self.vehicle, "force_max", None)
+        if force_max is not None:                  # the force actuator: f as it is, clipped
+            return np.clip(f / force_max, -1.0, 1.0)
         setting = np.empty((s.shape[0], 2 * C))
         for c, p in enumerate(self.corners):
             k_a, c_a = realise_force(f[:, c], d[:, c], d_dot[:, c], p)

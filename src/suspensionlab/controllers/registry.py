@@ -30,11 +30,25 @@ full car (``vehicle``) the classic laws run per corner (`per_corner`), ``lqr`` i
 `car_lqr.CarLQR` on the car's linear model, and ``modal-skyhook`` is for cars only. A
 quarter-car policy runs on a car only when asked: ``per-corner:pretrained`` drives each
 corner with it, on that corner's readings.
+
+Each named law is registered (`LAWS`) with the vehicles (quarter, half, full) and actuators
+(the seed's (c_a, k_a), the force actuator) it drives; `supports` says why a pair is refused
+and `make_controller` refuses it before building anything:
+
+==================  ===================  ============
+law                 vehicles             actuators
+==================  ===================  ============
+passive, lqr        quarter, half, full  seed, force
+skyhook … sh-add    quarter, half, full  seed
+preview-lqr, mpc    quarter              seed, force
+modal-skyhook       half, full           seed, force
+==================  ===================  ============
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..common.validation import InputError, require
@@ -61,24 +75,110 @@ from .policy import load_policy
 from .preview_lqr import PreviewLQR
 from .skyhook import Skyhook, SkyhookOnOff, SkyhookStiffness
 
-# Keyed by `names.CLASSIC_NAMES` and `names.PREVIEW_NAMES`, in their order (a test pins it).
-_CLASSIC: dict[str, Callable[[QuarterCarParams], Controller]] = {
-    "passive": lambda p: Passive(),
-    "skyhook-onoff": lambda p: SkyhookOnOff(p),
-    "skyhook": lambda p: Skyhook(p),
-    "skyhook-stiffness": lambda p: SkyhookStiffness(p),
-    "groundhook": lambda p: Groundhook(p),
-    "hybrid": lambda p: Hybrid(p),
-    "add": lambda p: ADD(p),
-    "add-stiffness": lambda p: ADD(p, stiffness=True, name="add-stiffness"),
-    "sh-add": lambda p: SkyhookADD(p),
-    "lqr": lambda p: ClippedLQR(p),
-}
+QUARTER, HALF, FULL = "quarter", "half", "full"
+SEED, FORCE = "seed", "force"
+"""Actuator kinds: the seed's (c_a, k_a) per corner, or the fully active force u = F_max·a."""
+EVERY_VEHICLE = (QUARTER, HALF, FULL)
+CARS = (HALF, FULL)
+BOTH = (SEED, FORCE)
 
-_PREVIEW: dict[str, Callable[..., Controller]] = {
-    "preview-lqr": lambda p, force_max=None: PreviewLQR(p, force_max=force_max),
-    "mpc": lambda p, force_max=None: MPC(p, force_max=force_max),
-}
+
+@dataclass(frozen=True)
+class Law:
+    """A named controller: what it drives and how it is built.
+
+    `make_controller` refuses a vehicle or actuator outside `vehicles` × `actuators` in one
+    line before building anything, and the command line reads the same table (`supports`).
+    """
+
+    name: str
+    vehicles: tuple[str, ...]
+    """Vehicle kinds it drives (`vehicle_kind`)."""
+    actuators: tuple[str, ...]
+    """Actuator kinds it commands (`actuator_kind`)."""
+    build: Callable[[QuarterCarParams, object], Controller]
+    """(the quarter car's params, the vehicle or None) → the controller."""
+
+
+def vehicle_kind(vehicle) -> str:
+    """"quarter", "half" or "full": a vehicle by its corners (None: the seed's quarter car)."""
+    n = 1 if vehicle is None else vehicle.n_corners
+    return {1: QUARTER, 2: HALF, 4: FULL}.get(n, f"{n}-corner")
+
+
+def actuator_kind(vehicle) -> str:
+    """"seed" ((c_a, k_a) per corner) or "force" (`force_max` set)."""
+    return SEED if getattr(vehicle, "force_max", None) is None else FORCE
+
+
+def _passive(p, vehicle):
+    if vehicle is None:
+        return Passive()
+    return Passive(vehicle.n_actuators)
+
+
+def _classic(law: Callable[[QuarterCarParams], Controller]):
+    """A quarter-car law: on its quarter car, or on each corner of a car (`PerCorner`)."""
+    def build(p, vehicle):
+        if vehicle is not None and vehicle.n_corners > 1:
+            return PerCorner(law, vehicle)
+        return law(p)
+    return build
+
+
+def _lqr(p, vehicle):
+    if vehicle is not None and vehicle.n_corners > 1:
+        return CarLQR(vehicle)                        # on the car's own linear model
+    return ClippedLQR(p, force_max=getattr(vehicle, "force_max", None))
+
+
+def _previewed(cls):
+    return lambda p, vehicle: cls(p, force_max=getattr(vehicle, "force_max", None))
+
+
+def _law(name, vehicles, actuators, build) -> tuple[str, Law]:
+    return name, Law(name, vehicles, actuators, build)
+
+
+# Keyed by `names.CLASSIC_NAMES`, `PREVIEW_NAMES` and `CAR_NAMES`, in their order (a test
+# pins it).
+LAWS: dict[str, Law] = dict([
+    _law("passive", EVERY_VEHICLE, BOTH, _passive),
+    _law("skyhook-onoff", EVERY_VEHICLE, (SEED,), _classic(SkyhookOnOff)),
+    _law("skyhook", EVERY_VEHICLE, (SEED,), _classic(Skyhook)),
+    _law("skyhook-stiffness", EVERY_VEHICLE, (SEED,), _classic(SkyhookStiffness)),
+    _law("groundhook", EVERY_VEHICLE, (SEED,), _classic(Groundhook)),
+    _law("hybrid", EVERY_VEHICLE, (SEED,), _classic(Hybrid)),
+    _law("add", EVERY_VEHICLE, (SEED,), _classic(ADD)),
+    _law("add-stiffness", EVERY_VEHICLE, (SEED,),
+         _classic(lambda p: ADD(p, stiffness=True, name="add-stiffness"))),
+    _law("sh-add", EVERY_VEHICLE, (SEED,), _classic(SkyhookADD)),
+    _law("lqr", EVERY_VEHICLE, BOTH, _lqr),
+    _law("preview-lqr", (QUARTER,), BOTH, _previewed(PreviewLQR)),
+    _law("mpc", (QUARTER,), BOTH, _previewed(MPC)),
+    _law("modal-skyhook", CARS, BOTH, lambda p, vehicle: ModalSkyhook(vehicle)),
+])
+"""Every named law with the vehicles and actuators it supports."""
+
+
+def supports(name: str, vehicle=None) -> str | None:
+    """None if the law `name` drives `vehicle` (None: the seed's quarter car), else why not
+    (one line: what it drives). Policies and shipped names are checked when loaded."""
+    law = LAWS[name]
+    kind, act = vehicle_kind(vehicle), actuator_kind(vehicle)
+    if kind not in law.vehicles:
+        if law.vehicles == CARS:
+            return "used on a half or full car (--vehicle half|full)"
+        if law.vehicles == (QUARTER,):
+            what = "the preview laws act" if name in PREVIEW_NAMES else "it acts"
+            return f"{what} on the quarter car only, not on the {kind} car"
+        return f"used on a {' or '.join(law.vehicles)} car"
+    if act not in law.actuators:
+        corner = " per corner" if kind != QUARTER else ""
+        return (f"lqr, passive or a policy with one action{corner} on the force actuator "
+                "(the other classic laws command (k_a, c_a))")
+    return None
+
 
 def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
                     vehicle=None) -> Controller:
@@ -120,33 +220,11 @@ def make_controller(name_or_path: str | Path, params: QuarterCarParams = PAPER,
                 f"a quarter-car policy after {PER_CORNER_PREFIX!r} (the classic laws run "
                 "per corner on a car by their own name)")
         return PerCorner(lambda corner: policy, vehicle)     # stateless: one for every corner
-    if key in CAR_NAMES:
-        require(car, "controller", spec, "used on a half or full car (--vehicle half|full)")
-        return ModalSkyhook(vehicle)
-    if key in _CLASSIC and car:
-        if getattr(vehicle, "force_max", None) is not None:
-            require(key in ("lqr", "passive"), "controller", spec,
-                    "lqr, passive or a policy with one action per corner on the force "
-                    "actuator (the other classic laws command (k_a, c_a))")
-        if key == "passive":
-            return Passive(vehicle.n_actuators)
-        if key == "lqr":
-            return CarLQR(vehicle)          # on the car's own linear model
-        return PerCorner(_CLASSIC[key], vehicle)
-    force_max = getattr(vehicle, "force_max", None)
-    if force_max is not None and key in _CLASSIC:
-        # The force actuator: LQR's force is realisable as it is (clipped); passive is 0.
-        require(key in ("lqr", "passive"), "controller", spec,
-                "lqr, passive or a policy with one action on the force actuator "
-                "(the other classic laws command (k_a, c_a))")
-        return Passive(1) if key == "passive" else ClippedLQR(params, force_max=force_max)
-    if key in _CLASSIC:
-        return _CLASSIC[key](params)
-    if key in _PREVIEW:
-        if vehicle is not None and vehicle.n_corners > 1:
-            raise InputError(f"controller = {spec!r}: the preview laws act on the quarter car "
-                             f"only, not on {getattr(vehicle, 'name', 'this vehicle')!r}")
-        return _PREVIEW[key](params, force_max=force_max)
+    if key in LAWS:
+        why = supports(key, vehicle)
+        if why is not None:
+            raise InputError(f"controller = {spec!r}: {why}")
+        return LAWS[key].build(params, vehicle)
     if key in SHIPPED_NAMES or Path(spec).suffix.lower() in POLICY_SUFFIXES:
         return load_policy(key if key in SHIPPED_NAMES else spec)
     if Path(spec).is_file():
