@@ -11,7 +11,7 @@ stateful `PreviewSensor` of n cars.
 - ``"time"``: sample j is the road the wheel reaches j·spacing seconds later, at
   distance v·j·spacing [m] (v the car's speed). ``spacing=None`` means one control step
   dt: the samples are then read from the closed loop's own road grid (rows
-  t + j·dt), which is the project's historical preview, bit for bit;
+  t + j·dt), the ideal preview of the observation tables (`rollout.observations`);
 - ``"distance"``: sample j is the road j·spacing metres ahead, whatever the speed, so
   their spacing in time is spacing/v (a camera or lidar reads the road at fixed
   distances).
@@ -127,7 +127,7 @@ class PreviewModel:
 
     @property
     def ideal(self) -> bool:
-        """True for the historical preview: on the grid and error-free (builds to None)."""
+        """True for the ideal preview: on the grid and error-free (builds to None)."""
         return self.on_grid and self.exact
 
     def times(self, n_ahead: int, dt: float, speed: float) -> np.ndarray:

@@ -8,7 +8,7 @@ episode's road and speed from the env's Generators, and float32 observations.
 The drawn roads go to the rollout on their own grids (`Rollout.reset_held`), and the
 rollout holds `ROAD_CHUNK` road rows per env, refilled as the episode goes on: a reset of
 4096 ISO envs makes no `RoadProfile` and samples only the first 1024 rows of each road.
-Roads given in the reset options are sampled whole (`sample_roads`), as before.
+Roads given in the reset options are sampled whole (`sample_roads`).
 """
 
 from __future__ import annotations
