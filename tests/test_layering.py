@@ -81,3 +81,43 @@ def test_every_top_level_module_has_a_layer():
     tops = {p.stem if p.is_file() else p.name for p in SRC.iterdir()
             if (p.suffix == ".py" or (p.is_dir() and (p / "__init__.py").exists()))}
     assert tops - {"__init__"} <= set(RANK), tops - set(RANK)
+
+
+def _module_file(module: str) -> Path | None:
+    """The .py file of a module name (None for a package or a name inside a module)."""
+    path = SRC.parent.joinpath(*module.split(".")).with_suffix(".py")
+    return path if path.is_file() and path.name != "__init__.py" else None
+
+
+def test_no_import_loops_between_modules():
+    """No cycle among the modules' imports, lazy ones included: a loop held by a lazy import
+    means two modules each need the other, and belongs in a third both import."""
+    graph: dict[Path, set[Path]] = {}
+    for path in FILES:
+        if path.name == "__init__.py":
+            continue
+        edges = set()
+        for module, _ in _imports(path):
+            for name in (module, module.rpartition(".")[0]):   # a module, or a name in one
+                target = _module_file(name) if name.startswith("suspensionlab") else None
+                if target is not None and target != path:
+                    edges.add(target)
+                    break
+        graph[path] = edges
+    done: set[Path] = set()
+    loops = []
+
+    def visit(node: Path, stack: list[Path]) -> None:
+        if node in stack:
+            loops.append(" → ".join(str(p.relative_to(SRC)) for p in
+                                    stack[stack.index(node):] + [node]))
+            return
+        if node in done:
+            return
+        for nxt in sorted(graph.get(node, ())):
+            visit(nxt, stack + [node])
+        done.add(node)
+
+    for node in sorted(graph):
+        visit(node, [])
+    assert not loops, "\n".join(loops)

@@ -21,7 +21,7 @@ height (observation set "state").
 
 With the fully active force actuator (``force_max``, `vehicle.model.QuarterCar`) the
 force is applied as it is, clipped to ±F_max, and the gain is the **discrete** design
-for the control step dt (`preview_lqr.discretise`: the same cost integrated exactly
+for the control step dt (`discretise`: the same cost integrated exactly
 under the zero-order hold, solved with the DARE; `PreviewLQR` with no preview): the
 continuous gain held over a 10 ms step drives the force actuator between its bounds
 (hump mean |ẍ_b| +169 % against passive with F_max = 2000 N; BENCHMARKS.md, "preview
@@ -32,11 +32,12 @@ element's reach, so the continuous gain stays the law there (the tuned weights a
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from ..common.validation import require_nonnegative, require_positive
+from ..common.validation import InputError, require_nonnegative, require_positive
 from ..roads.paper import PAPER_DT
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_R, STATE_X_W
 from ..vehicle.linear import linear_plant
@@ -171,8 +172,6 @@ class ClippedLQR(FeedbackLaw):
         """K of f_a = −K z, z = [d, ẋ_b, x_w − x_r, ẋ_w]; shape (1, 4): the continuous
         design, or with `force_max` the discrete one for `dt` (module docstring)."""
         if self.force_max is not None:
-            from .preview_lqr import discretise, dlqr  # it builds on this module
-
             lq = discretise(self.params, self.dt, self.q_v, self.q_d, self.q_t, self.r)
             return dlqr(lq.Phi, lq.Gamma, lq.Q, lq.R, lq.N)[0]
         m = relative_model(self.params)
@@ -194,3 +193,83 @@ class ClippedLQR(FeedbackLaw):
         d = obs[:, STATE_X_B] - obs[:, STATE_X_W]
         d_dot = obs[:, STATE_V_B] - obs[:, STATE_V_W]
         return realise_force(self.desired_force(obs), d, d_dot, self.params)
+
+
+@dataclass(frozen=True)
+class DiscreteLQ:
+    """The quarter car's ZOH model and its exactly integrated cost, one control step."""
+
+    Phi: np.ndarray
+    """e^{A_z dt}, shape (4, 4)."""
+    Gamma: np.ndarray
+    """Response to the held force f_a, shape (4, 1) [per N]."""
+    G: np.ndarray
+    """Response to the road increment Δ_k, shape (4, 1) [per m]."""
+    W: np.ndarray
+    """Per-step weight of y = [z, f_a, Δ], shape (6, 6): Σ yᵀW y = the continuous J."""
+
+    @property
+    def Q(self) -> np.ndarray:
+        return self.W[:4, :4]
+
+    @property
+    def N(self) -> np.ndarray:
+        return self.W[:4, 4:5]
+
+    @property
+    def R(self) -> np.ndarray:
+        return self.W[4:5, 4:5]
+
+
+def discretise(params: QuarterCarParams, dt: float, q_v: float, q_d: float, q_t: float,
+               r: float) -> DiscreteLQ:
+    """ZOH discretisation of the relative model and Van Loan's exact per-step cost.
+
+    Parameters
+    ----------
+    dt : float, [s]
+        Control step.
+    q_v, q_d, q_t, r : float
+        ClippedLQR's continuous weights (same units and meaning).
+    """
+    if not (dt > 0 and np.isfinite(dt)):
+        raise InputError(f"dt = {dt}: must be > 0")
+    m = relative_model(params)
+    # Inputs held over the step: f_a, and Δ through the tyre damper's road velocity Δ/dt.
+    F = np.zeros((6, 6))
+    F[:4, :4] = m.A
+    F[:4, 4:5] = m.B
+    F[:4, 5:6] = m.tyre / dt
+    c_a = np.concatenate([m.c[0], m.d[0], [0.0]])[None, :]        # ẍ_b = c_a·y
+    W = c_a.T @ c_a + np.diag([q_d, q_v, q_t, 0.0, r, 0.0])
+    # Van Loan: expm([[−Fᵀ, W], [0, F]]·dt) = [[·, E12], [0, E22]], W_d = E22ᵀ E12.
+    big = np.zeros((12, 12))
+    big[:6, :6] = -F.T
+    big[:6, 6:] = W
+    big[6:, 6:] = F
+    from scipy.linalg import expm  # here: the registry imports this module
+
+    E = expm(big * dt)
+    E22 = E[6:, 6:]
+    W_d = E22.T @ E[:6, 6:]
+    W_d = 0.5 * (W_d + W_d.T)
+    Phi = E22[:4, :4]
+    Gamma = E22[:4, 4:5]
+    # The road's step at the end of the interval moves x_w − x_r by −Δ.
+    G = E22[:4, 5:6] + np.array([[0.0], [0.0], [-1.0], [0.0]])
+    return DiscreteLQ(Phi, Gamma, G, W_d)
+
+
+def dlqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
+         N: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Discrete LQR: u = −K x minimising Σ xᵀQx + 2xᵀNu + uᵀRu; returns (K, P)."""
+    from scipy.linalg import solve_discrete_are
+
+    N = np.zeros((A.shape[0], B.shape[1])) if N is None else N
+    P = solve_discrete_are(A, B, Q, R, s=N)
+    return gain(A, B, R, N, P), P
+
+
+def gain(A, B, R, N, P) -> np.ndarray:
+    """The DLQR gain (R + BᵀPB)⁻¹(BᵀPA + Nᵀ) of a Riccati solution P."""
+    return np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A + N.T)

@@ -49,8 +49,6 @@ force actuator) it is applied as it is, clipped to ±F_max.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..common.validation import InputError, require_positive
@@ -58,81 +56,16 @@ from ..roads.paper import PAPER_DT
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_R, STATE_X_W, layout
 from ..vehicle.params import PAPER, QuarterCarParams
 from .actuator import FeedbackLaw, realise_force
-from .lqr import lqr_weights, relative_model
+from .lqr import DiscreteLQ, discretise, dlqr, gain, lqr_weights
 
 DEFAULT_PREVIEW = 50
 """Default preview length [samples]: 0.5 s at the paper's dt = 0.01 s (0.5 m at 1 m/s)."""
-
-
-@dataclass(frozen=True)
-class DiscreteLQ:
-    """The quarter car's ZOH model and its exactly integrated cost, one control step."""
-
-    Phi: np.ndarray
-    """e^{A_z dt}, shape (4, 4)."""
-    Gamma: np.ndarray
-    """Response to the held force f_a, shape (4, 1) [per N]."""
-    G: np.ndarray
-    """Response to the road increment Δ_k, shape (4, 1) [per m]."""
-    W: np.ndarray
-    """Per-step weight of y = [z, f_a, Δ], shape (6, 6): Σ yᵀW y = the continuous J."""
-
-    @property
-    def Q(self) -> np.ndarray:
-        return self.W[:4, :4]
-
-    @property
-    def N(self) -> np.ndarray:
-        return self.W[:4, 4:5]
-
-    @property
-    def R(self) -> np.ndarray:
-        return self.W[4:5, 4:5]
 
 
 def relative_state(obs: np.ndarray) -> np.ndarray:
     """z = [d, ẋ_b, x_w − x_r, ẋ_w] from "state" (or "state-preview") observations, (n, 4)."""
     return np.stack([obs[:, STATE_X_B] - obs[:, STATE_X_W], obs[:, STATE_V_B],
                      obs[:, STATE_X_W] - obs[:, STATE_X_R], obs[:, STATE_V_W]], axis=-1)
-
-
-def discretise(params: QuarterCarParams, dt: float, q_v: float, q_d: float, q_t: float,
-               r: float) -> DiscreteLQ:
-    """ZOH discretisation of the relative model and Van Loan's exact per-step cost.
-
-    Parameters
-    ----------
-    dt : float, [s]
-        Control step.
-    q_v, q_d, q_t, r : float
-        ClippedLQR's continuous weights (same units and meaning).
-    """
-    if not (dt > 0 and np.isfinite(dt)):
-        raise InputError(f"dt = {dt}: must be > 0")
-    m = relative_model(params)
-    # Inputs held over the step: f_a, and Δ through the tyre damper's road velocity Δ/dt.
-    F = np.zeros((6, 6))
-    F[:4, :4] = m.A
-    F[:4, 4:5] = m.B
-    F[:4, 5:6] = m.tyre / dt
-    c_a = np.concatenate([m.c[0], m.d[0], [0.0]])[None, :]        # ẍ_b = c_a·y
-    W = c_a.T @ c_a + np.diag([q_d, q_v, q_t, 0.0, r, 0.0])
-    # Van Loan: expm([[−Fᵀ, W], [0, F]]·dt) = [[·, E12], [0, E22]], W_d = E22ᵀ E12.
-    big = np.zeros((12, 12))
-    big[:6, :6] = -F.T
-    big[:6, 6:] = W
-    big[6:, 6:] = F
-    from scipy.linalg import expm  # here: the registry imports this module
-
-    E = expm(big * dt)
-    E22 = E[6:, 6:]
-    W_d = E22.T @ E[:6, 6:]
-    W_d = 0.5 * (W_d + W_d.T)
-    Phi = E22[:4, :4]
-    Gamma = E22[:4, 4:5]
-    # The road's step at the end of the interval moves x_w − x_r by −Δ.
-    G = E22[:4, 5:6] + np.array([[0.0], [0.0], [-1.0], [0.0]])
-    return DiscreteLQ(Phi, Gamma, G, W_d)
 
 
 def augmented(lq: DiscreteLQ, n_preview: int
@@ -156,20 +89,6 @@ def augmented(lq: DiscreteLQ, n_preview: int
     return A, B, Q, lq.R.copy(), N
 
 
-def dlqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
-         N: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Discrete LQR: u = −K x minimising Σ xᵀQx + 2xᵀNu + uᵀRu; returns (K, P)."""
-    from scipy.linalg import solve_discrete_are
-
-    N = np.zeros((A.shape[0], B.shape[1])) if N is None else N
-    P = solve_discrete_are(A, B, Q, R, s=N)
-    return _gain(A, B, R, N, P), P
-
-
-def _gain(A, B, R, N, P) -> np.ndarray:
-    return np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A + N.T)
-
-
 def preview_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, N: np.ndarray,
                  n_plant: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """(K, P) of the augmented problem: the plant's DARE, then the preview blocks exactly.
@@ -187,11 +106,11 @@ def preview_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, N: 
     P = np.zeros_like(Q)
     P[:p, :p] = P_zz
     for _ in range(A.shape[0] - p + 2):
-        K = _gain(A, B, R, N, P)
+        K = gain(A, B, R, N, P)
         P = A.T @ P @ A - (A.T @ P @ B + N) @ K + Q
         P = 0.5 * (P + P.T)
         P[:p, :p] = P_zz
-    return _gain(A, B, R, N, P), P
+    return gain(A, B, R, N, P), P
 
 
 def increments(preview: np.ndarray) -> np.ndarray:

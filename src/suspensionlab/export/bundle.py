@@ -24,7 +24,7 @@ from ..common.fileset import replace_set
 from ..common.validation import InputError, require
 from ..controllers.policy import MLPPolicy, load_policy
 from . import manifest
-from .spec import DEFAULT_OPTIONS, ExportOptions, check_name, check_policy
+from .spec import DEFAULT_OPTIONS, ExportOptions, check_name, check_policy, journal_tag
 
 FORMATS = ("onnx", "c")
 
@@ -88,11 +88,6 @@ def export_policy(spec: str, fmt: str, directory: str | Path, name: str = "polic
     final = {role: directory / p.name for role, p in files.items()}
     final["manifest"] = directory / index
     return ExportResult(final, doc_json, staging.recovered)
-
-
-def journal_tag(name: str) -> str:
-    """The `common.fileset` tag of bundle `name` (its journal folders: ``.NAME.export.*``)."""
-    return f"{name}.export"
 
 
 def _write(policy: MLPPolicy, fmt: str, directory: Path, name: str, options: ExportOptions,

@@ -190,3 +190,8 @@ def check_policy(policy: MLPPolicy) -> MLPPolicy:
                          "policy (pretrained, a .safetensors policy file or the authors' .pt); "
                          "classic laws are not MLPs")
     return policy
+
+
+def journal_tag(name: str) -> str:
+    """The `common.fileset` tag of bundle `name` (its journal folders: ``.NAME.export.*``)."""
+    return f"{name}.export"

@@ -40,6 +40,7 @@ from .spec import (
     TRAINING_RANGE,
     ExportOptions,
     actuator_gains,
+    journal_tag,
     reference_forward,
     sample_observations,
 )
@@ -176,7 +177,6 @@ def check_bundle(directory: str | Path, name: str = "policy", repair: bool = Tru
         names the file and what differs).
     """
     from . import manifest as _manifest
-    from .bundle import journal_tag
 
     directory = Path(directory)
     note = recover(directory, journal_tag(name)) if repair else None

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.validation import InputError
+from .native import VEHICLES
 
 _KEYS = ("fmu", "vehicle", "force_max", "design", "parameters", "variables")
 """The keys of a map."""
@@ -112,8 +113,6 @@ def fmu_fields(vehicle) -> dict:
 
 def design_model(fmap: FmuMap):
     """The native model of the map's layout, with its [design] parameters and actuator."""
-    from .registry import VEHICLES
-
     key = fmap.vehicle.strip().lower()
     if key not in VEHICLES:
         raise InputError(f"{fmap.path}: vehicle = {fmap.vehicle!r}: must be one of "

@@ -10,6 +10,7 @@ from .corner_car import FullCar, HalfCar
 from .full_car import FullCarParams
 from .half_car import HalfCarParams
 from .model import QuarterCar, VehicleModel
+from .native import VEHICLES  # noqa: F401  (public here too)
 from .params import QuarterCarParams
 
 MODELS: dict[type, type] = {QuarterCarParams: QuarterCar, HalfCarParams: HalfCar,
@@ -32,8 +33,6 @@ def model_for(params: object) -> VehicleModel:
                         ) from None
 
 
-VEHICLES: dict[str, type] = {"quarter": QuarterCar, "half": HalfCar, "full": FullCar}
-"""Vehicle names (``--vehicle``) → model class (default parameters)."""
 
 
 def make_vehicle(name: str) -> VehicleModel:

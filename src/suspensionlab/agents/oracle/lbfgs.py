@@ -9,7 +9,7 @@ is bang-bang almost everywhere (most settings at a bound), where a tanh
 parameterisation's gradient vanishes; a box-bounded quasi-Newton method does not stall
 there (the Adam optimiser of `optimize` does).
 
-Objective per road (`optimize.parse_objective`), in true time:
+Objective per road (`objective.parse_objective`), in true time:
 W·mean_k |ẋ_b(t_k)|/P_v + (1 − W)·mean |ẍ_b|/P_a, the acceleration mean over the
 integrator's grid (`SimulationRecord.a_b_dense`), P_v, P_a the passive values on the
 same road. Roads are independent and the objective a sum over them, so all roads of a
@@ -53,7 +53,7 @@ from ...vehicle.params import (
 from ...vehicle.quarter_car import internal_steps
 from .dynamics import quarter_plant
 from .linear import LinearPlant, backward, expand, forward
-from .optimize import parse_objective
+from .objective import parse_objective
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ class BoundConfig:
     """Settings of the L-BFGS-B road-aware optimum."""
 
     objective: str = "v_b"
-    """"v_b", "a_b" (true time) or "mix:W" (`optimize.parse_objective`)."""
+    """"v_b", "a_b" (true time) or "mix:W" (`objective.parse_objective`)."""
     iterations: int = 150
     """L-BFGS-B iterations per continuation stage and start."""
     smoothing: tuple[float, ...] = (0.05, 0.0)

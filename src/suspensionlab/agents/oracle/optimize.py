@@ -2,7 +2,7 @@
 
 `OracleConfig.method` picks the optimiser: ``"lbfgsb"`` (the default: box-bounded
 L-BFGS-B with the exact adjoint, true-time objectives, `lbfgs`) or ``"adam"`` (this
-module's earlier optimiser, below; its ``a_b`` objective is the seed's sampled ẍ_b). A
+module's tanh-bounded optimiser, below; its ``a_b`` objective is the seed's sampled ẍ_b). A
 local optimiser's result is the "best found", not a limit. The Adam method:
 
 For every road the T settings are free parameters, k_a = k_a_min + (k_a_max −
@@ -41,31 +41,12 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ...common.validation import InputError, require
+from ...common.validation import require
 from ...roads.paper import PAPER_DT, PAPER_STEPS
 from ...vehicle.params import PAPER, QuarterCarParams, action_to_actuator, actuator_to_action
 from .dynamics import rollout
-
-OBJECTIVES = ("v_b", "a_b", "mix:W")
-"""Objective names; W in mix:W is the weight of mean |ẋ_b| in [0, 1]."""
-
-
-def parse_objective(objective: str) -> float:
-    """Weight W of mean |ẋ_b| (1 for "v_b", 0 for "a_b", W for "mix:W")."""
-    if objective == "v_b":
-        return 1.0
-    if objective == "a_b":
-        return 0.0
-    if isinstance(objective, str) and objective.startswith("mix:"):
-        try:
-            w = float(objective[4:])
-        except ValueError:
-            w = math.nan
-        if 0.0 <= w <= 1.0:
-            return w
-    raise InputError(f"oracle objective = {objective!r}: must be v_b, a_b or mix:W with W in "
-                     "[0, 1]")
-
+from .lbfgs import BoundConfig, bound_sequences
+from .objective import OBJECTIVES, parse_objective  # noqa: F401  (public here too)
 
 METHODS = ("lbfgsb", "adam")
 """Optimisers of `OracleConfig.method`."""
@@ -166,8 +147,6 @@ def _theta_of(k_a: np.ndarray, c_a: np.ndarray, p: QuarterCarParams) -> np.ndarr
 def run_bound(solve: Callable, config: OracleConfig) -> OracleResult:
     """Run an L-BFGS-B bound (`solve(BoundConfig) -> BoundResult`) under `config`, as an
     `OracleResult`: the one translation for the quarter car and the cars."""
-    from .lbfgs import BoundConfig
-
     res = solve(BoundConfig(
         objective=config.objective, iterations=config.iterations or 150,
         smoothing=tuple(config.smoothing), optimized_starts=config.optimized_starts,
@@ -208,8 +187,6 @@ def optimize_sequences(road: np.ndarray, params: QuarterCarParams = PAPER, dt: f
     """
     config = OracleConfig() if config is None else config
     if config.method == "lbfgsb":
-        from .lbfgs import bound_sequences
-
         return run_bound(lambda bound: bound_sequences(road, params, dt, steps, substeps,
                                                        bound, initial=initial), config)
     prev_threads = torch.get_num_threads()
