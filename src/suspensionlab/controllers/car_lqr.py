@@ -34,6 +34,34 @@ from .lqr import lqr_gain, lqr_weights
 from .per_corner import corner_params
 
 
+def equilibrium(plant) -> np.ndarray:
+    """E of the static equilibrium on the road heights, s_eq = E·x_r = −A⁻¹·B_x_r·x_r, (S, C)."""
+    return -np.linalg.solve(plant.A, plant.B_x_r)
+
+
+def car_cost(vehicle, q_v: float, q_d: float, q_t: float, r: float):
+    """(plant, Q, N, R) of the cost ∫ xᵀQx + 2xᵀNf + fᵀRf over (s − s_eq, f) (module
+    docstring), on the car's linear model (`linear_plant`), R with its warp floor."""
+    g = vehicle.geometry
+    C, D, T = g.n_corners, g.n_dof, g.T
+    plant = linear_plant(vehicle)
+    A, B_f = plant.A, plant.B_force
+    S = A.shape[0]
+    v0 = D + C
+    # Corner outputs as rows over (s, f): a_c, v_c, d_c, t_c.
+    Ca, Da = T @ A[v0:v0 + D], T @ B_f[v0:v0 + D]
+    Cv = np.zeros((C, S))
+    Cv[:, v0:v0 + D] = T
+    Cd = plant.deflection
+    Ct = np.zeros((C, S))
+    Ct[:, D:D + C] = np.eye(C)
+    Q = Ca.T @ Ca + q_v * Cv.T @ Cv + q_d * Cd.T @ Cd + q_t * Ct.T @ Ct
+    N = Ca.T @ Da
+    floor = 1e-3 * np.trace(Da.T @ Da) / C if np.linalg.matrix_rank(Da) < C else 0.0
+    R = Da.T @ Da + max(r, floor) * np.eye(C)
+    return plant, Q, N, R
+
+
 class CarLQR:
     """LQR force per corner on a half or full car's linear model, realised in bounds.
 
@@ -54,26 +82,11 @@ class CarLQR:
         g = vehicle.geometry
         self.D, self.C = g.n_dof, g.n_corners
         self.q_v, self.q_d, self.q_t, self.r = lqr_weights(q_v, q_d, q_t, r)
-        plant = linear_plant(vehicle)
-        A, B_f = plant.A, plant.B_force
-        C, D, T = self.C, self.D, g.T
-        self.eq = -np.linalg.solve(A, plant.B_x_r)         # s_eq = eq @ x_r
-        S = A.shape[0]
-        v0 = D + C
-        # Corner outputs as rows over (s, f): a_c, v_c, d_c, t_c.
-        Ca, Da = T @ A[v0:v0 + D], T @ B_f[v0:v0 + D]
-        Cv = np.zeros((C, S))
-        Cv[:, v0:v0 + D] = T
-        Cd = plant.deflection
-        Ct = np.zeros((C, S))
-        Ct[:, D:D + C] = np.eye(C)
-        Q = Ca.T @ Ca + self.q_v * Cv.T @ Cv + self.q_d * Cd.T @ Cd + self.q_t * Ct.T @ Ct
-        N = Ca.T @ Da
-        floor = 1e-3 * np.trace(Da.T @ Da) / C if np.linalg.matrix_rank(Da) < C else 0.0
-        R = Da.T @ Da + max(self.r, floor) * np.eye(C)
-        self.K, _ = lqr_gain(A, B_f, Q, R, N)
-        self.corners = [corner_params(vehicle, c) for c in range(C)]
-        blocks = layout("state", vehicle.n_states, C)
+        plant, Q, N, R = car_cost(vehicle, self.q_v, self.q_d, self.q_t, self.r)
+        self.eq = equilibrium(plant)
+        self.K, _ = lqr_gain(plant.A, plant.B_force, Q, R, N)
+        self.corners = [corner_params(vehicle, c) for c in range(self.C)]
+        blocks = layout("state", vehicle.n_states, self.C)
         self._state, self._x_r = blocks["state"], blocks["x_r"]
 
     def reset(self, n: int, rng: np.random.Generator | None = None) -> None:

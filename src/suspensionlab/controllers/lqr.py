@@ -242,22 +242,29 @@ def discretise(params: QuarterCarParams, dt: float, q_v: float, q_d: float, q_t:
     F[:4, 5:6] = m.tyre / dt
     c_a = np.concatenate([m.c[0], m.d[0], [0.0]])[None, :]        # ẍ_b = c_a·y
     W = c_a.T @ c_a + np.diag([q_d, q_v, q_t, 0.0, r, 0.0])
-    # Van Loan: expm([[−Fᵀ, W], [0, F]]·dt) = [[·, E12], [0, E22]], W_d = E22ᵀ E12.
-    big = np.zeros((12, 12))
-    big[:6, :6] = -F.T
-    big[:6, 6:] = W
-    big[6:, 6:] = F
-    from scipy.linalg import expm  # here: the registry imports this module
-
-    E = expm(big * dt)
-    E22 = E[6:, 6:]
-    W_d = E22.T @ E[:6, 6:]
-    W_d = 0.5 * (W_d + W_d.T)
+    E22, W_d = van_loan(F, W, dt)
     Phi = E22[:4, :4]
     Gamma = E22[:4, 4:5]
     # The road's step at the end of the interval moves x_w − x_r by −Δ.
     G = E22[:4, 5:6] + np.array([[0.0], [0.0], [-1.0], [0.0]])
     return DiscreteLQ(Phi, Gamma, G, W_d)
+
+
+def van_loan(F: np.ndarray, W: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(e^{F·dt}, W_d = ∫₀^dt e^{Fᵀs} W e^{Fs} ds) of ẏ = F y: the exact per-step weight
+    of the continuous cost ∫ yᵀ W y dt (Van Loan, IEEE TAC 1978: expm([[−Fᵀ, W], [0, F]]·dt)
+    = [[·, E12], [0, E22]], W_d = E22ᵀ E12)."""
+    from scipy.linalg import expm  # here: the registry imports this module
+
+    n = F.shape[0]
+    big = np.zeros((2 * n, 2 * n))
+    big[:n, :n] = -F.T
+    big[:n, n:] = W
+    big[n:, n:] = F
+    E = expm(big * dt)
+    E22 = E[n:, n:]
+    W_d = E22.T @ E[:n, n:]
+    return E22, 0.5 * (W_d + W_d.T)
 
 
 def dlqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,

@@ -90,22 +90,26 @@ def augmented(lq: DiscreteLQ, n_preview: int
 
 
 def preview_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, N: np.ndarray,
-                 n_plant: int = 4) -> tuple[np.ndarray, np.ndarray]:
+                 n_plant: int = 4, n_preview: int | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """(K, P) of the augmented problem: the plant's DARE, then the preview blocks exactly.
 
     The plant block P_zz solves the plant's own DARE (`solve_discrete_are` on
     (Φ, Γ, Q_zz, R, N_z)): the register does not act on it. The register is
     nilpotent (it empties in N steps), so N + 2 sweeps of the Riccati map from
     blkdiag(P_zz, 0) give the (z, w) and (w, w) blocks exactly: sweep i fixes the
-    columns of preview sample i. scipy's DARE on the whole augmented pencil is the same
-    solution where it converges, but its eigenvalues at 0 and ∞ (from the shift) make it
-    fail for some weights ("Failed to find a finite solution"), hence this route.
+    columns of preview sample i (`n_preview` samples per register, registers side by side:
+    the plant's part of the state is the first `n_plant`). scipy's DARE on the whole
+    augmented pencil is the same solution where it converges, but its eigenvalues at 0 and
+    ∞ (from the shift) make it fail for some weights ("Failed to find a finite
+    solution"), hence this route.
     """
     p = n_plant
     _, P_zz = dlqr(A[:p, :p], B[:p], Q[:p, :p], R, N[:p])
     P = np.zeros_like(Q)
     P[:p, :p] = P_zz
-    for _ in range(A.shape[0] - p + 2):
+    n = A.shape[0] - p if n_preview is None else n_preview
+    for _ in range(n + 2):
         K = gain(A, B, R, N, P)
         P = A.T @ P @ A - (A.T @ P @ B + N) @ K + Q
         P = 0.5 * (P + P.T)

@@ -14,6 +14,7 @@ add-stiffness       `ADD` switching k_a too                            extended
 sh-add              `SkyhookADD` (mixed SH–ADD)                        extended
 lqr                 `ClippedLQR`                                       state
 preview-lqr         `PreviewLQR`, 50 samples ahead (0.5 s at dt 0.01)  state-preview:50
+                    (`CarPreviewLQR` on a car, 50 ahead of each wheel)
 mpc                 `MPC`, OSQP, H = 50 steps, 50 samples ahead        state-preview:50
 modal-skyhook       `ModalSkyhook`: heave/pitch/roll sky-hook (cars)   state
 pretrained          the shipped policy (`policy.load_policy`)          its own
@@ -23,11 +24,12 @@ per-corner:P        quarter-car policy P on each corner of a car       P's
 ==================  =================================================  ===========
 
 Classic laws take their tuned gains (`controllers.tuned`); the preview laws take the
-LQR's. The preview laws (`PREVIEW_NAMES`) are designed for the quarter car at the
-paper's control step dt = 0.01 s (50 samples = 0.5 s, 0.5 m at 1 m/s); they are not
-classic laws (no per-corner form, not among compare's default starts). On a half or
-full car (``vehicle``) the classic laws run per corner (`per_corner`), ``lqr`` is
-`car_lqr.CarLQR` on the car's linear model, and ``modal-skyhook`` is for cars only. A
+LQR's. The preview laws (`PREVIEW_NAMES`) are designed at the paper's control step
+dt = 0.01 s (50 samples = 0.5 s, 0.5 m at 1 m/s); they are not classic laws (no per-corner
+form, not among compare's default starts). On a half or full car (``vehicle``) the classic
+laws run per corner (`per_corner`), ``lqr`` is `car_lqr.CarLQR` and ``preview-lqr``
+`car_preview_lqr.CarPreviewLQR` on the car's linear model, and ``modal-skyhook`` is for
+cars only. A
 quarter-car policy runs on a car only when asked: ``per-corner:pretrained`` drives each
 corner with it, on that corner's readings.
 
@@ -39,8 +41,9 @@ and `make_controller` refuses it before building anything:
 law                 vehicles             actuators
 ==================  ===================  ============
 passive, lqr        quarter, half, full  seed, force
+preview-lqr         quarter, half, full  seed, force
 skyhook … sh-add    quarter, half, full  seed
-preview-lqr, mpc    quarter              seed, force
+mpc                 quarter              seed, force
 modal-skyhook       half, full           seed, force
 ==================  ===================  ============
 """
@@ -57,6 +60,7 @@ from ..vehicle.registry import resolve_vehicle
 from .add import ADD, SkyhookADD
 from .base import Controller, Passive
 from .car_lqr import CarLQR
+from .car_preview_lqr import CarPreviewLQR
 from .groundhook import Groundhook, Hybrid
 from .lqr import ClippedLQR
 from .modal_skyhook import ModalSkyhook
@@ -132,8 +136,12 @@ def _lqr(p, vehicle):
     return ClippedLQR(p, force_max=getattr(vehicle, "force_max", None))
 
 
-def _previewed(cls):
-    return lambda p, vehicle: cls(p, force_max=getattr(vehicle, "force_max", None))
+def _previewed(cls, car_cls=None):
+    def build(p, vehicle):
+        if vehicle is not None and vehicle.n_corners > 1:
+            return car_cls(vehicle)                   # on the car's own linear model
+        return cls(p, force_max=getattr(vehicle, "force_max", None))
+    return build
 
 
 def _law(name, vehicles, actuators, build) -> tuple[str, Law]:
@@ -154,7 +162,7 @@ LAWS: dict[str, Law] = dict([
          _classic(lambda p: ADD(p, stiffness=True, name="add-stiffness"))),
     _law("sh-add", EVERY_VEHICLE, (SEED,), _classic(SkyhookADD)),
     _law("lqr", EVERY_VEHICLE, BOTH, _lqr),
-    _law("preview-lqr", (QUARTER,), BOTH, _previewed(PreviewLQR)),
+    _law("preview-lqr", EVERY_VEHICLE, BOTH, _previewed(PreviewLQR, CarPreviewLQR)),
     _law("mpc", (QUARTER,), BOTH, _previewed(MPC)),
     _law("modal-skyhook", CARS, BOTH, lambda p, vehicle: ModalSkyhook(vehicle)),
 ])
