@@ -15,9 +15,12 @@ import pytest
 from suspensionlab.controllers.car_lqr import CarLQR
 from suspensionlab.controllers.car_preview_lqr import CarPreviewLQR
 from suspensionlab.controllers.lqr import gain
+from suspensionlab.controllers.mpc import MPC, CarMPC
 from suspensionlab.controllers.per_corner import corner_params
 from suspensionlab.controllers.preview_lqr import PreviewLQR
+from suspensionlab.roads.two_track import iso8608_two_track
 from suspensionlab.rollout import observations
+from suspensionlab.rollout.simulate import simulate
 from suspensionlab.vehicle.corner_car import FullCar, HalfCar
 from suspensionlab.vehicle.half_car import SEED
 
@@ -76,3 +79,44 @@ def test_the_gain_solves_the_augmented_riccati_equation(vehicle):
     assert np.abs(residual).max() <= 1e-9 * np.abs(P).max()
     np.testing.assert_allclose(law.K, K, rtol=1e-12, atol=1e-12 * np.abs(K).max())
     assert np.abs(np.linalg.eigvals(A - B @ K)).max() < 1.0
+
+
+def test_car_mpc_on_a_decoupled_half_car_is_two_quarter_car_mpcs():
+    """The half car's QP separates into the axles' (dynamic index 1): the first moves are
+    the quarter car's MPC on each axle, with the actuator box and the stroke active."""
+    car = HalfCar(SEED)
+    n, H = 8, 12
+    mpc = CarMPC(car, horizon=H, n_preview=n, stroke=0.02, eps=1e-10)
+    d = observations.dimension(mpc.observation, car.n_states, car.n_corners)
+    obs = np.random.default_rng(4).normal(0.0, 0.02, (6, d))
+    got = mpc.desired_force(obs)
+    assert set(mpc.statuses) == {"solved"}
+    for c in range(2):
+        quarter = MPC(corner_params(car, c), horizon=H, n_preview=n, stroke=0.02, eps=1e-10)
+        want = quarter.desired_force(_quarter_obs(car, obs, c, mpc.observation))
+        np.testing.assert_allclose(got[:, c], want, rtol=1e-5, atol=1e-5 * np.abs(want).max())
+
+
+@pytest.mark.parametrize("force", [None, 2000.0], ids=["seed", "force"])
+def test_car_mpc_unconstrained_with_terminal_cost_is_the_car_preview_lqr(force):
+    car = FullCar(force_max=force)
+    mpc = CarMPC(car, horizon=6, n_preview=5, bounded=False, stroke=10.0, eps=1e-10)
+    lqr = CarPreviewLQR(car, n_preview=5)
+    d = observations.dimension(mpc.observation, car.n_states, car.n_corners)
+    obs = np.random.default_rng(5).normal(0.0, 0.01, (4, d))
+    want = lqr.desired_force(obs)
+    np.testing.assert_allclose(mpc.desired_force(obs), want, rtol=0,
+                               atol=1e-6 * np.abs(want).max())
+
+
+def test_car_mpc_in_the_closed_loop_stays_in_bounds_and_solves_every_step():
+    car = FullCar()
+    mpc = CarMPC(car, horizon=8, n_preview=8)
+    road = iso8608_two_track("D", 60.0, np.random.default_rng(3), track=1.4, dx=0.01)
+    rec = simulate(car, [road, road], mpc, steps=60, speed=20.0, substeps=2)
+    assert len(mpc.statuses) == 2 * 60 and set(mpc.statuses) == {"solved"}
+    p = [corner_params(car, c) for c in range(4)]
+    for c in range(4):
+        assert np.all(rec.k_a[:, :, c] >= p[c].k_a_min - 1e-9)
+        assert np.all(rec.k_a[:, :, c] <= p[c].k_a_max + 1e-9)
+        assert np.all(np.abs(rec.c_a[:, :, c]) <= p[c].c_a_max + 1e-9)

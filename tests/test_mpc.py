@@ -100,7 +100,7 @@ def test_force_actuator_plain_box_on_every_move_and_the_rollout_in_bounds():
 
     def checked(obs):
         f = desired(obs)
-        moves.append(np.array([x[:mpc.horizon] * 1000.0 for x in mpc._last]))   # all moves
+        moves.append(np.array([x[:mpc.horizon] * 1000.0 for x in mpc.qp.last]))   # all moves
         return f
 
     mpc.desired_force = checked

@@ -74,6 +74,7 @@ class CarPreviewLQR(CarLQR):
         self.dt = float(dt)
         self.observation = f"state-preview:{n}" if n else "state"
         plant, Q, N, R = car_cost(vehicle, self.q_v, self.q_d, self.q_t, self.r)
+        self.plant = plant
         S, C = plant.n_states, plant.n_corners
         F = np.zeros((S + 2 * C, S + 2 * C))
         F[:S, :S] = plant.A

@@ -28,9 +28,8 @@ tolerance).
 (quadratic and linear penalty) so the QP is always feasible.
 
 **Solver.** OSQP (Stellato et al., Math. Prog. Comp. 2020), one solver per car, set up
-once (the Hessian and constraint matrix do not change), then per step only q, l, u are
-updated and the solution is warm-started from the previous one shifted by a step.
-Forces are scaled by 1 kN and the cost by its Hessian's mean diagonal.
+once, warm-started each step (`preview_qp.PreviewQP`, the one QP of this module and of
+`CarMPC`).
 
 **Solve time** (defaults H = 50, N = 50, eps 1e-5; one car on the paper hump, 1000
 steps × 3 runs, ``python benchmarks/mpc_timing.py``, 2-core Xeon VM, load average ≈ 2.2
@@ -42,11 +41,15 @@ time at dt = 10 ms on this machine, with margin; see BENCHMARKS.md.
 H: the LQR's closed loop has a mode of spectral radius 0.9996 per step (q_t = 0 leaves
 the tyre deflection nearly unweighted), so at H = 200 and 400 the first move still differs
 by 1.5 % and 1.3 % (of the largest force) on random states (tests/test_mpc.py).
+
+**On the half and full car** (`CarMPC`) the prediction model and cost are the car preview
+LQR's (`car_preview_lqr`: every wheel's road ahead, CarLQR's cost), the moves are the C
+corner forces of each step, each corner's box is its own actuator's achievable interval at
+its measured deflection and rate (or ±F_max), and the stroke bounds every corner's
+predicted deflection, the road's own rise over the horizon included (`preview_qp`).
 """
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 
@@ -55,10 +58,9 @@ from ..roads.paper import PAPER_DT
 from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_W
 from ..vehicle.params import PAPER, QuarterCarParams
 from .actuator import FeedbackLaw, achievable_force_range, realise_force
+from .car_preview_lqr import CarPreviewLQR
 from .preview_lqr import DEFAULT_PREVIEW, PreviewLQR
-
-F_SCALE = 1000.0
-"""Force unit of the decision variables [N]."""
+from .preview_qp import F_SCALE, PreviewQP  # noqa: F401  (public here too)
 
 
 class MPC(FeedbackLaw):
@@ -113,123 +115,129 @@ class MPC(FeedbackLaw):
         self.terminal, self.bounded, self.hold_bounds = bool(terminal), bool(bounded), bool(
             hold_bounds)
         self.eps = float(eps)
-        self.lqr = PreviewLQR(params, n_preview, dt, q_v, q_d, q_t, r)
-        self.observation = self.lqr.observation
-        self._build()
-        self.reset(1)
+        self.lqr = lqr = PreviewLQR(params, n_preview, dt, q_v, q_d, q_t, r)
+        self.observation = lqr.observation
+        d_x = np.zeros((1, lqr.A.shape[0]))
+        d_x[0, 0] = 1.0                                   # z[0] = d
+        self.qp = PreviewQP(lqr.A, lqr.B, lqr.Q, lqr.R, lqr.N, lqr.P if terminal else None,
+                            d_x, None, 4, lqr.n_preview, self.horizon, self.stroke,
+                            self.stroke_penalty, self.eps)
 
     def gains(self) -> dict[str, float]:
         return {**self.lqr.gains(), "horizon": self.horizon, "stroke": self.stroke}
 
-    def _build(self) -> None:
-        """Condensed prediction and the constant QP matrices."""
-        import scipy.sparse as sp  # here: the registry imports this module
-
-        A, B, Q, R, N = self.lqr.A, self.lqr.B, self.lqr.Q, self.lqr.R, self.lqr.N
-        H, n = self.horizon, A.shape[0]
-        Sx = np.zeros(((H + 1) * n, n))           # X_i = Sx_i X_0 + Su_i F
-        Su = np.zeros(((H + 1) * n, H))
-        Sx[:n] = np.eye(n)
-        for i in range(H):
-            Sx[(i + 1) * n:(i + 2) * n] = A @ Sx[i * n:(i + 1) * n]
-            Su[(i + 1) * n:(i + 2) * n] = A @ Su[i * n:(i + 1) * n]
-            Su[(i + 1) * n:(i + 2) * n, i:i + 1] += B
-        Xs = Sx.reshape(H + 1, n, n)[:H]                 # stage blocks i = 0..H−1
-        Us = Su.reshape(H + 1, n, H)[:H]
-        QU = np.einsum("nm,imb->inb", Q, Us)
-        NU = np.einsum("n,inb->ib", N[:, 0], Us)             # Nᵀ X_i's F part, row i
-        Hq = np.einsum("ina,inb->ab", Us, QU) + NU + NU.T + R[0, 0] * np.eye(H)
-        Lq = np.einsum("inb,inm->bm", QU, Xs) + np.einsum("n,inm->im", N[:, 0], Xs)
-        if self.terminal:
-            UH, XH = Su[H * n:], Sx[H * n:]
-            Hq = Hq + UH.T @ self.lqr.P @ UH
-            Lq = Lq + UH.T @ self.lqr.P @ XH
-        Hq = 0.5 * (Hq + Hq.T) * F_SCALE**2
-        Lq = Lq * F_SCALE
-        self._cost_scale = float(np.mean(np.diag(Hq)))
-        self._Hq, self._Lq = Hq / self._cost_scale, Lq / self._cost_scale
-        rows = np.arange(1, H + 1) * n                       # d_i = X_i[0], i = 1..H
-        self._Dx, self._Du = Sx[rows], Su[rows] * F_SCALE / self.stroke   # in units of s_max
-        rho = self.stroke_penalty
-        P = sp.block_diag([sp.csc_matrix(2.0 * self._Hq), sp.identity(H) * 2.0 * rho],
-                          format="csc")
-        self._q_slack = np.full(H, rho)
-        I_h, Z = sp.identity(H), sp.csc_matrix((H, H))
-        Du = sp.csc_matrix(self._Du)
-        self._A = sp.bmat([[I_h, Z], [Du, -I_h], [Du, I_h], [Z, I_h]], format="csc")
-        self._P = sp.triu(P, format="csc")
-
     def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
         """One OSQP solver per car, set up once; clears the timing and status logs."""
-        import osqp
+        self.qp.reset(n)
 
-        H = self.horizon
-        self._solvers = []
-        q0 = np.concatenate([np.zeros(H), self._q_slack])
-        inf = np.full(H, np.inf)
-        l0 = np.concatenate([-inf, -inf, -np.ones(H), np.zeros(H)])
-        u0 = np.concatenate([inf, np.ones(H), inf, inf])
-        # OSQP 1.x renamed warm_start/polish and added solve(raise_error=...).
-        self._v1 = int(str(getattr(osqp, "__version__", "1")).split(".")[0]) >= 1
-        names = ("warm_starting", "polishing") if self._v1 else ("warm_start", "polish")
-        settings = {"eps_abs": self.eps, "eps_rel": self.eps, "verbose": False,
-                    names[0]: True, names[1]: False}
-        for _ in range(n):
-            s = osqp.OSQP()
-            s.setup(self._P, q0, self._A, l0, u0, **settings)
-            self._solvers.append(s)
-        self._last = [None] * n
-        self.solve_times: list[float] = []
+    @property
+    def solve_times(self) -> list[float]:
         """Wall time of each OSQP solve [s]."""
-        self.solve_cpu_times: list[float] = []
-        """CPU time of this thread in each OSQP solve [s] (on a busy machine the wall time's
-        tail is the scheduler's time slices, not the solver)."""
-        self.statuses: list[str] = []
+        return self.qp.solve_times
+
+    @property
+    def solve_cpu_times(self) -> list[float]:
+        """CPU time of this thread in each OSQP solve [s]."""
+        return self.qp.solve_cpu_times
+
+    @property
+    def statuses(self) -> list[str]:
         """OSQP's status of each solve."""
+        return self.qp.statuses
 
     def desired_force(self, obs: np.ndarray) -> np.ndarray:
         """The first move f_0 [N] of each car's QP."""
         obs = np.asarray(obs, dtype=np.float64)
-        if len(self._solvers) != obs.shape[0]:
-            self.reset(obs.shape[0])
-        X0 = self.lqr.augmented_state(obs)
         if self.force_max is not None:                       # the force actuator's box
-            f_hi = np.full(obs.shape[0], self.force_max)
+            f_hi = np.full((obs.shape[0], 1), self.force_max)
             f_lo = -f_hi
         else:
             d = obs[:, STATE_X_B] - obs[:, STATE_X_W]
             f_lo, f_hi = achievable_force_range(d, obs[:, STATE_V_B] - obs[:, STATE_V_W],
                                                 self.params)
-        H = self.horizon
-        out = np.empty(obs.shape[0])
-        for k, solver in enumerate(self._solvers):
-            q = np.concatenate([2.0 * self._Lq @ X0[k], self._q_slack])
-            lo, hi = np.full(H, -np.inf), np.full(H, np.inf)
-            if self.bounded:
-                m = H if self.hold_bounds else 1
-                lo[:m], hi[:m] = f_lo[k] / F_SCALE, f_hi[k] / F_SCALE
-            free = self._Dx @ X0[k] / self.stroke
-            inf = np.full(H, np.inf)
-            l = np.concatenate([lo, -inf, -1.0 - free, np.zeros(H)])
-            u = np.concatenate([hi, 1.0 - free, inf, inf])
-            solver.update(q=q, l=l, u=u)
-            if self._last[k] is not None:
-                x = self._last[k]
-                solver.warm_start(x=np.concatenate([x[1:H], x[H - 1:H], x[H + 1:], [0.0]]))
-            t0, c0 = time.perf_counter(), time.thread_time()
-            res = solver.solve(raise_error=False) if self._v1 else solver.solve()
-            self.solve_times.append(time.perf_counter() - t0)
-            self.solve_cpu_times.append(time.thread_time() - c0)
-            self.statuses.append(res.info.status)
-            x = res.x
-            if x is None or not np.all(np.isfinite(x)):
-                x = np.zeros(2 * H)
-            self._last[k] = x
-            out[k] = np.clip(x[0] * F_SCALE, f_lo[k], f_hi[k]) if self.bounded else (
-                x[0] * F_SCALE)
-        return out
+            f_lo, f_hi = f_lo[:, None], f_hi[:, None]
+        box = (f_lo, f_hi) if self.bounded else (None, None)
+        return self.qp.first_moves(self.lqr.augmented_state(obs), *box,
+                                   hold=self.hold_bounds)[:, 0]
 
     def actuator(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d = obs[:, STATE_X_B] - obs[:, STATE_X_W]
         d_dot = obs[:, STATE_V_B] - obs[:, STATE_V_W]
         return realise_force(self.desired_force(obs), d, d_dot, self.params)
+
+
+class CarMPC(CarPreviewLQR):
+    """Linear preview MPC on a half or full car, solved with OSQP each step (module
+    docstring); each corner's first move realised as `CarLQR` realises its force.
+
+    Parameters
+    ----------
+    vehicle : VehicleModel
+        A half or full car; its ``force_max`` picks the actuator.
+    horizon, n_preview, dt, q_v, q_d, q_t, r, stroke, stroke_penalty, terminal, bounded,
+    hold_bounds, eps : as `MPC`.
+    """
+
+    name = "mpc"
+
+    def __init__(self, vehicle, horizon: int = 50, n_preview: int = DEFAULT_PREVIEW,
+                 dt: float = PAPER_DT, q_v: float | None = None, q_d: float | None = None,
+                 q_t: float | None = None, r: float | None = None, stroke: float = 0.15,
+                 stroke_penalty: float = 1e2, terminal: bool = True, bounded: bool = True,
+                 hold_bounds: bool = True, eps: float = 1e-5) -> None:
+        if int(horizon) != horizon or horizon < 1:
+            raise InputError(f"horizon = {horizon!r}: must be an integer >= 1")
+        require_positive(stroke, "stroke")
+        require_positive(eps, "eps")
+        super().__init__(vehicle, n_preview, dt, q_v, q_d, q_t, r)
+        self.horizon, self.stroke = int(horizon), float(stroke)
+        self.bounded, self.hold_bounds = bool(bounded), bool(hold_bounds)
+        S, n = vehicle.n_states, self.n_preview
+        plant = self.plant
+        d_x = np.zeros((self.C, self.A.shape[0]))
+        d_x[:, :S] = plant.deflection
+        self.qp = PreviewQP(self.A, self.B, self.Q, self.R, self.N,
+                            self.P if terminal else None, d_x, plant.deflection @ self.eq,
+                            S, n, self.horizon, self.stroke, stroke_penalty, eps)
+
+    def gains(self) -> dict[str, float]:
+        return {**super().gains(), "horizon": self.horizon, "stroke": self.stroke}
+
+    def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
+        """One OSQP solver per car, set up once; clears the timing and status logs."""
+        self.qp.reset(n)
+
+    @property
+    def statuses(self) -> list[str]:
+        """OSQP's status of each solve."""
+        return self.qp.statuses
+
+    @property
+    def solve_times(self) -> list[float]:
+        """Wall time of each OSQP solve [s]."""
+        return self.qp.solve_times
+
+    @property
+    def solve_cpu_times(self) -> list[float]:
+        """CPU time of this thread in each OSQP solve [s]."""
+        return self.qp.solve_cpu_times
+
+    def desired_force(self, obs: np.ndarray) -> np.ndarray:
+        """The first moves f_0 (n, C) [N] of each car's QP."""
+        obs = np.asarray(obs, dtype=np.float64)
+        n, C = obs.shape[0], self.C
+        force_max = getattr(self.vehicle, "force_max", None)
+        if force_max is not None:
+            f_hi = np.full((n, C), float(force_max))
+            f_lo = -f_hi
+        else:
+            s = obs[:, self._state]
+            D, T = self.D, self.vehicle.geometry.T
+            d = s[:, :D] @ T.T - s[:, D:D + C]
+            d_dot = s[:, D + C:2 * D + C] @ T.T - s[:, 2 * D + C:]
+            f_lo, f_hi = np.empty((n, C)), np.empty((n, C))
+            for c, p in enumerate(self.corners):
+                f_lo[:, c], f_hi[:, c] = achievable_force_range(d[:, c], d_dot[:, c], p)
+        box = (f_lo, f_hi) if self.bounded else (None, None)
+        return self.qp.first_moves(self.augmented_state(obs), *box,
+                                   x_r=obs[:, self._x_r], hold=self.hold_bounds)

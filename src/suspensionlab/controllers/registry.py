@@ -16,6 +16,7 @@ lqr                 `ClippedLQR`                                       state
 preview-lqr         `PreviewLQR`, 50 samples ahead (0.5 s at dt 0.01)  state-preview:50
                     (`CarPreviewLQR` on a car, 50 ahead of each wheel)
 mpc                 `MPC`, OSQP, H = 50 steps, 50 samples ahead        state-preview:50
+                    (`CarMPC` on a car, 50 ahead of each wheel)
 modal-skyhook       `ModalSkyhook`: heave/pitch/roll sky-hook (cars)   state
 pretrained          the shipped policy (`policy.load_policy`)          its own
 pretrained-preview  the shipped road-preview policy (1 s ahead)        its own
@@ -27,11 +28,10 @@ Classic laws take their tuned gains (`controllers.tuned`); the preview laws take
 LQR's. The preview laws (`PREVIEW_NAMES`) are designed at the paper's control step
 dt = 0.01 s (50 samples = 0.5 s, 0.5 m at 1 m/s); they are not classic laws (no per-corner
 form, not among compare's default starts). On a half or full car (``vehicle``) the classic
-laws run per corner (`per_corner`), ``lqr`` is `car_lqr.CarLQR` and ``preview-lqr``
-`car_preview_lqr.CarPreviewLQR` on the car's linear model, and ``modal-skyhook`` is for
-cars only. A
-quarter-car policy runs on a car only when asked: ``per-corner:pretrained`` drives each
-corner with it, on that corner's readings.
+laws run per corner (`per_corner`), ``lqr`` is `car_lqr.CarLQR`, ``preview-lqr``
+`car_preview_lqr.CarPreviewLQR` and ``mpc`` `mpc.CarMPC` on the car's linear model, and
+``modal-skyhook`` is for cars only. A quarter-car policy runs on a car only when asked:
+``per-corner:pretrained`` drives each corner with it, on that corner's readings.
 
 Each named law is registered (`LAWS`) with the vehicles (quarter, half, full) and actuators
 (the seed's (c_a, k_a), the force actuator) it drives; `supports` says why a pair is refused
@@ -41,9 +41,8 @@ and `make_controller` refuses it before building anything:
 law                 vehicles             actuators
 ==================  ===================  ============
 passive, lqr        quarter, half, full  seed, force
-preview-lqr         quarter, half, full  seed, force
+preview-lqr, mpc    quarter, half, full  seed, force
 skyhook … sh-add    quarter, half, full  seed
-mpc                 quarter              seed, force
 modal-skyhook       half, full           seed, force
 ==================  ===================  ============
 """
@@ -64,7 +63,7 @@ from .car_preview_lqr import CarPreviewLQR
 from .groundhook import Groundhook, Hybrid
 from .lqr import ClippedLQR
 from .modal_skyhook import ModalSkyhook
-from .mpc import MPC
+from .mpc import MPC, CarMPC
 from .names import (  # noqa: F401  (public here too)
     CAR_NAMES,
     CLASSIC_NAMES,
@@ -163,7 +162,7 @@ LAWS: dict[str, Law] = dict([
     _law("sh-add", EVERY_VEHICLE, (SEED,), _classic(SkyhookADD)),
     _law("lqr", EVERY_VEHICLE, BOTH, _lqr),
     _law("preview-lqr", EVERY_VEHICLE, BOTH, _previewed(PreviewLQR, CarPreviewLQR)),
-    _law("mpc", (QUARTER,), BOTH, _previewed(MPC)),
+    _law("mpc", EVERY_VEHICLE, BOTH, _previewed(MPC, CarMPC)),
     _law("modal-skyhook", CARS, BOTH, lambda p, vehicle: ModalSkyhook(vehicle)),
 ])
 """Every named law with the vehicles and actuators it supports."""
