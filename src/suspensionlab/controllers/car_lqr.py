@@ -29,9 +29,8 @@ import numpy as np
 
 from ..rollout.observations import layout
 from ..vehicle.linear import linear_plant
-from .actuator import realise_force
 from .lqr import lqr_gain, lqr_weights
-from .per_corner import corner_params
+from .per_corner import corner_params, realise_corners
 
 
 def equilibrium(plant) -> np.ndarray:
@@ -100,19 +99,8 @@ class CarLQR:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float64)
-        s = obs[:, self._state]
-        D, C, T = self.D, self.C, self.vehicle.geometry.T
-        d = s[:, :D] @ T.T - s[:, D:D + C]
-        d_dot = s[:, D + C:2 * D + C] @ T.T - s[:, 2 * D + C:]
-        f = self.desired_force(obs)
-        force_max = getattr(self.vehicle, "force_max", None)
-        if force_max is not None:                  # the force actuator: f as it is, clipped
-            return np.clip(f / force_max, -1.0, 1.0)
-        setting = np.empty((obs.shape[0], 2 * C))
-        for c, p in enumerate(self.corners):
-            k_a, c_a = realise_force(f[:, c], d[:, c], d_dot[:, c], p)
-            setting[:, 2 * c], setting[:, 2 * c + 1] = c_a, k_a
-        return self.vehicle.action(setting)
+        return realise_corners(self.desired_force(obs), obs[:, self._state], self.vehicle,
+                               self.corners)
 
     def gains(self) -> dict[str, float]:
         return {"q_v": self.q_v, "q_d": self.q_d, "q_t": self.q_t, "r": self.r}

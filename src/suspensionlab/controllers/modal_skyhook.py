@@ -26,8 +26,7 @@ import numpy as np
 
 from ..common.validation import require_nonnegative
 from ..rollout.observations import layout
-from .actuator import realise_force
-from .per_corner import corner_params
+from .per_corner import corner_params, realise_corners
 from .tuned import tuned
 
 SEED_BODY_MASS = 450.0
@@ -74,20 +73,9 @@ class ModalSkyhook:
         return (-q_dot * self.gains) @ self.share.T
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        s = np.asarray(obs, dtype=np.float64)[:, self._state]
-        D, C = self.D, self.C
-        d = s[:, :D] @ self.T.T - s[:, D:D + C]
-        d_dot = s[:, D + C:2 * D + C] @ self.T.T - s[:, 2 * D + C:]
-        f = self.forces(obs)
-        force_max = getattr(self.vehicle, "force_max", None)
-        if force_max is not None:                  # the force actuator: f as it is, clipped
-            return np.clip(f / force_max, -1.0, 1.0)
-        setting = np.empty((s.shape[0], 2 * C))
-        for c, p in enumerate(self.corners):
-            k_a, c_a = realise_force(f[:, c], d[:, c], d_dot[:, c], p)
-            setting[:, 2 * c] = c_a
-            setting[:, 2 * c + 1] = k_a
-        return self.vehicle.action(setting)
+        obs = np.asarray(obs, dtype=np.float64)
+        return realise_corners(self.forces(obs), obs[:, self._state], self.vehicle,
+                               self.corners)
 
     def __repr__(self) -> str:
         return f"ModalSkyhook(gains={self.gains.tolist()})"

@@ -59,11 +59,12 @@ from ..rollout.observations import STATE_V_B, STATE_V_W, STATE_X_B, STATE_X_W
 from ..vehicle.params import PAPER, QuarterCarParams
 from .actuator import FeedbackLaw, achievable_force_range, realise_force
 from .car_preview_lqr import CarPreviewLQR
+from .per_corner import force_boxes
 from .preview_lqr import DEFAULT_PREVIEW, PreviewLQR
-from .preview_qp import F_SCALE, PreviewQP  # noqa: F401  (public here too)
+from .preview_qp import F_SCALE, PreviewQP, SolvesQP  # noqa: F401  (public here too)
 
 
-class MPC(FeedbackLaw):
+class MPC(SolvesQP, FeedbackLaw):
     """Linear preview MPC on the quarter car, solved with OSQP each step.
 
     Parameters
@@ -126,25 +127,6 @@ class MPC(FeedbackLaw):
     def gains(self) -> dict[str, float]:
         return {**self.lqr.gains(), "horizon": self.horizon, "stroke": self.stroke}
 
-    def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
-        """One OSQP solver per car, set up once; clears the timing and status logs."""
-        self.qp.reset(n)
-
-    @property
-    def solve_times(self) -> list[float]:
-        """Wall time of each OSQP solve [s]."""
-        return self.qp.solve_times
-
-    @property
-    def solve_cpu_times(self) -> list[float]:
-        """CPU time of this thread in each OSQP solve [s]."""
-        return self.qp.solve_cpu_times
-
-    @property
-    def statuses(self) -> list[str]:
-        """OSQP's status of each solve."""
-        return self.qp.statuses
-
     def desired_force(self, obs: np.ndarray) -> np.ndarray:
         """The first move f_0 [N] of each car's QP."""
         obs = np.asarray(obs, dtype=np.float64)
@@ -166,7 +148,7 @@ class MPC(FeedbackLaw):
         return realise_force(self.desired_force(obs), d, d_dot, self.params)
 
 
-class CarMPC(CarPreviewLQR):
+class CarMPC(SolvesQP, CarPreviewLQR):
     """Linear preview MPC on a half or full car, solved with OSQP each step (module
     docstring); each corner's first move realised as `CarLQR` realises its force.
 
@@ -203,41 +185,10 @@ class CarMPC(CarPreviewLQR):
     def gains(self) -> dict[str, float]:
         return {**super().gains(), "horizon": self.horizon, "stroke": self.stroke}
 
-    def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
-        """One OSQP solver per car, set up once; clears the timing and status logs."""
-        self.qp.reset(n)
-
-    @property
-    def statuses(self) -> list[str]:
-        """OSQP's status of each solve."""
-        return self.qp.statuses
-
-    @property
-    def solve_times(self) -> list[float]:
-        """Wall time of each OSQP solve [s]."""
-        return self.qp.solve_times
-
-    @property
-    def solve_cpu_times(self) -> list[float]:
-        """CPU time of this thread in each OSQP solve [s]."""
-        return self.qp.solve_cpu_times
-
     def desired_force(self, obs: np.ndarray) -> np.ndarray:
         """The first moves f_0 (n, C) [N] of each car's QP."""
         obs = np.asarray(obs, dtype=np.float64)
-        n, C = obs.shape[0], self.C
-        force_max = getattr(self.vehicle, "force_max", None)
-        if force_max is not None:
-            f_hi = np.full((n, C), float(force_max))
-            f_lo = -f_hi
-        else:
-            s = obs[:, self._state]
-            D, T = self.D, self.vehicle.geometry.T
-            d = s[:, :D] @ T.T - s[:, D:D + C]
-            d_dot = s[:, D + C:2 * D + C] @ T.T - s[:, 2 * D + C:]
-            f_lo, f_hi = np.empty((n, C)), np.empty((n, C))
-            for c, p in enumerate(self.corners):
-                f_lo[:, c], f_hi[:, c] = achievable_force_range(d[:, c], d_dot[:, c], p)
+        f_lo, f_hi = force_boxes(obs[:, self._state], self.vehicle, self.corners)
         box = (f_lo, f_hi) if self.bounded else (None, None)
         return self.qp.first_moves(self.augmented_state(obs), *box,
                                    x_r=obs[:, self._x_r], hold=self.hold_bounds)

@@ -18,7 +18,9 @@ import numpy as np
 
 from ..common.validation import InputError
 from ..rollout.observations import PER_CORNER_SETS, layout
+from ..vehicle.car import corner_signals
 from ..vehicle.params import QuarterCarParams
+from .actuator import achievable_force_range, realise_force
 from .base import Controller
 
 
@@ -31,6 +33,41 @@ def corner_params(vehicle, corner: int) -> QuarterCarParams:
                             c_b=float(g.c_s[corner]), k_w=float(g.k_t[corner]),
                             c_w=float(g.c_t[corner]), k_a_min=p.k_a_min, k_a_max=p.k_a_max,
                             c_a_min=p.c_a_min, c_a_max=p.c_a_max, g=p.g)
+
+
+def corner_motion(state: np.ndarray, vehicle) -> tuple[np.ndarray, np.ndarray]:
+    """Each corner's deflection d and its rate ḋ (n, C) from a car's state rows (n, S)."""
+    z, z_dot, z_w, z_w_dot = corner_signals(state, vehicle.geometry)
+    return z - z_w, z_dot - z_w_dot
+
+
+def force_boxes(state: np.ndarray, vehicle, corners) -> tuple[np.ndarray, np.ndarray]:
+    """(f_lo, f_hi) (n, C) [N]: what each corner's actuator can give at its measured
+    deflection and rate (`actuator.achievable_force_range`), or ±F_max on the force actuator."""
+    force_max = getattr(vehicle, "force_max", None)
+    if force_max is not None:
+        hi = np.full((state.shape[0], len(corners)), float(force_max))
+        return -hi, hi
+    d, d_dot = corner_motion(state, vehicle)
+    lo, hi = np.empty_like(d), np.empty_like(d)
+    for c, p in enumerate(corners):
+        lo[:, c], hi[:, c] = achievable_force_range(d[:, c], d_dot[:, c], p)
+    return lo, hi
+
+
+def realise_corners(f: np.ndarray, state: np.ndarray, vehicle, corners) -> np.ndarray:
+    """The car's action for desired corner forces f (n, C) [N]: each corner's bounded
+    (k_a, c_a) closest to its force (`actuator.realise_force`), or on the force actuator
+    f as it is, clipped to ±F_max."""
+    force_max = getattr(vehicle, "force_max", None)
+    if force_max is not None:
+        return np.clip(f / force_max, -1.0, 1.0)
+    d, d_dot = corner_motion(state, vehicle)
+    setting = np.empty((f.shape[0], 2 * len(corners)))
+    for c, p in enumerate(corners):
+        k_a, c_a = realise_force(f[:, c], d[:, c], d_dot[:, c], p)
+        setting[:, 2 * c], setting[:, 2 * c + 1] = c_a, k_a
+    return vehicle.action(setting)
 
 
 class PerCorner:

@@ -171,3 +171,28 @@ class PreviewQP:
             f = x[:C] * F_SCALE
             out[k] = f if f_lo is None else np.clip(f, f_lo[k], f_hi[k])
         return out
+
+
+class SolvesQP:
+    """A law that solves a `PreviewQP` (``self.qp``) each step: its reset and solver logs."""
+
+    qp: PreviewQP
+
+    def reset(self, n: int, rng: np.random.Generator | None = None) -> None:
+        """One OSQP solver per car, set up once; clears the timing and status logs."""
+        self.qp.reset(n)
+
+    @property
+    def solve_times(self) -> list[float]:
+        """Wall time of each OSQP solve [s]."""
+        return self.qp.solve_times
+
+    @property
+    def solve_cpu_times(self) -> list[float]:
+        """CPU time of this thread in each OSQP solve [s]."""
+        return self.qp.solve_cpu_times
+
+    @property
+    def statuses(self) -> list[str]:
+        """OSQP's status of each solve."""
+        return self.qp.statuses
