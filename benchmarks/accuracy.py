@@ -15,9 +15,10 @@ from scipy.integrate import solve_ivp
 from suspensionlab.roads import ISO_CLASSES, paper_iso_road
 from suspensionlab.roads.fit import fit_gd_n0
 from suspensionlab.roads.iso8608 import iso8608_road
+from suspensionlab.roads.paper import PAPER_DT
 from suspensionlab.vehicle import PAPER, action_to_actuator, derivatives, step
 
-DT = 0.01
+DT = PAPER_DT
 
 
 def integrator_errors() -> tuple[float, float]:

@@ -71,6 +71,7 @@ from scipy.integrate import solve_ivp
 
 from suspensionlab.envs import SuspensionVectorEnv
 from suspensionlab.roads import paper_iso_road
+from suspensionlab.roads.paper import PAPER_DT
 from suspensionlab.vehicle import PAPER, action_to_actuator, derivatives, quarter_car, threads
 from suspensionlab.vehicle.threads import ENV_VAR
 
@@ -169,7 +170,7 @@ def profile_step(config: str, n: int, repeat: int = 300) -> dict[str, float]:
 
 
 def bench_solve_ivp(steps: int = 1000) -> float:
-    """Steps/s of one car integrated by solve_ivp (RK45) per 0.01 s step, as the authors do."""
+    """Steps/s of one car integrated by solve_ivp (RK45) per control step, as the authors do."""
     rng = np.random.default_rng(0)
     x_r = paper_iso_road("E", rng).height
     k_a, c_a = action_to_actuator(rng.uniform(-1, 1, (steps, 2)))
@@ -178,7 +179,7 @@ def bench_solve_ivp(steps: int = 1000) -> float:
     for k in range(steps):
         def f(_t, z, k=k):
             return derivatives(z, k_a[k], c_a[k], x_r[k], PAPER)[0]
-        y = solve_ivp(f, (0.0, 0.01), y, method="RK45").y[:, -1]
+        y = solve_ivp(f, (0.0, PAPER_DT), y, method="RK45").y[:, -1]
     return steps / (time.perf_counter() - t0)
 
 

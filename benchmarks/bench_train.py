@@ -157,17 +157,17 @@ def bench_frontier(lam: float, iters: int, horizon: int = 300) -> dict:
 
     The 6→16→16→2 tanh MLP on the seed's observation (scaled as the fast preset) is
     optimized by backpropagation through a float64 torch copy of the quarter car (the
-    env's RK4, 5 internal steps per 0.01 s, road held per step) on 16 fresh training
+    env's RK4, `internal_steps` per control step, road held per step) on 16 fresh training
     roads per iteration over `horizon` steps from rest, minimizing mean|ẋ_b|/passive +
     lam·mean|ẍ_b|/passive; reported on the 50 evaluation roads over 1000 steps.
     """
     import numpy as np
     import torch
 
-    from suspensionlab.roads.paper import paper_iso_road
+    from suspensionlab.roads.paper import PAPER_DT, paper_iso_road
     from suspensionlab.roads.seeds import evaluation_seeds
     from suspensionlab.vehicle import PAPER as P
-    from suspensionlab.vehicle.quarter_car import derivative, rk4
+    from suspensionlab.vehicle.quarter_car import derivative, internal_steps, rk4
 
     torch.set_num_threads(1)
     g = torch.Generator().manual_seed(0)
@@ -180,7 +180,8 @@ def bench_frontier(lam: float, iters: int, horizon: int = 300) -> dict:
                 m.weight.uniform_(-bound, bound, generator=g)
                 m.bias.uniform_(-bound, bound, generator=g)
     scale = torch.tensor([10.0, 4.0, 3.0, 10.0, 4.0, 3.0], dtype=torch.float64)
-    h = 0.01 / 5
+    n_int = internal_steps(PAPER_DT, 1)
+    h = PAPER_DT / n_int
 
     def roads(seeds):
         return torch.tensor(np.stack([paper_iso_road("E", np.random.default_rng(s)).height
@@ -202,11 +203,11 @@ def bench_frontier(lam: float, iters: int, horizon: int = 300) -> dict:
                                  P.c_w)[2].abs().mean()
             sv = sv + vb.abs().mean()
             s0, old_vb = (xb, xw, vb, vw), vb
-            for _ in range(5):
+            for _ in range(n_int):
                 s0 = rk4(*s0, h, kk, c, P.k_w * xr, P.m_b, P.m_w, P.k_w, P.c_w)
             pvb, pvw, pvr = old_vb, vw, vr
             xb, xw, vb, vw = s0
-            vr = (zr[:, k + 1] - xr) / 0.01
+            vr = (zr[:, k + 1] - xr) / PAPER_DT
         return sv / steps, sa / steps
 
     ev = roads(evaluation_seeds(50))

@@ -30,6 +30,7 @@ import time
 import numpy as np
 
 from suspensionlab.envs import SuspensionVectorEnv
+from suspensionlab.roads.paper import PAPER_DT
 from suspensionlab.vehicle import QuarterCar
 from suspensionlab.vehicle.corner_car import FullCar, HalfCar
 
@@ -57,7 +58,7 @@ def physics_call(model, n: int, substeps: int):
     x_r = rng.normal(0, 0.01, (n, model.n_corners, substeps))
 
     def call():
-        model.step(state, setting, x_r, None, 0.01)
+        model.step(state, setting, x_r, None, PAPER_DT)
 
     call()
     return call

@@ -21,6 +21,7 @@ from suspensionlab.agents.ddpg import Trainer, preset
 from suspensionlab.controllers import make_controller
 from suspensionlab.evaluation import evaluate
 from suspensionlab.evaluation.compare import compare
+from suspensionlab.evaluation.metrics import metrics
 from suspensionlab.roads.two_track import iso8608_two_track
 from suspensionlab.rollout.simulate import simulate
 from suspensionlab.vehicle.registry import make_vehicle
@@ -43,7 +44,7 @@ def main(argv: list[str] | None = None) -> None:
         rec = simulate(car, road, make_controller(name, vehicle=car), steps=300,
                        speed=20.0, substeps=10)
         print(f"  {name:8s} on ISO C at 20 m/s: RMS heave acceleration "
-              f"{np.sqrt(np.mean(rec.a_b_dense ** 2)):.3f} m/s²", flush=True)
+              f"{metrics(rec, car)['rms_a_b']:.3f} m/s² (true time)", flush=True)
 
     protocol, k = ("paper", 1) if args.quick else ("standard", 2)
     scenario = "iso_E" if args.quick else "iso_E@20"

@@ -2,8 +2,9 @@
 
 Writes a small CSV (distance [m], height [m]: a rough patch, a bump and a
 pothole), loads it with `roads.measured.load_csv`, and drives passive, skyhook
-and the shipped policy over it at 15 m/s. Prints the RMS body acceleration and
-the largest suspension travel of each, and saves the signals as .npz.
+and the shipped policy over it at 15 m/s. Prints the RMS body acceleration (in true time,
+`evaluation.metrics`) and the largest suspension travel of each, and saves the signals
+as .npz.
 
     python examples/simulate_csv_road.py [--quick] [--csv PATH] [--out DIR]
 
@@ -20,7 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from suspensionlab import make_controller, simulate
+from suspensionlab.evaluation.metrics import metrics
 from suspensionlab.roads.measured import load_csv
+from suspensionlab.roads.paper import PAPER_DT
 
 
 def write_example_csv(path: Path, length: float = 200.0, dx: float = 0.05) -> Path:
@@ -48,17 +51,17 @@ def main(argv: list[str] | None = None) -> None:
     csv_path = args.csv or write_example_csv(out / "road.csv")
     road = load_csv(csv_path)
 
-    speed, dt = 15.0, 0.01
+    speed, dt = 15.0, PAPER_DT
     steps = 500 if args.quick else 1200
     print(f"road {csv_path.name}: {road.length:.0f} m, {steps * dt:.0f} s at {speed} m/s")
     for name in ("passive", "skyhook", "pretrained"):
         controller = make_controller(name)
         # 10 road samples per control step: the road's short waves reach the tyre.
         rec = simulate(None, road, controller, dt=dt, steps=steps, speed=speed, substeps=10)
-        rms_a = float(np.sqrt(np.mean(rec.a_b ** 2)))
-        travel = float(np.abs(rec.deflection).max())
+        values = metrics(rec)
         rec.save_npz(out / f"{name}.npz")
-        print(f"  {name:<10} RMS a_b {rms_a:6.3f} m/s²   max |x_b - x_w| {1000 * travel:5.1f} mm")
+        print(f"  {name:<10} RMS a_b {values['rms_a_b']:6.3f} m/s² (true time)   "
+              f"max |x_b - x_w| {1000 * values['max_abs_deflection']:5.1f} mm")
     print(f"records in {out}")
 
 

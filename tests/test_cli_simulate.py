@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from suspensionlab.cli import main
+from suspensionlab.roads.paper import PAPER_DT
 
 
 @pytest.mark.parametrize("road,extra", [("iso:C", ["--speed", "20"]), ("paper:E", []),
@@ -33,7 +34,7 @@ def test_simulate_csv_road(tmp_path):
                  "--out", str(tmp_path / "r.npz")]) == 0
     rec = np.load(tmp_path / "r.npz")
     # x_r(t) = z(v·t), linearly interpolated between the file's samples.
-    expected = np.interp(5 * 0.01 * np.arange(100), x, 0.01 * np.sin(x))
+    expected = np.interp(5 * PAPER_DT * np.arange(100), x, 0.01 * np.sin(x))
     np.testing.assert_allclose(rec["x_r"][0], expected, atol=1e-12)
 
 

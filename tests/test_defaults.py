@@ -72,6 +72,8 @@ def test_kernels_and_python_count_the_same_steps(h, n):
 
 @pytest.mark.parametrize("pattern, where", [
     (r"\bdt: float = 0\.01\b", "PAPER_DT"),
+    (r"\b(DT|step_size)(: float)? = 0\.01\b", "PAPER_DT"),
+    (r"\bdt=0\.01\b", "PAPER_DT"),
     (r"\bsteps: int = 1000\b", "PAPER_STEPS"),
     (r"MAX_INTERNAL_DT - 1e-9", "vehicle.quarter_car.steps_per_substep"),
 ])

@@ -12,6 +12,7 @@ from suspensionlab.common.validation import InputError
 from suspensionlab.controllers import Passive
 from suspensionlab.envs import SuspensionEnv, SuspensionVectorEnv
 from suspensionlab.roads import RoadProfile, paper_hump_road, paper_iso_road
+from suspensionlab.roads.paper import PAPER_DT
 from suspensionlab.rollout.simulate import simulate
 
 PAPER_ID = "suspensionlab/QuarterCarPaper-v0"
@@ -130,7 +131,7 @@ def test_first_observation_is_zero_in_the_paper_set():
     obs, *_ = env.step(np.zeros(2, dtype=np.float32))
     # After one step: ẋ_r(dt) = (x_r(dt) − x_r(0))/dt, the previous values still zero.
     road = paper_iso_road("E", np.random.default_rng(0))
-    assert obs[2] == pytest.approx((road.height[1] - road.height[0]) / 0.01, rel=1e-6)
+    assert obs[2] == pytest.approx((road.height[1] - road.height[0]) / PAPER_DT, rel=1e-6)
     np.testing.assert_array_equal(obs[3:], np.zeros(3, dtype=np.float32))
 
 

@@ -41,7 +41,7 @@ from suspensionlab.export.fmu_controller import (  # noqa: E402
     input_variables,
     reference_outputs,
 )
-from suspensionlab.roads.paper import paper_hump_road, paper_iso_road  # noqa: E402
+from suspensionlab.roads.paper import PAPER_DT, paper_hump_road, paper_iso_road  # noqa: E402
 from suspensionlab.rollout.simulate import simulate  # noqa: E402
 from suspensionlab.vehicle.params import QuarterCarParams, action_to_actuator  # noqa: E402
 
@@ -146,11 +146,11 @@ def test_fmpy_simulate_fmu_holds_the_setting_over_each_step(fmu):
     obs = obs[::2]                                   # one car
     names = [v.name for v in input_variables("paper")]
     signals = np.zeros(len(obs), dtype=[("time", float)] + [(n, float) for n in names])
-    signals["time"] = 0.01 * np.arange(len(obs))
+    signals["time"] = PAPER_DT * np.arange(len(obs))
     for i, n in enumerate(names):
         signals[n] = obs[:, i]
-    res = fmpy.simulate_fmu(str(fmu("pretrained")), stop_time=0.01 * (len(obs) - 1),
-                            output_interval=0.01, input=signals, output=["k_a", "c_a"])
+    res = fmpy.simulate_fmu(str(fmu("pretrained")), stop_time=PAPER_DT * (len(obs) - 1),
+                            output_interval=PAPER_DT, input=signals, output=["k_a", "c_a"])
     out = np.stack([res["k_a"], res["c_a"]], axis=-1)
     ref = reference_outputs("pretrained", obs)
     assert np.abs(action_units(out[1:]) - action_units(ref[:-1])).max() <= TOLERANCE
@@ -179,7 +179,7 @@ def test_model_description_names_units_and_structure(fmu):
     assert float({v.name: v for v in md.modelVariables}["c_sky"].start) == \
         make_controller("skyhook").c_sky
     assert md.coSimulation.modelIdentifier == "ctl"
-    assert float(md.defaultExperiment.stepSize) == 0.01
+    assert float(md.defaultExperiment.stepSize) == PAPER_DT
 
 
 def test_export_is_reproducible_and_the_guid_follows_the_weights(fmu, tmp_path):

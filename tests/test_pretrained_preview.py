@@ -11,7 +11,7 @@ import pytest
 from suspensionlab.controllers.policy import PRETRAINED_DIR, load_policy
 from suspensionlab.controllers.registry import make_controller
 from suspensionlab.evaluation.runner import TABLE_II_CELLS, paper_table
-from suspensionlab.roads.paper import paper_hump_road, paper_iso_road
+from suspensionlab.roads.paper import PAPER_DT, paper_hump_road, paper_iso_road
 from suspensionlab.rollout.simulate import simulate
 from suspensionlab.vehicle.params import PAPER
 
@@ -31,7 +31,7 @@ def test_reads_the_preview_its_json_names():
     policy = load_policy("pretrained-preview")
     n = INFO["preview_samples"]
     assert policy.observation == INFO["observation"] == f"state-preview:{n}"
-    assert INFO["preview_horizon_s"] == pytest.approx(0.01 * n)
+    assert INFO["preview_horizon_s"] == pytest.approx(PAPER_DT * n)
     assert INFO["command"].startswith("suspensionlab train --resume")
     assert INFO["train_command"].startswith("suspensionlab train --preset apg-preview")
     assert INFO["trainer"] == "suspensionlab.agents.apg"

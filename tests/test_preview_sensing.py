@@ -14,6 +14,7 @@ from suspensionlab.controllers.preview_lqr import PreviewLQR
 from suspensionlab.controllers.previewed import WithPreview, with_preview
 from suspensionlab.envs import EnvConfig, SuspensionEnv, SuspensionVectorEnv
 from suspensionlab.roads import RoadProfile, paper_iso_road
+from suspensionlab.roads.paper import PAPER_DT
 from suspensionlab.rollout import simulate
 from suspensionlab.rollout.observations import layout
 from suspensionlab.vehicle.corner_car import HalfCar
@@ -49,7 +50,7 @@ def _road(seed=0, length=30.0):
 
 def _seen(controller, roads, preview=None, steps=40, speed=1.7, substeps=1, model=None):
     controller = Recorder() if controller is None else controller
-    rec = simulate(model, roads, controller, dt=0.01, steps=steps, speed=speed,
+    rec = simulate(model, roads, controller, dt=PAPER_DT, steps=steps, speed=speed,
                    substeps=substeps, preview=preview)
     return np.stack(controller.seen, axis=1), rec          # (K, steps, d)
 
@@ -62,7 +63,7 @@ def test_error_free_specs_equal_the_historical_preview_bit_for_bit():
         np.testing.assert_array_equal(obs, ref)
         np.testing.assert_array_equal(rec.a_b_dense, rec_ref.a_b_dense)
     # and the historical preview is the road j·dt ahead, relative to the road under the wheel
-    x_r = np.stack([r.height_at(1.0 * 0.01 * np.arange(60)) for r in roads])
+    x_r = np.stack([r.height_at(1.0 * PAPER_DT * np.arange(60)) for r in roads])
     want = np.stack([x_r[:, k + 1:k + 9] - x_r[:, k:k + 1] for k in range(40)], axis=1)
     np.testing.assert_allclose(ref[:, :, PREVIEW], want, rtol=0, atol=1e-15)
 
@@ -71,7 +72,7 @@ def test_profile_sampling_at_one_step_spacing_equals_the_grid():
     """The table path (a spacing given) and the grid path agree where both apply."""
     roads = [_road(1), _road(2)]
     grid, _ = _seen(Recorder(), roads, None, substeps=3)
-    table, _ = _seen(Recorder(), roads, PreviewModel(spacing=0.01), substeps=3)
+    table, _ = _seen(Recorder(), roads, PreviewModel(spacing=PAPER_DT), substeps=3)
     np.testing.assert_allclose(table, grid, rtol=0, atol=1e-14)
 
 
@@ -83,8 +84,8 @@ def test_distance_samples_are_the_road_height_at_those_distances(speed):
                    speed=speed, substeps=4, steps=30)
     k = np.arange(30)[:, None]
     for i, road in enumerate(roads):
-        here = road.height_at(speed * 0.01 * k)
-        ahead = road.height_at(speed * 0.01 * k + spacing * np.arange(1, 9))
+        here = road.height_at(speed * PAPER_DT * k)
+        ahead = road.height_at(speed * PAPER_DT * k + spacing * np.arange(1, 9))
         np.testing.assert_allclose(obs[i][:, PREVIEW], ahead - here, rtol=0, atol=1e-15)
 
 
@@ -100,7 +101,7 @@ def test_a_rear_wheel_previews_its_own_road():
     p = obs[0][:, block].reshape(10, 2, 8)                     # corner-major
     k = np.arange(10)[:, None]
     for c, off in enumerate(model.corner_offsets):
-        x = v * 0.01 * k - off
+        x = v * PAPER_DT * k - off
         want = road.height_at(x + spacing * np.arange(1, 9)) - road.height_at(x)
         np.testing.assert_allclose(p[:, c], want, rtol=0, atol=1e-15)
 

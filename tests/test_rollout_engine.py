@@ -12,6 +12,7 @@ import pytest
 
 from suspensionlab.envs import EnvConfig, RewardConfig, SuspensionVectorEnv
 from suspensionlab.roads import paper_iso_road, road_from_spec
+from suspensionlab.roads.paper import PAPER_DT
 from suspensionlab.rollout import Rollout, sample_roads, simulate
 from suspensionlab.rollout.observations import dimension, layout
 from suspensionlab.vehicle import QuarterCar, QuarterCarParams
@@ -45,7 +46,7 @@ def test_simulate_and_vector_env_agree(observation, reward, c_w):
     steps, m, speed = 40, 3, 12.0
     roads = [road_from_spec("iso:D", np.random.default_rng(s), length=100.0) for s in (1, 2)]
     ctrl = Recorder(observation)
-    rec = simulate(QuarterCar(params), roads, ctrl, dt=0.01, steps=steps, speed=speed,
+    rec = simulate(QuarterCar(params), roads, ctrl, dt=PAPER_DT, steps=steps, speed=speed,
                    substeps=m, reward=RewardConfig(name=reward))
     config = EnvConfig(params=params, roads=("iso:D",), speed=speed, max_steps=steps,
                        substeps=m, observation=observation, reward=reward, stroke=None)

@@ -43,6 +43,7 @@ from xml.sax.saxutils import quoteattr
 from .._version import __version__
 from ..common.files import atomic_write_bytes, check_output_file
 from ..common.validation import InputError
+from ..roads.paper_grid import PAPER_DT
 from .fmi2_source import WRAPPER, WRAPPER_NAME
 
 BUILD_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared",
@@ -97,8 +98,8 @@ class FmuModel:
     """C file name → text (``model.c`` and helpers) besides the generated ones."""
     n_states: int = 0
     """Continuous state size of the model (0: a stateless map)."""
-    step_size: float = 0.01
-    """DefaultExperiment stepSize [s]."""
+    step_size: float = PAPER_DT
+    """DefaultExperiment stepSize [s]: the seed's control step unless the model says."""
     stop_time: float = 10.0
     """DefaultExperiment stopTime [s]."""
     extra_files: dict[str, bytes] = field(default_factory=dict)

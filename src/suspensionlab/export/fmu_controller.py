@@ -37,6 +37,7 @@ import numpy as np
 
 from ..common.validation import InputError
 from ..controllers.policy import MLPPolicy, load_policy
+from ..roads.paper_grid import PAPER_DT
 from ..rollout import observations
 from ..vehicle.model import QuarterCar
 from ..vehicle.params import PAPER, QuarterCarParams, action_to_actuator
@@ -44,9 +45,6 @@ from . import c_export
 from .fmu import FmuModel, Variable, write_fmu
 from .spec import ExportOptions, check_name
 
-DT = 0.01
-"""Control step the shipped policies and the tuned laws were made for [s] (the FMU's
-default communication step)."""
 _SIGNALS = {
     "v_b": ("m/s", "body velocity v_b(t)"),
     "v_w": ("m/s", "wheel velocity v_w(t)"),
@@ -244,7 +242,7 @@ int model_outputs(double r[], const double x[], const char **why)
         f"{len(inputs)} inputs) as a sampled-data controller: at each communication point "
         "the setting (k_a, c_a) is the policy applied to the inputs, held over the step.",
         tuple(variables), {"model.c": model_c, f"{prefix}.h": header, f"{prefix}.c": csrc},
-        step_size=DT)
+        step_size=PAPER_DT)
 
 
 def _locals(law: Law, inputs: list[str]) -> str:
@@ -313,7 +311,7 @@ int model_outputs(double r[], const double x[], const char **why)
         f"suspensionlab's {name} law ({law.observation} observation) as a sampled-data "
         "controller: at each communication point the setting (k_a, c_a) is the law applied "
         "to the inputs, held over the step.",
-        tuple(variables), {"model.c": model_c}, step_size=DT)
+        tuple(variables), {"model.c": model_c}, step_size=PAPER_DT)
 
 
 def load_controller(spec: str) -> tuple[str, MLPPolicy | None]:

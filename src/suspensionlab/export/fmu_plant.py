@@ -40,6 +40,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..common.validation import InputError
+from ..roads.paper_grid import PAPER_DT
 from ..vehicle.corner_car import CornerCar
 from ..vehicle.model import QuarterCar
 from ..vehicle.quarter_car import MAX_INTERNAL_DT
@@ -47,8 +48,6 @@ from .fmu import FmuModel, Variable, write_fmu
 from .fmu_plant_car import bound_variables, car_plant_model
 from .spec import check_name
 
-DT = 0.01
-"""The seed's control step: the FMU's default communication step [s]."""
 _OUTPUTS = (
     ("x_b", "m", "body displacement (from the static equilibrium)", ()),
     ("x_w", "m", "wheel displacement", ()),
@@ -282,7 +281,7 @@ def plant_model(vehicle, identifier: str = "plant") -> FmuModel:
         f"suspensionlab's quarter car with {actuator}: road height and setting held over "
         "each communication step, RK4 inside; outputs the state and the suspension, "
         "actuator and tyre forces.",
-        tuple(_variables(vehicle)), {"model.c": _model_c(force)}, n_states=5, step_size=DT)
+        tuple(_variables(vehicle)), {"model.c": _model_c(force)}, n_states=5, step_size=PAPER_DT)
 
 
 def export_plant_fmu(vehicle, path: str | Path, identifier: str = "plant") -> Path:

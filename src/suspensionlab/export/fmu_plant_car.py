@@ -33,14 +33,12 @@ least squares (`CornerCar.initial_state`; exactly level when all heights are equ
 
 from __future__ import annotations
 
+from ..roads.paper_grid import PAPER_DT
 from ..vehicle.car import PITCH_ARM, ROLL_ARM
 from ..vehicle.corner_car import CornerCar
 from ..vehicle.full_car import FullCarParams
 from ..vehicle.quarter_car import MAX_INTERNAL_DT
 from .fmu import FmuModel, Variable
-
-DT = 0.01
-"""The seed's control step: the FMU's default communication step [s]."""
 
 _UNITS = {"m_s": "kg", "I_y": "kg.m2", "I_x": "kg.m2", "a": "m", "b": "m", "t_f": "m",
           "t_r": "m", "m_wf": "kg", "m_wr": "kg", "k_sf": "N/m", "k_sr": "N/m",
@@ -441,4 +439,4 @@ def car_plant_model(vehicle: CornerCar, identifier: str) -> FmuModel:
         "the state, the body's accelerations and each corner's suspension, actuator and "
         "tyre forces.",
         tuple(_variables(vehicle)), {"model.c": _model_c(vehicle)},
-        n_states=2 * (nc + nd) + nd + 1, step_size=DT)
+        n_states=2 * (nc + nd) + nd + 1, step_size=PAPER_DT)
