@@ -50,6 +50,26 @@ def test_the_trainer_and_the_reward_functions_take_the_rewards_defaults():
                 assert p.default == getattr(default, name), (fn.__name__, name)
 
 
+def test_the_actuator_bounds_are_declared_once():
+    """Every vehicle's parameters take the (c_a, k_a) bounds and g from `ActuatorBounds`
+    (fields, defaults and checks): no parameter class declares them again. Their values,
+    the seed's Table I, are pinned by tests/test_vehicle_params.py."""
+    from suspensionlab.vehicle.full_car import FullCarParams
+    from suspensionlab.vehicle.half_car import HalfCarParams
+    from suspensionlab.vehicle.params import ActuatorBounds, QuarterCarParams
+
+    bounds = {f.name for f in dataclasses.fields(ActuatorBounds)}
+    for cls in (QuarterCarParams, HalfCarParams, FullCarParams):
+        assert issubclass(cls, ActuatorBounds), cls
+        for klass in cls.__mro__:
+            if klass is not ActuatorBounds:
+                assert not bounds & set(vars(klass).get("__annotations__", {})), klass
+        assert {n: getattr(cls(), n) for n in bounds} == dataclasses.asdict(ActuatorBounds())
+    order = [f.name for f in dataclasses.fields(QuarterCarParams)]
+    assert order[:6] == ["m_b", "m_w", "k_b", "c_b", "k_w", "c_w"]   # Table I's order
+    assert order[6:] == [*(f.name for f in dataclasses.fields(ActuatorBounds)), "nonlinear"]
+
+
 def test_internal_steps_rule():
     """RK4 steps of at most MAX_INTERNAL_DT = 2 ms per road sub-step, the fewest such."""
     assert MAX_INTERNAL_DT == 2.0e-3

@@ -108,12 +108,8 @@ def coerce_nonlinear(params) -> None:
 
 
 @dataclass(frozen=True)
-class QuarterCarParams:
-    """Physical parameters of a 2-DOF quarter car with a controllable spring and damper.
-
-    Defaults are the seed's Table I, in its order (the fields of `ActuatorBounds` last, so
-    that records and reports list the car first; the checks are `ActuatorBounds`').
-    """
+class _PassiveQuarterCar:
+    """The seed's Table I passive quarter car: masses, springs and dampers."""
 
     m_b: float = 450.0
     """Sprung (quarter body) mass [kg]."""
@@ -127,21 +123,21 @@ class QuarterCarParams:
     """Tyre stiffness [N/m]."""
     c_w: float = 0.0
     """Tyre damping [N·s/m]."""
-    k_a_min: float = ActuatorBounds.k_a_min
-    """Lower bound of the actuator's added stiffness k_a [N/m]."""
-    k_a_max: float = ActuatorBounds.k_a_max
-    """Upper bound of the actuator's added stiffness k_a [N/m]."""
-    c_a_min: float = ActuatorBounds.c_a_min
-    """Lower bound of the actuator's added damping c_a [N·s/m]."""
-    c_a_max: float = ActuatorBounds.c_a_max
-    """Upper bound of the actuator's added damping c_a [N·s/m]."""
-    g: float = ActuatorBounds.g
-    """Gravitational acceleration [m/s²], for the static tyre load only."""
+
+
+@dataclass(frozen=True)
+class QuarterCarParams(ActuatorBounds, _PassiveQuarterCar):
+    """Physical parameters of a 2-DOF quarter car with a controllable spring and damper.
+
+    Defaults are the seed's Table I, in its order: the passive car's fields first, then the
+    actuator bounds and g of `ActuatorBounds` (whose fields, defaults and checks these are:
+    a dataclass lists its bases' fields from the last base to the first), then
+    `nonlinear`.
+    """
+
     nonlinear: Nonlinearities = field(default_factory=lambda: OFF)
     """Plant nonlinearities (unilateral tyre, bump stops, progressive spring, asymmetric
     damper; `vehicle.nonlinear`), all off by default; a mapping of its fields is accepted."""
-
-    _validate = ActuatorBounds._validate
 
     def __post_init__(self) -> None:
         coerce_nonlinear(self)
