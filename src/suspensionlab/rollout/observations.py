@@ -168,10 +168,10 @@ def _columns(parts: list[np.ndarray]) -> np.ndarray:
 _PAPER = layout("paper")
 _EXTENDED = layout("extended")
 _STATE = layout("state")
-PAPER_V_B, PAPER_V_W, PAPER_V_R = (_PAPER[b].start for b in ("v_b", "v_w", "v_r"))
-"""Quarter-car columns of ẋ_b, ẋ_w, ẋ_r in the ``paper`` (and ``extended``, ``preview``) set."""
+PAPER_V_B, PAPER_V_W = _PAPER["v_b"].start, _PAPER["v_w"].start
+"""Quarter-car columns of ẋ_b, ẋ_w in the ``paper`` (and ``extended``, ``preview``) set."""
 EXTENDED_DEFLECTION, EXTENDED_A_B = _EXTENDED["deflection"].start, _EXTENDED["a_b"].start
 """Quarter-car columns of x_b − x_w and ẍ_b in the ``extended`` set."""
 STATE_X_B, STATE_X_W, STATE_V_B, STATE_V_W = range(_STATE["state"].start, _STATE["state"].stop)
-STATE_X_R, STATE_V_R = _STATE["x_r"].start, _STATE["v_r"].start
+STATE_X_R = _STATE["x_r"].start
 """Quarter-car columns of the ``state`` set."""
