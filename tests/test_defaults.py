@@ -13,9 +13,10 @@ import pytest
 
 import suspensionlab
 from suspensionlab.agents.ddpg.presets import REWARD_FIELDS, DDPGConfig
+from suspensionlab.envs.config import EnvConfig
 from suspensionlab.roads.paper import PAPER_DT, PAPER_DX, PAPER_SPEED, PAPER_STEPS
 from suspensionlab.rollout import rewards
-from suspensionlab.rollout.rewards import RewardConfig
+from suspensionlab.rollout.rewards import RewardConfig, RewardWeights
 from suspensionlab.vehicle.quarter_car import MAX_INTERNAL_DT, internal_steps, steps_per_substep
 
 SRC = Path(suspensionlab.__file__).resolve().parent
@@ -28,21 +29,25 @@ def test_the_seed_grid():
 
 
 def test_reward_weights_where_they_are_defined():
-    """The seed's −0.1·|ẋ_b(t+1)| and the comfort reward's weights, in `RewardConfig`."""
-    got = {f.name: f.default for f in dataclasses.fields(RewardConfig)}
-    assert got == {"name": "paper", "w_v": 0.1, "w_a": 0.01, "w_c": 0.1, "travel_limit": 0.08,
-                   "w_travel": 1.0, "w_travel2": 0.0, "w_tyre": 1.0,
-                   "termination_penalty": 10.0}
+    """The seed's −0.1·|ẋ_b(t+1)| and the other rewards' weights, in `RewardWeights`; the
+    reward's name and termination penalty, in `RewardConfig`."""
+    got = {f.name: f.default for f in dataclasses.fields(RewardWeights)}
+    assert got == {"w_v": 0.1, "w_a": 0.01, "w_c": 0.1, "travel_limit": 0.08,
+                   "w_travel": 1.0, "w_travel2": 0.0, "w_tyre": 1.0}
+    own = {f.name: f.default for f in dataclasses.fields(RewardConfig) if f.name not in got}
+    assert own == {"name": "paper", "termination_penalty": 10.0}
 
 
-def test_the_trainer_and_the_reward_functions_take_the_rewards_defaults():
-    """DDPG's reward fields and the free reward functions' weights default to
-    `RewardConfig`'s: one place to change them."""
-    default = RewardConfig()
+def test_the_env_the_trainer_and_the_reward_functions_take_the_weights_defaults():
+    """The env's reward, DDPG's reward fields and the free reward functions' weights default
+    to `RewardWeights`': one place to change them (and DDPG has every weight)."""
+    default = RewardWeights()
+    assert RewardConfig().weights == default
+    assert EnvConfig().reward == RewardConfig() and EnvConfig().reward.weights == default
+    assert REWARD_FIELDS == tuple(f.name for f in dataclasses.fields(RewardWeights))
     config = DDPGConfig()
-    assert {k: getattr(config, k) for k in REWARD_FIELDS} == {
-        k: getattr(default, k) for k in REWARD_FIELDS}
-    assert config.reward_config == dataclasses.replace(default, name=config.reward)
+    assert {k: getattr(config, k) for k in REWARD_FIELDS} == dataclasses.asdict(default)
+    assert config.reward_config == RewardConfig(config.reward)
     for fn in (rewards.paper_reward, rewards.acceleration_reward,
                rewards.velocity_acceleration_reward, rewards.comfort_reward):
         for name, p in inspect.signature(fn).parameters.items():

@@ -39,7 +39,7 @@ are all negative, ending an episode early would otherwise pay.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numba
 import numpy as np
@@ -51,12 +51,15 @@ REWARDS = ("paper", "acceleration", "velocity_acceleration", "comfort")
 """Names of the reward functions."""
 
 
-@dataclass(frozen=True)
-class RewardConfig:
-    """Which reward, and its weights (only those of the named reward are used)."""
+WEIGHTS = ("w_v", "w_a", "w_c", "w_travel", "w_travel2", "w_tyre")
+"""The weights of `RewardWeights` (each >= 0); its other field, ``travel_limit``, is a scale."""
 
-    name: str = "paper"
-    """One of `REWARDS`."""
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """The rewards' weights and travel scale, each default defined here once: the env's
+    `RewardConfig` is one, the trainers' configs take their defaults from it."""
+
     w_v: float = 0.1
     """Weight of |ẋ_b| [s/m] (paper, velocity_acceleration)."""
     w_a: float = 0.01
@@ -71,15 +74,45 @@ class RewardConfig:
     """Weight of the quadratic travel term (Δ/Δ_lim)², mean over the corners [-] (comfort)."""
     w_tyre: float = 1.0
     """Weight of the relative tyre-load excess [-] (comfort)."""
+
+    def __post_init__(self) -> None:
+        check_weights(self)
+
+
+def check_weights(config: object, prefix: str = "reward.") -> None:
+    """`InputError` unless the `RewardWeights` fields of `config` (a `RewardWeights`, or a
+    trainer's config with the same fields) are allowed: each weight >= 0, the travel limit
+    > 0; the message names ``prefix`` + the field."""
+    for name in WEIGHTS:
+        require_nonnegative(getattr(config, name), f"{prefix}{name}")
+    require_positive(config.travel_limit, f"{prefix}travel_limit")
+
+
+@dataclass(frozen=True)
+class _RewardName:
+    """The first field of `RewardConfig` (so that ``RewardConfig("comfort")`` names it)."""
+
+    name: str = "paper"
+    """One of `REWARDS`."""
+
+
+@dataclass(frozen=True)
+class RewardConfig(RewardWeights, _RewardName):
+    """Which reward (``name``), its weights (`RewardWeights`' fields, after the name; only
+    those of the named reward are used) and the termination penalty."""
+
     termination_penalty: float = 10.0
     """Subtracted on a terminating step (physical failure), any reward [-]."""
 
     def __post_init__(self) -> None:
         require(self.name in REWARDS, "reward", self.name, f"one of {', '.join(REWARDS)}")
-        for name in ("w_v", "w_a", "w_c", "w_travel", "w_travel2", "w_tyre",
-                     "termination_penalty"):
-            require_nonnegative(getattr(self, name), f"reward.{name}")
-        require_positive(self.travel_limit, "reward.travel_limit")
+        super().__post_init__()
+        require_nonnegative(self.termination_penalty, "reward.termination_penalty")
+
+    @property
+    def weights(self) -> RewardWeights:
+        """The weights alone."""
+        return RewardWeights(**{f.name: getattr(self, f.name) for f in fields(RewardWeights)})
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,29 +132,29 @@ class StepOutputs:
     the quarter car, the combined a_w of the module docstring on a car."""
 
 
-def paper_reward(v_b: np.ndarray, w_v: float = RewardConfig.w_v) -> np.ndarray:
+def paper_reward(v_b: np.ndarray, w_v: float = RewardWeights.w_v) -> np.ndarray:
     """The seed's −w_v·|ẋ_b(t+1)|."""
     return -w_v * np.abs(v_b)
 
 
-def acceleration_reward(a_b: np.ndarray, w_a: float = RewardConfig.w_a) -> np.ndarray:
+def acceleration_reward(a_b: np.ndarray, w_a: float = RewardWeights.w_a) -> np.ndarray:
     """−w_a·|ẍ_b(t)|."""
     return -w_a * np.abs(a_b)
 
 
 def velocity_acceleration_reward(v_b: np.ndarray, a_b: np.ndarray,
-                                 w_v: float = RewardConfig.w_v,
-                                 w_a: float = RewardConfig.w_a) -> np.ndarray:
+                                 w_v: float = RewardWeights.w_v,
+                                 w_a: float = RewardWeights.w_a) -> np.ndarray:
     """−(w_v·|ẋ_b(t+1)| + w_a·|ẍ_b(t)|)."""
     return -(w_v * np.abs(v_b) + w_a * np.abs(a_b))
 
 
 def comfort_reward(a_w: np.ndarray, deflection: np.ndarray, tyre_force: np.ndarray,
                    static_load: float | np.ndarray,
-                   travel_limit: float = RewardConfig.travel_limit,
-                   w_c: float = RewardConfig.w_c, w_travel: float = RewardConfig.w_travel,
-                   w_tyre: float = RewardConfig.w_tyre,
-                   w_travel2: float = RewardConfig.w_travel2) -> np.ndarray:
+                   travel_limit: float = RewardWeights.travel_limit,
+                   w_c: float = RewardWeights.w_c, w_travel: float = RewardWeights.w_travel,
+                   w_tyre: float = RewardWeights.w_tyre,
+                   w_travel2: float = RewardWeights.w_travel2) -> np.ndarray:
     """ISO 2631 comfort with travel and tyre-load penalties (module docstring).
 
     `deflection` and `tyre_force` are (n,) or per corner (n, C), `static_load` [N] a number

@@ -17,22 +17,21 @@ from ...common.validation import InputError, require
 from ...roads.paper import PAPER_STEPS
 from ...roads.seeds import MAX_VALIDATION_ROADS
 from ...rollout import observations
-from ...rollout.rewards import RewardConfig
+from ...rollout.rewards import RewardConfig, RewardWeights, check_weights
 from .noise import NOISE_KINDS, check_schedule
 
 SELECTIONS = ("velocity", "claims", "comfort")
 """Validation scores a run can keep its best actor by (`validation.score`)."""
 REWARDS = ("paper", "velocity_acceleration", "comfort")
 """Rewards the trainer knows how to pass to the env (`rollout.rewards`)."""
-REWARD_FIELDS = ("w_v", "w_a", "w_c", "travel_limit", "w_travel", "w_travel2", "w_tyre")
-"""`DDPGConfig` fields that are the env's `rollout.rewards.RewardConfig` fields."""
+REWARD_FIELDS = tuple(f.name for f in fields(RewardWeights))
+"""`DDPGConfig` fields that are `rollout.rewards.RewardWeights`' (the env's reward weights)."""
 
 
 _INT_FIELDS = ("steps", "envs", "episodes", "seed", "batch_size", "buffer_size",
                "learning_starts", "validate_every", "validation_roads", "checkpoint_every",
                "torch_threads")
-_FLOAT_FIELDS = ("w_v", "w_a", "w_c", "travel_limit", "w_travel", "w_travel2", "w_tyre",
-                 "actor_lr", "critic_lr", "gamma", "tau", "updates_per_step",
+_FLOAT_FIELDS = (*REWARD_FIELDS, "actor_lr", "critic_lr", "gamma", "tau", "updates_per_step",
                  "ou_theta")
 _STR_FIELDS = ("preset", "env_id", "observation", "reward", "noise", "select_on")
 
@@ -106,19 +105,19 @@ class DDPGConfig:
     −(w_v·|ẋ_b(t+1)| + w_a·|ẍ_b(t)|), or "comfort" −(w_c·a_w + w_travel·travel excess +
     w_travel2·(Δ/travel_limit)² + w_tyre·tyre-load excess), a_w the seat's Wk vertical with
     the We pitch and roll on a car."""
-    w_v: float = RewardConfig.w_v
+    w_v: float = RewardWeights.w_v
     """Weight of |ẋ_b| in the reward [s/m]."""
-    w_a: float = RewardConfig.w_a
+    w_a: float = RewardWeights.w_a
     """Weight of |ẍ_b| in the reward [s²/m] (velocity_acceleration only)."""
-    w_c: float = RewardConfig.w_c
+    w_c: float = RewardWeights.w_c
     """Weight of the weighted seat acceleration a_w [s²/m] (comfort only)."""
-    travel_limit: float = RewardConfig.travel_limit
+    travel_limit: float = RewardWeights.travel_limit
     """Deflection scale Δ_lim of the travel terms [m] (comfort only)."""
-    w_travel: float = RewardConfig.w_travel
+    w_travel: float = RewardWeights.w_travel
     """Weight of the travel excess max(0, |Δ| − Δ_lim)/Δ_lim, worst corner [-] (comfort)."""
-    w_travel2: float = RewardConfig.w_travel2
+    w_travel2: float = RewardWeights.w_travel2
     """Weight of the quadratic travel term (Δ/Δ_lim)², corner mean [-] (comfort only)."""
-    w_tyre: float = RewardConfig.w_tyre
+    w_tyre: float = RewardWeights.w_tyre
     """Weight of the tyre-load excess max(0, |F_t| − F_static)/F_static, worst corner [-]
     (comfort only)."""
     steps: int = PAPER_STEPS
@@ -225,10 +224,7 @@ class DDPGConfig:
         for name in ("actor_lr", "critic_lr", "updates_per_step"):
             value = getattr(self, name)
             require(value > 0, name, value, "a finite number > 0")
-        for name in ("w_v", "w_a", "w_c", "w_travel", "w_travel2", "w_tyre", "ou_theta"):
-            value = getattr(self, name)
-            require(value >= 0, name, value, "a finite number >= 0")
-        require(self.travel_limit > 0, "travel_limit", self.travel_limit, "a finite number > 0")
+        require(self.ou_theta >= 0, "ou_theta", self.ou_theta, "a finite number >= 0")
         for name in ("actor_hidden", "critic_hidden"):
             widths = list(getattr(self, name))
             require(all(h >= 1 for h in widths), name, widths, "one or more widths >= 1")
@@ -242,7 +238,7 @@ class DDPGConfig:
         except ValueError as exc:
             raise InputError(str(exc)) from None
         require(self.reward in REWARDS, "reward", self.reward, f"one of {', '.join(REWARDS)}")
-        self.reward_config                      # noqa: B018  (the env's own checks)
+        check_weights(self, prefix="")
         require(self.noise in NOISE_KINDS, "noise", self.noise,
                 f"one of {', '.join(NOISE_KINDS)}")
         require(self.select_on in SELECTIONS, "select_on", self.select_on,
@@ -291,20 +287,20 @@ actor kept is the best on 20 validation roads by mean |ẋ_b| (validated every 1
 not the authors' best training return."""
 
 FAST = dataclasses.replace(
-    PAPER, preset="fast", envs=32, episodes=30, reward="velocity_acceleration", w_v=0.1,
-    w_a=0.01, obs_scale=(10.0, 4.0, 3.0, 10.0, 4.0, 3.0), actor_lr=1e-3, critic_lr=3e-3,
+    PAPER, preset="fast", envs=32, episodes=30, reward="velocity_acceleration",
+    obs_scale=(10.0, 4.0, 3.0, 10.0, 4.0, 3.0), actor_lr=1e-3, critic_lr=3e-3,
     batch_size=1024, buffer_size=1_000_000, learning_starts=1024,
     noise_schedule=((1, 0.5), (5, 0.3), (10, 0.15), (16, 0.1), (22, 0.05)),
     validate_every=1, select_on="claims", checkpoint_every=5, minutes=5.0)
 """Tuned for wall-clock on 2 CPU cores: the seed's networks, observation, γ, τ and
 Gaussian noise; 32 envs in parallel, one gradient step of 1024 transitions per vector step
 (an update-to-data ratio of 1/32), Adam 1e-3 / 3e-3, a 1e6 buffer, 30 rounds with the noise
-schedule compressed to them; reward −(0.1·|ẋ_b(t+1)| + 0.01·|ẍ_b(t)|) (a velocity-only
-reward trades acceleration away); the observation scaled by about 1/std of each velocity
-on passive class-E roads (10, 4, 3 s/m); validation every round on 20 roads, the best
-actor kept by the seed's two ISO E claims; a 5-minute wall-clock cap (about 72 s on a quiet
-2-core machine, BENCHMARKS.md; a run that hits the cap stops early, so only then does its
-result depend on the machine's speed)."""
+schedule compressed to them; reward −(w_v·|ẋ_b(t+1)| + w_a·|ẍ_b(t)|) at `RewardWeights`'
+defaults, 0.1 s/m and 0.01 s²/m (a velocity-only reward trades acceleration away); the
+observation scaled by about 1/std of each velocity on passive class-E roads (10, 4, 3 s/m);
+validation every round on 20 roads, the best actor kept by the seed's two ISO E claims; a
+5-minute wall-clock cap (about 72 s on a quiet 2-core machine, BENCHMARKS.md; a run that
+hits the cap stops early, so only then does its result depend on the machine's speed)."""
 
 FAST_HALF = dataclasses.replace(FAST, preset="fast-half", env_id="suspensionlab/HalfCar-v1",
                                 select_on="velocity")
