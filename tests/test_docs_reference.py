@@ -117,7 +117,7 @@ def test_package_layout_is_generated_from_the_layers():
               for line in text.splitlines() if re.match(r"  \S", line)]
     assert sorted(listed) == sorted(Path(t).stem for t in tops)
     assert [LAYERS[n] for n in listed] == sorted(LAYERS[n] for n in listed)
-    chain = text.split("Imports flow one way: ")[1].split(".")[0]
+    chain = text.split("Imports flow one way: ")[1].split(". A module")[0]
     assert {n for n in LAYERS if not n.startswith("_")} == {
         n.strip() for part in chain.split("→") for n in part.split(",")}
     page = (DOCS / "getting-started.md").read_text(encoding="utf-8")

@@ -1,7 +1,8 @@
 """The architecture's one-way imports, checked on the source (DESIGN: layers).
 
-common → vehicle, roads → rollout → controllers, envs, export → agents → evaluation →
-commands → cli: a module may import its own layer or those below, never above. Inside
+common → vehicle, roads → rollout → evaluation.metrics → controllers, envs, export → agents →
+evaluation → commands → cli (`suspensionlab._layers`: the metrics module sits below the
+trainers that select with it): a module may import its own layer or those below, never above. Inside
 functions too (a lazy import is still a dependency). Nothing imports the package root
 from inside the package; torch only under agents/ (and `TORCH_ALLOWED`), matplotlib only in
 evaluation/plots.py.
@@ -12,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from suspensionlab._layers import LAYERS
+from suspensionlab._layers import LAYERS, layer_of
 
 SRC = Path(__file__).resolve().parent.parent / "src" / "suspensionlab"
 RANK = LAYERS
@@ -40,11 +41,7 @@ def _imports(path: Path):
                 yield a.name, node.lineno
 
 
-def _layer(module: str) -> str | None:
-    parts = module.split(".")
-    if parts[0] != "suspensionlab":
-        return None
-    return parts[1] if len(parts) > 1 else ""
+_layer = layer_of
 
 
 TORCH_ALLOWED = {"controllers/policy.py", "rollout/differentiable.py"}
