@@ -1,15 +1,25 @@
 """Model selection and the quick paper-protocol check, on fixed road sets (numpy only).
 
-A policy is scored against the passive suspension on the same roads: Δv and
-Δa are the % changes of mean |ẋ_b| and mean |ẍ_b|, pooled over all samples
-of all roads (the seed's "overall" metric; negative is better); "seat" is the % change of
-the seat's weighted acceleration (√(a_wz² + (0.4·a_wθ)² + (0.63·a_wφ)²) of the RMS Wk
-vertical seat and We pitch and roll accelerations at the control instants; the quarter
-car's Wk RMS of ẍ_b) and "deflection" that of the RMS suspension deflection over all
-corners. The roads are
-those the env draws from ``numpy.random.default_rng(seed)`` for each seed of
-`seeds.validation_seeds` (model selection) or `seeds.evaluation_seeds`
-(reporting), so they are disjoint from each other and from training.
+A policy is scored against the passive suspension on the same roads with the one metrics
+module, `evaluation.metrics`: each validation value is the % change (negative is better)
+of one of its metrics (`VALIDATION_METRICS`), pooled over every sample of every road.
+
+================  =========================  ===============================================
+value             metric                     what it is
+================  =========================  ===============================================
+``velocity``      ``mean_abs_v_b``           mean |ẋ_b| (the seed's "overall")
+``acceleration``  ``sampled_mean_abs_a_b``   mean |ẍ_b|, seed-sampled: like for like with
+                                             the seed's ISO E claim (`PAPER_CLAIMS`)
+``seat``          ``vibration_total_value``  the seat's a_w in true time, √(a_wz² +
+                                             (0.4·a_wθ)² + (0.63·a_wφ)²) of the RMS Wk seat
+                                             vertical and We pitch and roll (the quarter
+                                             car's: the Wk RMS of ẍ_b)
+``deflection``    ``rms_deflection``         RMS suspension deflection over all corners
+================  =========================  ===============================================
+
+The roads are those the env draws from ``numpy.random.default_rng(seed)`` for each seed of
+`seeds.validation_seeds` (model selection) or `seeds.evaluation_seeds` (reporting), so they
+are disjoint from each other and from training.
 """
 
 from __future__ import annotations
@@ -22,13 +32,17 @@ import numpy as np
 from ...common.numbers import percent_change
 from ...controllers.base import Controller, Passive
 from ...envs.episode_roads import draw_episodes
+from ...evaluation.metrics import metrics as record_metrics
 from ...roads.paper import SEED_TABLE_II
-from ...rollout.iso2631 import PITCH_FACTOR, ROLL_FACTOR, we_response, wk_weight
 from ...rollout.simulate import simulate
 
 PAPER_CLAIMS = {"velocity": SEED_TABLE_II["iso_E"]["mean_abs_v_b"],
                 "acceleration": SEED_TABLE_II["iso_E"]["mean_abs_a_b"]}
 """The seed's Table II, ISO E: % change of mean |ẋ_b| and mean |ẍ_b| against passive."""
+
+VALIDATION_METRICS = {"velocity": "mean_abs_v_b", "acceleration": "sampled_mean_abs_a_b",
+                      "seat": "vibration_total_value", "deflection": "rms_deflection"}
+"""Each validation value → the `evaluation.metrics` metric whose % change it is."""
 
 
 @dataclass(frozen=True)
@@ -41,14 +55,8 @@ class RoadSet:
     """Speed per road [m/s]."""
     env_config: object
     """The `envs.EnvConfig` the roads were drawn for (dt, steps, substeps, params)."""
-    passive_v: float
-    """Passive mean |ẋ_b| [m/s]."""
-    passive_a: float
-    """Passive mean |ẍ_b| [m/s²]."""
-    passive_seat: float = 1.0
-    """Passive seat a_w (`seat_aw`) [m/s²]."""
-    passive_deflection: float = 1.0
-    """Passive RMS deflection over all corners [m]."""
+    passive: dict[str, float]
+    """Passive's value of each `VALIDATION_METRICS` metric (`evaluation.metrics`)."""
 
     def run(self, controller: Controller):
         """Simulate `controller` on every road of the set (one batch)."""
@@ -57,42 +65,26 @@ class RoadSet:
                         steps=c.max_steps, speed=list(self.speeds), substeps=c.substeps)
 
     def metrics(self, controller: Controller) -> dict[str, float]:
-        """{"velocity": Δv %, "acceleration": Δa %} of `controller` against passive."""
-        rec = self.run(controller)
-        return {"velocity": percent_change(float(np.abs(rec.v_b).mean()), self.passive_v),
-                "acceleration": percent_change(float(np.abs(rec.a_b).mean()), self.passive_a),
-                "seat": percent_change(seat_aw(rec), self.passive_seat),
-                "deflection": percent_change(rms_deflection(rec), self.passive_deflection)}
+        """% change of each `VALIDATION_METRICS` metric of `controller` against passive,
+        {"velocity", "acceleration", "seat", "deflection"}."""
+        values = _values(self.run(controller), self.env_config.vehicle)
+        return {k: percent_change(values[m], self.passive[m])
+                for k, m in VALIDATION_METRICS.items()}
 
 
-def seat_aw(record) -> float:
-    """The seat's weighted acceleration of a record at the control instants [m/s²] (module
-    docstring): Wk on ``a_seat`` (ẍ_b without one), We on ``a_pitch`` and ``a_roll`` if
-    present, combined with the ISO 2631-1 axis factors."""
-    fs = 1.0 / record.dt
-    sig = record.signals
-    total = 0.0
-    for key, factor, response in (("a_seat", 1.0, None), ("a_pitch", PITCH_FACTOR, we_response),
-                                  ("a_roll", ROLL_FACTOR, we_response)):
-        a = sig.get(key, sig["a_b"] if key == "a_seat" else None)
-        if a is not None:
-            total += factor**2 * float(np.mean(wk_weight(a, fs, axis=1, response=response)**2))
-    return float(np.sqrt(total))
-
-
-def rms_deflection(record) -> float:
-    """RMS suspension deflection over every sample and corner of a record [m]."""
-    return float(np.sqrt(np.mean(np.asarray(record.deflection) ** 2)))
+def _values(record, vehicle) -> dict[str, float]:
+    """The `VALIDATION_METRICS` metrics of a record (`evaluation.metrics.metrics`)."""
+    values = record_metrics(record, vehicle)
+    return {m: values[m] for m in VALIDATION_METRICS.values()}
 
 
 def road_set(env_config, seeds: Sequence[int]) -> RoadSet:
     """The roads an env with `env_config` draws first from ``default_rng(seed)``, per seed."""
     rngs = [np.random.default_rng(int(s)) for s in seeds]
     roads, speeds = draw_episodes(env_config, rngs)
-    base = RoadSet(roads, np.asarray(speeds, dtype=np.float64), env_config, 1.0, 1.0)
-    rec = base.run(Passive(env_config.vehicle.n_actuators))
-    return RoadSet(roads, base.speeds, env_config, float(np.abs(rec.v_b).mean()),
-                   float(np.abs(rec.a_b).mean()), seat_aw(rec), rms_deflection(rec))
+    base = RoadSet(roads, np.asarray(speeds, dtype=np.float64), env_config, {})
+    passive = base.run(Passive(env_config.vehicle.n_actuators))
+    return RoadSet(roads, base.speeds, env_config, _values(passive, env_config.vehicle))
 
 
 def score(metrics: dict[str, float], select_on: str) -> float:
