@@ -28,6 +28,7 @@ _PUBLIC: dict[str, str] = {
     "SuspensionEnv": "suspension_env",
     "SuspensionVectorEnv": "vector_env",
     "REWARDS": "..rollout.rewards", "RewardConfig": "..rollout.rewards",
+    "RewardWeights": "..rollout.rewards",
     "StepOutputs": "..rollout.rewards", "WkFilter": "..rollout.rewards",
     "acceleration_reward": "..rollout.rewards", "comfort_reward": "..rollout.rewards",
     "compute_reward": "..rollout.rewards", "paper_reward": "..rollout.rewards",
