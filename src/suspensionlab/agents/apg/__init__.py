@@ -13,7 +13,9 @@ module             job
 ``closed_loop``    `CarMatrices`: the quarter car's linear equations for the adjoint
 ``adjoint``        the quarter car's paper-protocol loop in numpy, its hand-written adjoint
 ``policy_net``     the actor (fixed input map, ReLU MLP, tanh) and its export
+``car_config``     `CarAPGConfig` and the car presets ``apg-half``, ``apg-full``
 ``cars``           APG on the half and full car through `rollout.differentiable`
+``car_randomise``  the car trainer's domain randomisation, per group of roads
 ``comfort``        the car trainer's objective: seat Wk, We pitch/roll, deflection, tyre
 ``trainer``        iterations, validation, checkpoints, resume
 ``export``         the shipped ``pretrained-preview`` file and its JSON

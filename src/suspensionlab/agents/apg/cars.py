@@ -12,25 +12,29 @@ It runs the batch passive and with the actor, and takes one Adam step on `comfor
 (each term over passive on the same road), the gradient norm clipped to `grad_clip`. With
 `init_law` the actor is first fitted to a classic law by behaviour cloning (`imitate`), so
 the gradient steps start from that law instead of near passive (`pretrained-full` starts
-from the car's LQR).
+from the car's LQR). With domain randomisation (`CarAPGConfig.randomised`: groups, actuator
+lag and delay, sensor noise, parameter spread) each group of the batch runs, passive and
+with the actor, through its own closed loop of its draw (`car_randomise`), and the loss is
+taken over the whole batch as without.
 
 The actor reads the observation scaled per column by 1/RMS of that column on the passive
 run of iteration 0's roads (fixed thereafter, a function of the seed), then a ReLU MLP with
 tanh out; `policy` exports it as an `MLPPolicy` (scale folded in as ``obs_scale``) that
-`evaluate --vehicle half|full` reads. Budgets are iterations; the same config gives the
+`evaluate --vehicle half|full` reads. A ``state-preview:N`` actor reads the ideal preview of
+each corner, N samples one control step apart off the road grid the twin integrates. Budgets are iterations; the same config gives the
 same policy on any machine load.
 """
 
 from __future__ import annotations
 
+import json
 import time
-from dataclasses import dataclass
 
 import numpy as np
 import torch
 from torch import nn
 
-from ...common.limits import require_seed, require_threads
+from ...common.limits import thread_count
 from ...common.validation import require
 from ...controllers.policy import MLPPolicy
 from ...roads.paper import MULTIHUMP_STARTS, PAPER_DT
@@ -41,7 +45,10 @@ from ...rollout import observations
 from ...rollout.differentiable import DifferentiableRollout
 from ...rollout.engine import sample_roads
 from ...vehicle.registry import make_vehicle
+from ..ddpg import checkpoint as ckpt
 from . import comfort
+from .car_config import CarAPGConfig
+from .car_randomise import draw_groups
 
 CAR_ROAD_STREAM = 11
 """Entropy word that separates the car trainer's road stream from any other."""
@@ -49,79 +56,18 @@ IMITATION_BATCH = 4096
 """Samples per Adam step of the behaviour-cloning fit (`CarAPGTrainer.imitate`)."""
 IMITATION_TARGET = 0.995
 """Cloning targets are clipped to ±this: the actor's tanh reaches ±1 only at infinity."""
+TRAINER = "suspensionlab.agents.apg.cars"
+"""The ``trainer`` key of the checkpoints and the policy file's metadata."""
 
-
-@dataclass(frozen=True)
-class CarAPGConfig:
-    """Everything that defines a car APG run."""
-
-    vehicle: str = "half"
-    """"half" or "full" (the seed's actuator per corner)."""
-    observation: str = "state"
-    """The actor's observation set (`rollout.observations`)."""
-    hidden: tuple[int, ...] = (32, 32)
-    """Hidden widths of the ReLU MLP [-]."""
-    roads: int = 12
-    """Training roads per iteration [-]."""
-    steps: int = 400
-    """Control steps per training episode (dt = 0.01 s) [-]."""
-    substeps: int = 2
-    """Road samples per control step in training (the protocol evaluates at 10) [-]."""
-    iterations: int = 80
-    """Gradient steps [-]."""
-    lr: float = 1e-2
-    """Adam's learning rate [-]."""
-    grad_clip: float = 1.0
-    """Largest gradient norm [-]."""
-    init_gain: float = 0.3
-    """The output layer's initial weights scaled by this (start near passive) [-]."""
-    hump_fraction: float = 0.2
-    """Probability that a training road is the 5 m/s hump or multi-hump [-]."""
-    weights: comfort.Weights = comfort.Weights()
-    """The objective's weights (`comfort.Weights`)."""
-    init_law: str | None = None
-    """A classic law (`controllers.registry.make_controller`'s name, e.g. "lqr") the actor
-    is first fitted to by behaviour cloning in its own closed loop (`CarAPGTrainer.imitate`),
-    so the gradient steps start from it; None starts near passive. The law must read the
-    actor's observation set."""
-    init_iterations: int = 4
-    """The law drives the roads of iterations 0 … init_iterations − 1 for the cloning data
-    [-]."""
-    init_epochs: int = 1500
-    """Adam steps of the cloning fit, batches of `IMITATION_BATCH` samples [-]."""
-    seed: int = 0
-    """Seed of the initial weights and the training roads [-]."""
-    torch_threads: int = 1
-    """torch intra-op threads [-]."""
-
-    def __post_init__(self) -> None:
-        require(self.vehicle in ("half", "full"), "vehicle", self.vehicle, "half or full")
-        for name in ("roads", "steps", "substeps", "iterations", "torch_threads",
-                     "init_iterations", "init_epochs"):
-            require(isinstance(getattr(self, name), int) and getattr(self, name) >= 1, name,
-                    getattr(self, name), "an integer >= 1")
-        require(0.0 <= self.hump_fraction <= 1.0, "hump_fraction", self.hump_fraction,
-                "a number in [0, 1]")
-        require(self.lr > 0 and self.grad_clip > 0 and self.init_gain > 0, "lr, grad_clip, "
-                "init_gain", (self.lr, self.grad_clip, self.init_gain), "numbers > 0")
-        require_seed(self.seed, "seed")
-        require_threads(self.torch_threads, "torch_threads")
-        observations.parse(self.observation)
-        if self.init_law is not None:
-            from ...controllers.names import CAR_NAMES, CLASSIC_NAMES
-
-            laws = [n for n in (*CLASSIC_NAMES, *CAR_NAMES) if n != "passive"]
-            require(self.init_law in laws, "init_law", self.init_law,
-                    f"one of {', '.join(laws)} (or None: start near passive)")
-        require(len(self.hidden) >= 1 and all(isinstance(h, int) and h >= 1
-                                              for h in self.hidden),
-                "hidden", self.hidden, "one or more integer widths >= 1")
+__all__ = ["CarAPGConfig", "CarAPGTrainer", "CarActor", "training_roads"]
 
 
 def training_roads(config: CarAPGConfig, iteration: int) -> tuple[list, list[float]]:
-    """The roads and speeds [m/s] of one iteration (a function of the seed and iteration)."""
+    """The roads and speeds [m/s] of one iteration (a function of the seed and iteration);
+    long enough for the episode and the preview's samples ahead at the highest speed."""
     roads, speeds = [], []
-    length = max(STANDARD_SPEEDS) * config.steps * PAPER_DT + 20.0
+    n_ahead = observations.preview_length(config.observation)
+    length = max(STANDARD_SPEEDS) * (config.steps + n_ahead) * PAPER_DT + 20.0
     for i in range(config.roads):
         rng = np.random.default_rng([config.seed, CAR_ROAD_STREAM, iteration, i])
         if rng.random() < config.hump_fraction:
@@ -161,12 +107,29 @@ class CarActor(nn.Module):
         return self.net(obs * self.scale)
 
 
+def law_columns(name: str, law_observation: str | None, observation: str,
+                model) -> slice | None:
+    """The columns of the actor's observation `observation` the law `name` (which reads
+    `law_observation`) is given: None (all) for the same set, the leading ``state`` columns
+    of a ``state-preview:N`` set for a ``state`` law; `InputError` for any other law."""
+    if law_observation == observation:
+        return None
+    S, C = model.n_states, model.n_corners
+    state = observations.layout("state", S, C)
+    ours = observations.layout(observation, S, C)
+    fits = law_observation == "state" and all(ours.get(k) == v for k, v in state.items())
+    require(fits, "init_law", name, f"a law that reads the actor's observation "
+            f"{observation!r}, or 'state' when the actor reads state-preview:N (it reads "
+            f"{law_observation!r})")
+    return slice(0, max(b.stop for b in state.values()))
+
+
 class CarAPGTrainer:
     """Train a car actor by backpropagation through the differentiable closed loop."""
 
     def __init__(self, config: CarAPGConfig) -> None:
         self.config = c = config
-        torch.set_num_threads(c.torch_threads)
+        torch.set_num_threads(thread_count(c.torch_threads))
         self.model = make_vehicle(c.vehicle)
         self.twin = DifferentiableRollout(self.model, PAPER_DT, c.steps, c.substeps,
                                           c.observation)
@@ -177,16 +140,19 @@ class CarAPGTrainer:
         self.iteration = 0
         self.cpu_s = 0.0
         self.rows: list[dict] = []
+        self.obs_rms: np.ndarray | None = None
+        """Each observation column's RMS on the passive run of iteration 0's roads (the
+        actor's input scale is its inverse; the sensor noise's unit)."""
         self._passive = lambda obs: torch.zeros(obs.shape[0], self.model.n_actuators,
                                                 dtype=torch.float64)
         self.law = None
+        self.law_columns: slice | None = None
         if c.init_law is not None:                  # refused before any work if unfit
             from ...controllers.registry import make_controller
 
             self.law = make_controller(c.init_law, vehicle=self.model)
-            require(getattr(self.law, "observation", None) == c.observation, "init_law",
-                    c.init_law, f"a law that reads the actor's observation {c.observation!r} "
-                    f"(it reads {getattr(self.law, 'observation', None)!r})")
+            self.law_columns = law_columns(c.init_law, getattr(self.law, "observation", None),
+                                           c.observation, self.model)
 
     def heights(self, roads, speeds) -> np.ndarray:
         return sample_roads(roads, speeds, self.model, PAPER_DT / self.config.substeps,
@@ -198,6 +164,22 @@ class CarAPGTrainer:
         tr = self.twin.run(actor, h, roads, speeds)
         return comfort.values(tr, PAPER_DT, self.model.static_tyre_load), tr
 
+    def _set_scale(self, tr) -> None:
+        """The actor's input scale 1/RMS of each column of a passive run's observations."""
+        rms = tr.obs.reshape(-1, tr.obs.shape[-1]).pow(2).mean(0).sqrt()
+        self.actor.scale.copy_(torch.where(rms > 0, 1.0 / rms, torch.ones_like(rms)))
+        self.obs_rms = rms.numpy().copy()
+
+    def group_values(self, actor, groups, roads, speeds, heights) -> torch.Tensor:
+        """`comfort.values` (n, 5) of `actor` with each group of roads driven through its
+        own draw (`car_randomise`: (draw, twin, model) triples), in road order."""
+        out = []
+        for draw, twin, model in groups:
+            r = draw.rows
+            tr = twin.run(actor, heights[r], roads[r], speeds[r], sensor_rngs=draw.rngs())
+            out.append(comfort.values(tr, PAPER_DT, model.static_tyre_load))
+        return torch.cat(out)
+
     def step(self) -> dict:
         """One iteration: roads, passive, the actor's pass, the gradient, the Adam step."""
         c = self.config
@@ -205,12 +187,21 @@ class CarAPGTrainer:
         roads, speeds = training_roads(c, self.iteration)
         h = self.heights(roads, speeds)
         with torch.no_grad():
-            passive, tr = self.objective_values(self._passive, roads, speeds, h)
-            if self.iteration == 0:
-                rms = tr.obs.reshape(-1, tr.obs.shape[-1]).pow(2).mean(0).sqrt()
-                self.actor.scale.copy_(torch.where(rms > 0, 1.0 / rms, torch.ones_like(rms)))
+            if not c.randomised:
+                passive, tr = self.objective_values(self._passive, roads, speeds, h)
+                if self.iteration == 0:
+                    self._set_scale(tr)
+            else:
+                if self.iteration == 0:
+                    self._set_scale(self.objective_values(self._passive, roads, speeds, h)[1])
+                groups = [(d, *d.twin(c, self.obs_rms))
+                          for d in draw_groups(c, self.iteration, self.model.params)]
+                passive = self.group_values(self._passive, groups, roads, speeds, h)
         imitation = self.imitate() if self.iteration == 0 and self.law is not None else None
-        got, _ = self.objective_values(self.actor, roads, speeds, h)
+        if not c.randomised:
+            got, _ = self.objective_values(self.actor, roads, speeds, h)
+        else:
+            got = self.group_values(self.actor, groups, roads, speeds, h)
         loss = comfort.loss(got, passive, c.weights)
         self.optimizer.zero_grad()
         loss.backward()
@@ -232,17 +223,22 @@ class CarAPGTrainer:
         error in action units.
 
         The law drives the twin (the closed loop `Rollout` runs: tests pin them) over the
-        roads of the first `init_iterations` iterations; the actor is then fitted to its
-        actions (clipped to ±`IMITATION_TARGET`) on the observations it met, `init_epochs`
-        Adam steps of `IMITATION_BATCH` samples drawn by a generator of the seed, at the
-        trainer's learning rate. A function of the config, as the gradient steps are.
+        roads of the first `init_iterations` iterations, on the nominal car (no
+        randomisation), reading its columns of the actor's observation (`law_columns`); the
+        actor is then fitted to its actions (clipped to ±`IMITATION_TARGET`) on the
+        observations it met, `init_epochs` Adam steps of `IMITATION_BATCH` samples drawn by
+        a generator of the seed, at the trainer's learning rate. A function of the config,
+        as the gradient steps are.
         """
         c = self.config
         obs, act = [], []
+        cols = self.law_columns
 
         def law(o: torch.Tensor) -> torch.Tensor:
-            a = torch.as_tensor(self.law.act(o.detach().numpy()), dtype=torch.float64)
-            obs.append(o.detach())
+            x = o.detach()
+            a = torch.as_tensor(self.law.act((x if cols is None else x[:, cols]).numpy()),
+                                dtype=torch.float64)
+            obs.append(x)
             act.append(a)
             return a
 
@@ -282,3 +278,50 @@ class CarAPGTrainer:
                          observation=self.config.observation,
                          obs_scale=self.actor.scale.numpy().copy(), name=name,
                          vehicle=self.config.vehicle)
+
+    # ------------------------------------------------------------- checkpoints
+    def state(self) -> dict:
+        """Everything a checkpoint holds: with the config and the iteration, the actor (its
+        input scale too), Adam's state, the passive RMS, the CPU time and the log rows."""
+        return {"trainer": TRAINER, "config": self.config.to_json(),
+                "iteration": self.iteration, "cpu_s": self.cpu_s,
+                "actor": self.actor.state_dict(), "optimizer": self.optimizer.state_dict(),
+                "obs_rms": None if self.obs_rms is None else torch.from_numpy(self.obs_rms),
+                "rows": json.dumps(self.rows)}
+
+    def load_state(self, state: dict) -> None:
+        """Restore from a verified checkpoint of a run with the same config (only
+        `iterations` may differ); every field is checked (`ddpg.checkpoint.field`): a bad
+        one is an `InputError` naming it."""
+        require(state.get("trainer") == TRAINER, "checkpoint trainer", state.get("trainer"),
+                f"{TRAINER!r} (this is not a car APG run's checkpoint)")
+        f = ckpt.field
+        saved = f(state, "config", lambda v: CarAPGConfig.from_dict(ckpt.json_of(dict)(v)),
+                  "the run's config as JSON")
+        mine = CarAPGConfig.from_dict({**json.loads(self.config.to_json()),
+                                       "iterations": saved.iterations})
+        require(saved == mine, "checkpoint config", "differs from this run's config",
+                "the config the checkpoint was written with (only iterations may change on "
+                "resume)")
+        self.iteration = f(state, "iteration", ckpt.count, "an integer >= 0")
+        self.cpu_s = f(state, "cpu_s", ckpt.number, "a number [s]")
+        f(state, "actor", self.actor.load_state_dict, "the state_dict of this run's actor")
+        f(state, "optimizer", self.optimizer.load_state_dict, "this run's Adam state")
+        self.obs_rms = f(state, "obs_rms", self._rms, "None or one RMS per observation column")
+        self.rows = f(state, "rows", _rows, "the log rows as a JSON list of objects")
+
+    def _rms(self, value) -> np.ndarray | None:
+        if value is None:
+            return None
+        d = self.actor.scale.shape[0]
+        if not (isinstance(value, torch.Tensor) and tuple(value.shape) == (d,)
+                and value.dtype == torch.float64 and bool(torch.isfinite(value).all())):
+            raise TypeError(f"not {d} finite float64 values")
+        return value.numpy().copy()
+
+
+def _rows(value) -> list[dict]:
+    rows = ckpt.json_of(list)(value)
+    if not all(isinstance(r, dict) for r in rows):
+        raise TypeError("a row is not a JSON object")
+    return rows
