@@ -15,6 +15,7 @@ import json
 import math
 from dataclasses import dataclass, fields
 
+from ...actuation.preview import PreviewModel
 from ...common.limits import require_seed
 from ...common.validation import InputError, require
 from ...rollout import observations
@@ -88,6 +89,11 @@ class CarAPGConfig:
     """Parameter spread drawn per group (`vehicle.spread`: names joined by "+", a mapping of
     `ParameterSpread`'s fields, or None): the sprung mass with its inertias, every tyre's
     stiffness and every damper scaled, as the envs draw a car per episode."""
+    preview: PreviewModel | None = None
+    """The preview sensor of a ``state-preview:N`` actor (`actuation.PreviewModel`, or a
+    mapping of its fields: basis, spacing, noise, bias, range, beyond); None = the ideal
+    preview, the samples off the road grid. Its noise is drawn per iteration and road
+    (`cars.PREVIEW_STREAM`)."""
     checkpoint_every: int = 5
     """Iterations between a run folder's checkpoints (and at the end) [-]."""
     preset: str | None = None
@@ -139,6 +145,7 @@ class CarAPGConfig:
             from ...vehicle.registry import make_vehicle
 
             self.spread.check(make_vehicle(self.vehicle).params)
+        object.__setattr__(self, "preview", _preview(self.preview, self.observation))
         require(self.preset is None or isinstance(self.preset, str), "preset", self.preset,
                 "None or a preset's name")
 
@@ -177,6 +184,25 @@ def _range(name: str, value: object, kind, what: str) -> tuple:
     lo, hi = (kind(name, v) for v in pair)
     require(0 <= lo <= hi, name, value, f"a range [min, max] of {what} with 0 <= min <= max")
     return lo, hi
+
+
+def _preview(value: object, observation: str) -> PreviewModel | None:
+    """A non-ideal `PreviewModel` (from an instance or a mapping of its fields) for a preview
+    observation, or None (the ideal preview)."""
+    if value is None:
+        return None
+    names = [f.name for f in fields(PreviewModel) if f.name != "seed"]
+    if isinstance(value, dict):
+        bad = sorted(set(value) - set(names) - {"seed"}, key=str)
+        require(not bad, "preview", value, f"a mapping of {', '.join(names)}")
+        value = PreviewModel(**value)
+    require(isinstance(value, PreviewModel), "preview", value,
+            f"None or a mapping of {', '.join(names)}")
+    if value.ideal:
+        return None
+    require(observations.preview_length(observation) > 0, "preview", value,
+            f"None for the observation {observation!r} (it reads no preview)")
+    return value
 
 
 def _weights(value: object) -> comfort.Weights:

@@ -73,7 +73,7 @@ class GroupDraw:
         twin = DifferentiableRollout(model, PAPER_DT, config.steps, config.substeps,
                                      config.observation,
                                      actuator=ActuatorModel(lag=self.lag, delay=self.delay),
-                                     sensors=sensors)
+                                     preview=config.preview, sensors=sensors)
         return twin, model
 
 

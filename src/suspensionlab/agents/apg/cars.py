@@ -20,9 +20,11 @@ taken over the whole batch as without.
 The actor reads the observation scaled per column by 1/RMS of that column on the passive
 run of iteration 0's roads (fixed thereafter, a function of the seed), then a ReLU MLP with
 tanh out; `policy` exports it as an `MLPPolicy` (scale folded in as ``obs_scale``) that
-`evaluate --vehicle half|full` reads. A ``state-preview:N`` actor reads the ideal preview of
-each corner, N samples one control step apart off the road grid the twin integrates. Budgets are iterations; the same config gives the
-same policy on any machine load.
+`evaluate --vehicle half|full` reads. A ``state-preview:N`` actor reads N road samples
+ahead of each corner: by default the ideal preview, one control step apart off the road
+grid the twin integrates, else `CarAPGConfig.preview`'s sensor (its noise from
+`PREVIEW_STREAM`); a ``state`` law to clone is given the state columns of it. Budgets are
+iterations; the same config gives the same policy on any machine load.
 """
 
 from __future__ import annotations
@@ -56,6 +58,9 @@ IMITATION_BATCH = 4096
 """Samples per Adam step of the behaviour-cloning fit (`CarAPGTrainer.imitate`)."""
 IMITATION_TARGET = 0.995
 """Cloning targets are clipped to ±this: the actor's tanh reaches ±1 only at infinity."""
+PREVIEW_STREAM = 13
+"""Entropy word of the preview sensor's noise (`CarAPGConfig.preview`): road i of iteration k
+reads ``default_rng([seed, PREVIEW_STREAM, k, i])``."""
 TRAINER = "suspensionlab.agents.apg.cars"
 """The ``trainer`` key of the checkpoints and the policy file's metadata."""
 
@@ -66,8 +71,7 @@ def training_roads(config: CarAPGConfig, iteration: int) -> tuple[list, list[flo
     """The roads and speeds [m/s] of one iteration (a function of the seed and iteration);
     long enough for the episode and the preview's samples ahead at the highest speed."""
     roads, speeds = [], []
-    n_ahead = observations.preview_length(config.observation)
-    length = max(STANDARD_SPEEDS) * (config.steps + n_ahead) * PAPER_DT + 20.0
+    length = max(STANDARD_SPEEDS) * config.steps * PAPER_DT + 20.0 + ahead_m(config)
     for i in range(config.roads):
         rng = np.random.default_rng([config.seed, CAR_ROAD_STREAM, iteration, i])
         if rng.random() < config.hump_fraction:
@@ -80,6 +84,25 @@ def training_roads(config: CarAPGConfig, iteration: int) -> tuple[list, list[flo
         roads.append(iso8608_two_track(cls, length, rng, track=TWO_TRACK_WIDTH, dx=0.01))
         speeds.append(v)
     return roads, speeds
+
+
+def ahead_m(config: CarAPGConfig) -> float:
+    """The farthest the actor's preview reads ahead at the highest training speed [m]."""
+    n = observations.preview_length(config.observation)
+    p = config.preview
+    if p is not None and p.basis == "distance":
+        return n * p.spacing
+    return max(STANDARD_SPEEDS) * n * (PAPER_DT if p is None or p.spacing is None
+                                       else p.spacing)
+
+
+def preview_rngs(config: CarAPGConfig, iteration: int, rows: slice
+                 ) -> list[np.random.Generator] | None:
+    """The preview noise generators of roads `rows` of an iteration (None: ideal preview)."""
+    if config.preview is None:
+        return None
+    return [np.random.default_rng([config.seed, PREVIEW_STREAM, iteration, i])
+            for i in range(rows.start, rows.stop)]
 
 
 class CarActor(nn.Module):
@@ -132,7 +155,7 @@ class CarAPGTrainer:
         torch.set_num_threads(thread_count(c.torch_threads))
         self.model = make_vehicle(c.vehicle)
         self.twin = DifferentiableRollout(self.model, PAPER_DT, c.steps, c.substeps,
-                                          c.observation)
+                                          c.observation, preview=c.preview)
         d = observations.dimension(c.observation, self.model.n_states, self.model.n_corners)
         self.actor = CarActor(d, self.model.n_actuators, c.hidden,
                               torch.Generator().manual_seed(c.seed), c.init_gain)
@@ -158,10 +181,13 @@ class CarAPGTrainer:
         return sample_roads(roads, speeds, self.model, PAPER_DT / self.config.substeps,
                             self.twin.n_road)
 
-    def objective_values(self, actor, roads, speeds, heights=None):
-        """(`comfort.values` (n, 5), the trajectory) of `actor` on the roads."""
+    def objective_values(self, actor, roads, speeds, heights=None, iteration=None):
+        """(`comfort.values` (n, 5), the trajectory) of `actor` on the roads (the preview
+        noise of `iteration`'s, default the current one's)."""
         h = self.heights(roads, speeds) if heights is None else heights
-        tr = self.twin.run(actor, h, roads, speeds)
+        k = self.iteration if iteration is None else iteration
+        tr = self.twin.run(actor, h, roads, speeds,
+                           preview_rngs(self.config, k, slice(0, len(roads))))
         return comfort.values(tr, PAPER_DT, self.model.static_tyre_load), tr
 
     def _set_scale(self, tr) -> None:
@@ -176,7 +202,9 @@ class CarAPGTrainer:
         out = []
         for draw, twin, model in groups:
             r = draw.rows
-            tr = twin.run(actor, heights[r], roads[r], speeds[r], sensor_rngs=draw.rngs())
+            tr = twin.run(actor, heights[r], roads[r], speeds[r],
+                          preview_rngs(self.config, self.iteration, r),
+                          sensor_rngs=draw.rngs())
             out.append(comfort.values(tr, PAPER_DT, model.static_tyre_load))
         return torch.cat(out)
 
@@ -246,7 +274,8 @@ class CarAPGTrainer:
             for i in range(c.init_iterations):
                 roads, speeds = training_roads(c, i)
                 self.law.reset(len(roads))
-                self.twin.run(law, self.heights(roads, speeds), roads, speeds)
+                self.twin.run(law, self.heights(roads, speeds), roads, speeds,
+                              preview_rngs(c, i, slice(0, len(roads))))
         X = torch.cat(obs)
         Y = torch.cat(act).clamp(-IMITATION_TARGET, IMITATION_TARGET)
         fit = torch.optim.Adam(self.actor.parameters(), lr=c.lr)
