@@ -1,6 +1,13 @@
 """A car APG training run (`agents.apg.cars`) and its policy file, for evaluation with
 ``suspensionlab evaluate --controller OUT --protocol standard --vehicle half|full``.
 
+The command for a run is ``suspensionlab train --preset apg-half|apg-full`` (a run folder,
+checkpoints and ``--resume``, a progress bar, ``--export`` of the policy pair): the presets
+are the configs this script's arguments below made the shipped ``pretrained-half`` and
+``pretrained-full`` with (tests/test_apg_cars_run.py pins them to the shipped JSON), so
+both give the same policy. This script stays for the shipped JSON's ``command`` and for
+quick runs without a folder.
+
     .venv/bin/python benchmarks/apg_car_run.py --out apg_full.safetensors --vehicle full
         [--iterations N] [--roads N] [--steps N] [--substeps N] [--lr X] [--init-gain X]
         [--hidden 64,64] [--init-law lqr] [--w-seat X] [--w-rotation X]

@@ -1,4 +1,5 @@
-"""`suspensionlab train`: train the DDPG agent (paper or fast preset), resume a run.
+"""`suspensionlab train`: train the DDPG agent (paper or a fast preset), the APG actors (the
+quarter car's preview actor, the half and full car's), resume a run.
 
 No torch at import time: everything heavy is imported inside `run`.
 """
@@ -16,9 +17,11 @@ from . import literal
 from .options import add_out, add_progress, add_seed, print_written, written_since
 
 PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full", "fast-preview", "fast-robust",
-                "apg-preview")
+                "apg-preview", "apg-half", "apg-full")
 APG_PRESETS = ("apg-preview",)
-"""Presets of the APG trainer (`agents.apg`); the others are DDPG's."""
+"""Presets of the quarter car's APG trainer (`agents.apg`)."""
+CAR_APG_PRESETS = ("apg-half", "apg-full")
+"""Presets of the car APG trainer (`agents.apg.cars`); the others are DDPG's."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -27,7 +30,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "wall-clock; fast-half, fast-full: fast on the half or full car; "
                         "fast-preview: fast with 0.5 s of road preview; apg-preview: the "
                         "1 s preview actor trained by analytic policy gradient through the "
-                        "car (agents.apg; --set takes APGConfig fields) (default paper)")
+                        "car (agents.apg; --set takes APGConfig fields); apg-half, apg-full: "
+                        "the recipes of the shipped pretrained-half and pretrained-full, APG "
+                        "on the half or full car (--set takes CarAPGConfig fields, e.g. "
+                        "iterations=2, observation=state-preview:20, actuator_lag=[0,0.01]) "
+                        "(default paper)")
     add_seed(p, "run seed (default 0)", default=None)
     add_out(p, "run folder to create, e.g. runs/NAME", metavar="DIR")
     p.add_argument("--resume", default=None, metavar="RUN",
@@ -43,14 +50,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "--episodes × --envs × --steps env steps (default 1000, 10 s at the "
                         "paper's 0.01 s)")
     p.add_argument("--until", type=int, default=None, metavar="ITERATION",
-                   help="APG runs: stop after this iteration, checkpointed, as an interrupted "
-                        "run would (the learning-rate schedule still spans --set iterations; "
-                        "--resume continues it)")
+                   help="APG runs (quarter and car): stop after this iteration, "
+                        "checkpointed, as an interrupted run would (the learning-rate "
+                        "schedule still spans --set iterations; --resume continues it)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any DDPGConfig field, e.g. --set batch_size=256 (repeatable)")
     p.add_argument("--export", default=None, metavar="DIR",
                    help="at the end, write DIR/pretrained.safetensors and pretrained.json "
-                        "(best actor, the command, and its 50-road paper ISO E evaluation)")
+                        "(best actor, the command, and its 50-road paper ISO E evaluation); "
+                        "apg-preview: pretrained-preview.*; apg-half, apg-full: "
+                        "pretrained-half.* or pretrained-full.* (the actor, the command, "
+                        "config, seed, budget and CPU-s)")
     add_progress(p)
 
 
@@ -95,13 +105,24 @@ def _config(args: argparse.Namespace):
     return config
 
 
-def is_apg(args: argparse.Namespace) -> bool:
-    """True if the run is the APG trainer's: an APG preset, or resuming an APG run folder."""
-    from ..agents.apg.trainer import CONFIG_FILE
+def run_kind(args: argparse.Namespace):
+    """The trainer of the run (`agents.run_folder.RunKind`): the resumed folder's, or the
+    preset's."""
+    from ..agents import run_folder
 
     if args.resume is not None:
-        return (Path(args.resume) / CONFIG_FILE).is_file()
-    return args.preset in APG_PRESETS
+        return run_folder.kind_of(args.resume) or run_folder.DDPG
+    if args.preset in APG_PRESETS:
+        return run_folder.APG
+    return run_folder.CAR_APG if args.preset in CAR_APG_PRESETS else run_folder.DDPG
+
+
+def is_apg(args: argparse.Namespace) -> bool:
+    """True if the run is the quarter car's APG trainer's: its preset, or resuming its run
+    folder."""
+    from ..agents import run_folder
+
+    return run_kind(args) is run_folder.APG
 
 
 def _kept(args: argparse.Namespace, run_dir: Path, trainer=None) -> str:
@@ -109,21 +130,39 @@ def _kept(args: argparse.Namespace, run_dir: Path, trainer=None) -> str:
     newest checkpoint, and the command that continues it."""
     import shlex
 
+    from ..agents import run_folder
+
     again = f"suspensionlab train --resume {shlex.quote(str(run_dir))}" + (
         f" --export {shlex.quote(args.export)}" if args.export is not None else "")
-    apg = hasattr(trainer, "iteration") or (trainer is None and (run_dir / "apg.json").is_file())
+    kind = run_folder.kind_of(run_dir)
+    apg = hasattr(trainer, "iteration") or (trainer is None and kind is not None
+                                            and kind.unit == "iteration")
     unit, total = ("iteration", "iterations") if apg else ("episode", "episodes")
     done = getattr(trainer, "checkpointed", None)
+    if done is None and trainer is not None and kind is not None:
+        done = _on_disk(run_dir, kind)      # the signal came between a save and its record
     if done is not None:
         return (f"kept {run_dir} up to its checkpoint of {unit} {done} of "
                 f"{getattr(trainer.config, total)}; resume with: {again}")
-    if any((run_dir / name).is_file() for name in ("config.json", "apg.json")):
+    if kind is not None:
         return (f"kept {run_dir} with its config, no checkpoint yet ({unit} 0); resume "
                 f"with: {again}")
     return "nothing kept (no run started); run the command again"
 
 
+def _on_disk(run_dir: Path, kind) -> int | None:
+    """The counter of the run folder's newest valid checkpoint (None: none readable)."""
+    from ..agents import run_folder
+
+    try:
+        found = run_folder.load_newest(run_dir, kind)
+        return None if found is None else int(found[0][kind.unit])
+    except Exception:               # noqa: BLE001 - a describer must not fail
+        return None
+
+
 def run(args: argparse.Namespace) -> int:
+    from ..agents import run_folder
     from ..common.files import check_output_folder
     from ..common.interrupts import when_interrupted
     from ..common.lock import RunLock
@@ -143,13 +182,15 @@ def run(args: argparse.Namespace) -> int:
         require(args.out is not None, "--out", None, "a run folder (or use --resume RUN)")
         check_output_folder(args.out, "--out")
         run_dir = Path(args.out)
+    kind = run_kind(args)
     if args.export is not None:
         from ..controllers.policy import PRETRAINED_NAME, PRETRAINED_PREVIEW_NAME
         from ..controllers.policy_pair import check_pair
 
         check_output_folder(args.export, "--export")
-        shipped = PRETRAINED_PREVIEW_NAME if is_apg(args) else PRETRAINED_NAME
-        check_pair(args.export, shipped, "--export")
+        if kind is not run_folder.CAR_APG:   # the car's pair is named by its vehicle: later
+            shipped = PRETRAINED_PREVIEW_NAME if kind is run_folder.APG else PRETRAINED_NAME
+            check_pair(args.export, shipped, "--export")
     created = not run_dir.exists()
     when_interrupted(lambda: _kept(args, run_dir))
     lock = RunLock(run_dir, create=args.resume is None,
@@ -158,7 +199,9 @@ def run(args: argparse.Namespace) -> int:
         with lock:              # claimed before anything is read or written: one writer
             if lock.stale_notice():
                 print(f"NOTICE: {lock.stale_notice()}", file=sys.stderr)
-            if is_apg(args):
+            if kind is run_folder.CAR_APG:
+                return _run_car_apg(args, run_dir)
+            if kind is run_folder.APG:
                 return _run_apg(args, run_dir)
             require(args.until is None, "--until", args.until,
                     "omitted for the DDPG trainer (use --episodes or --minutes)")
@@ -170,9 +213,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
+    from ..agents import run_folder
     from ..agents.ddpg import best
-    from ..agents.ddpg.checkpoint import previous_path
-    from ..agents.ddpg.trainer import CHECKPOINT_FILE, CONFIG_FILE, Trainer
+    from ..agents.ddpg.trainer import Trainer
     from ..common.interrupts import when_interrupted
 
     since = time.time()
@@ -187,11 +230,7 @@ def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
             print(f"WARNING: {trainer.resume_warning}", file=sys.stderr)
         print(f"resuming {run_dir} at episode {trainer.episode} of {trainer.config.episodes}")
     else:
-        held = [n for n in (CONFIG_FILE, CHECKPOINT_FILE, previous_path(CHECKPOINT_FILE).name)
-                if (run_dir / n).exists()]
-        if held:
-            raise InputError(f"--out = {str(run_dir)!r}: holds a run already ({held[0]}); "
-                             f"resume it with --resume {run_dir} or choose another folder")
+        run_folder.refuse_taken(run_dir)
         trainer = Trainer(_config(args), run_dir, progress=progress)
     when_interrupted(lambda: _kept(args, run_dir, trainer))
     result = trainer.train()
@@ -231,8 +270,9 @@ def _print_written(args: argparse.Namespace, run_dir: Path, since: float) -> Non
 
 def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
     """The APG trainer (`agents.apg`): a new run of an APG preset, or a resumed one."""
+    from ..agents import run_folder
     from ..agents.apg.config import preset
-    from ..agents.apg.trainer import CHECKPOINT_FILE, CONFIG_FILE, APGTrainer
+    from ..agents.apg.trainer import APGTrainer
     from ..common.interrupts import when_interrupted
 
     since = time.time()
@@ -252,10 +292,7 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
         print(f"resuming {run_dir} at iteration {trainer.iteration} of "
               f"{trainer.config.iterations}")
     else:
-        held = [n for n in (CONFIG_FILE, CHECKPOINT_FILE) if (run_dir / n).exists()]
-        if held:
-            raise InputError(f"--out = {str(run_dir)!r}: holds a run already ({held[0]}); "
-                             f"resume it with --resume {run_dir} or choose another folder")
+        run_folder.refuse_taken(run_dir)
         from ..agents.apg.config import APGConfig
         from ..common.limits import require_threads
 
@@ -297,6 +334,57 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
     return 0
 
 
+def _run_car_apg(args: argparse.Namespace, run_dir: Path) -> int:
+    """The car APG trainer (`agents.apg.car_run`): a new run of apg-half or apg-full, or a
+    resumed one."""
+    from ..agents.apg.car_config import CarAPGConfig, preset
+    from ..agents.apg.car_run import SHIPPED, CarRun
+    from ..common.interrupts import when_interrupted
+    from ..controllers.policy_pair import check_pair
+
+    since = time.time()
+    bad = [f"--{k}" for k in ("episodes", "envs", "steps", "minutes")
+           if getattr(args, k) is not None]
+    require(not bad, " ".join(bad), "given", "omitted for the car APG trainer (its budget "
+            "is iterations: --set iterations=N; --set roads=N, --set steps=N)")
+    until = args.until
+    require(until is None or (isinstance(until, int) and until >= 1), "--until", until,
+            "an iteration >= 1")
+    progress = not args.no_progress
+    if args.resume is not None:
+        run = CarRun.resume(run_dir, progress=progress)
+    else:
+        overrides = parse_set(args.set, CarAPGConfig)
+        if args.seed is not None:
+            overrides["seed"] = args.seed
+        run = CarRun.new(preset(args.preset, **overrides), run_dir, progress=progress)
+    if args.export is not None:                 # before any work: the pair can be replaced
+        check_pair(args.export, SHIPPED[run.config.vehicle], "--export")
+    if args.resume is not None:
+        if run.resume_notice:
+            print(f"NOTICE: {run.resume_notice}", file=sys.stderr)
+        if run.resume_warning:
+            print(f"WARNING: {run.resume_warning}", file=sys.stderr)
+        print(f"resuming {run_dir} at iteration {run.iteration} of {run.config.iterations}")
+    when_interrupted(lambda: _kept(args, run_dir, run))
+    require(until is None or until > run.iteration, "--until", until,
+            f"an iteration after the run's current one ({run.iteration})")
+    rows = run.train(until=until)
+    t = run.trainer
+    last = rows[-1] if rows else {}
+    print(f"{t.iteration} of {run.config.iterations} iterations in {t.cpu_s:.1f} CPU-s; last "
+          f"loss {last.get('loss', float('nan')):.4f}, seat a_w "
+          f"{last.get('seat_ratio', float('nan')):.3f} × passive on its roads")
+    if args.export is not None:
+        from ..agents.ddpg.export import command_line
+
+        info = run.export(args.export, command_line(args))
+        print(f"exported to {args.export}: {info['name']} ({info['budget']}, "
+              f"{info['train_cpu_s']} CPU-s)")
+    _print_written(args, run_dir, since)
+    return 0
+
+
 COMMANDS = {"train": ("train a policy: DDPG (the paper's or a fast preset) or APG "
-                      "(apg-preview), or resume a run",
+                      "(apg-preview; apg-half, apg-full), or resume a run",
                       add_arguments, run)}

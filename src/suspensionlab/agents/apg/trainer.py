@@ -33,11 +33,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ...common.files import atomic_write_bytes, remove_stale_temps
-from ...common.limits import thread_count, threads_warning
+from ...common.files import atomic_write_bytes
 from ...common.lock import RunLock
 from ...common.numbers import percent_change
-from ...common.reading import read_json
 from ...common.validation import InputError, require
 from ...controllers.policy import MLPPolicy
 from ...roads.paper import (
@@ -50,19 +48,22 @@ from ...roads.paper import (
 from ...roads.seeds import validation_seeds
 from ...rollout.simulate import road_inputs
 from ...vehicle.params import PAPER
+from .. import run_folder
 from ..ddpg import checkpoint as ckpt
 from . import adjoint
 from .closed_loop import CarMatrices
 from .config import APGConfig
 from .policy_net import PreviewActor
 
-CONFIG_FILE = "apg.json"
-CHECKPOINT_FILE = "checkpoint.pt"
+RUN = run_folder.APG
+"""This trainer's run folder (`agents.run_folder`)."""
+CONFIG_FILE = RUN.config_file
+CHECKPOINT_FILE = run_folder.CHECKPOINT_FILE
 BEST_FILE = "best_policy.safetensors"
 LOG_FILE = "log.csv"
 ROAD_STREAM = 7
 """Entropy word that separates the training roads' stream from any other."""
-TRAINER = "suspensionlab.agents.apg"
+TRAINER = RUN.trainer
 """The ``trainer`` key of the checkpoints and the policy file's metadata."""
 RUN_FILES = (CONFIG_FILE, CHECKPOINT_FILE, ckpt.previous_path(CHECKPOINT_FILE).name, BEST_FILE,
              LOG_FILE)
@@ -154,7 +155,7 @@ class APGTrainer:
         self.config = config
         self.run_dir = None if run_dir is None else Path(run_dir)
         self.progress = progress
-        torch.set_num_threads(thread_count(config.torch_threads))
+        run_folder.use_threads(config.torch_threads)
         self.car = CarMatrices.of(PAPER, PAPER_DT)
         self.n_ahead = observations_preview(config.observation)
         self.actor = PreviewActor(config.observation, config.hidden, config.scales,
@@ -206,20 +207,12 @@ class APGTrainer:
             trainer.load_state(state)           # a fresh trainer per file: none half-loaded
             return trainer
 
-        with RunLock(run_dir, create=False, field="--resume"):
-            remove_stale_temps(run_dir, RUN_FILES, exact=[ckpt.link_temp_name(CHECKPOINT_FILE)])
-            found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, use=restored)
-            if found is not None:
-                found[0].sync_best_policy()
-        if found is None:
+        trainer, notice = run_folder.resume(run_dir, RUN, RUN_FILES, restored,
+                                            sync=lambda t: t.sync_best_policy())
+        if trainer is None:
             trainer = cls(config, run_dir, progress=progress)
-        else:
-            trainer, used, rejected = found
-            if rejected:
-                trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
-                                         f"checkpoint {used} (iteration {trainer.iteration})")
-        trainer.resume_warning = threads_warning(config.torch_threads,
-                                                 f"{run_dir / CONFIG_FILE}: torch_threads")
+        trainer.resume_notice = notice
+        trainer.resume_warning = run_folder.threads_notice(config.torch_threads, run_dir, RUN)
         return trainer
 
     def state(self) -> dict:
@@ -353,8 +346,7 @@ class APGTrainer:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         with RunLock(self.run_dir):
             if not (self.run_dir / CONFIG_FILE).exists():
-                atomic_write_bytes(self.run_dir / CONFIG_FILE,
-                                   (self.config.to_json() + "\n").encode())
+                run_folder.write_config(self.run_dir, RUN, self.config.to_json() + "\n")
             return self._train(until)
 
     def _train(self, until: int | None = None) -> TrainResult:
@@ -410,7 +402,7 @@ class APGTrainer:
     def _checkpoint(self) -> None:
         if self.run_dir is None:
             return
-        ckpt.save_checkpoint(self.run_dir / CHECKPOINT_FILE, self.state())
+        run_folder.save_checkpoint(self.run_dir, RUN, self.state())
         self.checkpointed = self.iteration
         names = sorted({k for r in self.rows for k in r}, key=lambda k: (k != "iteration", k))
         buf = io.StringIO()
@@ -453,7 +445,7 @@ def best_actor_of(run_dir: Path, config: APGConfig) -> dict:
     `InputError` unless it is one with the same observation and widths."""
     where = f"init_from = {str(run_dir)!r}"
     require(run_dir.is_dir(), "init_from", str(run_dir), "an existing APG run folder")
-    found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, set_aside=False)
+    found = run_folder.load_newest(run_dir, RUN)
     if found is None:
         raise InputError(f"{where}: no {CHECKPOINT_FILE} there")
     state, used = found[0], found[1]
@@ -483,11 +475,7 @@ def observations_preview(observation: str) -> int:
 
 def load_config(run_dir: Path) -> APGConfig:
     """The config of an APG run folder; `FileNotFoundError` if it is not one."""
-    path = Path(run_dir) / CONFIG_FILE
-    if not (path.exists() or path.is_symlink()):
-        raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} there (not an APG run "
-                                "folder)")
-    return APGConfig.from_dict(read_json(path, "the APG run's config (JSON)"), source=str(path))
+    return run_folder.read_config(run_dir, RUN, APGConfig.from_dict)
 
 
 def _rows(value) -> list[dict]:

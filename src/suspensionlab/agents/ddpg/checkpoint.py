@@ -24,6 +24,10 @@ field that does not fit like a damaged file: one line naming the file and the fi
 and the previous checkpoint is used. A checkpoint path that is a named pipe, a
 device or a folder is refused the same way (`common.reading`: nothing blocks, nothing
 is read without a size limit).
+
+Each trainer writes its own format name (``"suspensionlab-<trainer>-checkpoint"``,
+`agents.run_folder`: DDPG's `FORMAT`, the APG trainers' their own), so that a run folder
+says whose it is; a reader names the formats it takes (any trainer's by default).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ import hashlib
 import io
 import json
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -49,7 +54,9 @@ LINK_SUFFIX = ".link.tmp"
 """Suffix of the temp hard link that becomes the kept previous checkpoint."""
 
 FORMAT = "suspensionlab-ddpg-checkpoint"
-"""Value of the ``"format"`` key."""
+"""Value of the ``"format"`` key of the DDPG trainer's checkpoints (the default)."""
+FORMAT_PATTERN = re.compile(r"suspensionlab-[a-z0-9-]+-checkpoint")
+"""Every trainer's format name (`agents.run_folder`)."""
 VERSION = 1
 """Layout version; a checkpoint of another version is rejected."""
 
@@ -85,12 +92,16 @@ def previous_path(path: str | Path) -> Path:
     return path.with_name(f"{path.stem}.prev{path.suffix}")
 
 
-def save_checkpoint(path: str | Path, state: dict, keep_previous: bool = True) -> Path:
-    """Write `state` (plus format, version and digest) atomically to `path`.
+def save_checkpoint(path: str | Path, state: dict, keep_previous: bool = True,
+                    format_name: str = FORMAT) -> Path:
+    """Write `state` (plus the trainer's `format_name`, version and digest) atomically to
+    `path`.
 
     With `keep_previous`, the file it replaces stays readable as `previous_path`.
     """
-    full = {**state, "format": FORMAT, "version": VERSION}
+    if not FORMAT_PATTERN.fullmatch(format_name):
+        raise ValueError(f"format_name = {format_name!r}: not a trainer's checkpoint format")
+    full = {**state, "format": format_name, "version": VERSION}
     full["sha256"] = digest(full)
     buf = io.BytesIO()
     torch.save(full, buf)
@@ -119,7 +130,8 @@ def _keep(current: Path, previous: Path) -> None:
 
 
 def load_newest_checkpoint(path: str | Path, set_aside: bool = True,
-                           use: Callable[[dict], Any] | None = None
+                           use: Callable[[dict], Any] | None = None,
+                           formats: tuple[str, ...] | None = None
                            ) -> tuple[Any, Path, list[str]] | None:
     """The newest valid checkpoint of `path` and its kept previous one.
 
@@ -138,6 +150,8 @@ def load_newest_checkpoint(path: str | Path, set_aside: bool = True,
         it). An `InputError` from it rejects that file as a damaged one is, with the
         file's name in front of its message, and the next file is tried; what it
         returns is returned in place of the state.
+    formats : tuple of str, optional
+        The format names taken (`load_checkpoint`); any trainer's if None.
 
     Returns
     -------
@@ -159,7 +173,7 @@ def load_newest_checkpoint(path: str | Path, set_aside: bool = True,
             continue
         found = True
         try:
-            state = load_checkpoint(candidate)
+            state = load_checkpoint(candidate, formats)
             if use is not None:
                 try:
                     state = use(state)
@@ -260,8 +274,9 @@ def tensors(value: Any) -> dict | None:
     return value
 
 
-def load_checkpoint(path: str | Path) -> dict:
-    """Read and verify a checkpoint; `InputError` if it is truncated, damaged or foreign."""
+def load_checkpoint(path: str | Path, formats: tuple[str, ...] | None = None) -> dict:
+    """Read and verify a checkpoint; `InputError` if it is truncated, damaged or foreign
+    (its format name none of `formats`; any trainer's, `FORMAT_PATTERN`, if None)."""
     path = Path(path)
     try:
         fh = open_regular_file(path, "a suspensionlab checkpoint", memory_limit())
@@ -274,9 +289,13 @@ def load_checkpoint(path: str | Path) -> dict:
         first = str(exc).splitlines()[0] if str(exc) else ""
         raise InputError(f"{path}: not a readable checkpoint, the file is truncated or corrupt "
                          f"({type(exc).__name__}: {first})") from exc
-    if not isinstance(state, dict) or state.get("format") != FORMAT:
-        found = state.get("format") if isinstance(state, dict) else type(state).__name__
-        raise InputError(f"{path}: format = {found!r}: must be {FORMAT!r}")
+    found = state.get("format") if isinstance(state, dict) else type(state).__name__
+    ok = (isinstance(found, str) and FORMAT_PATTERN.fullmatch(found) is not None
+          if formats is None else found in formats)
+    if not isinstance(state, dict) or not ok:
+        allowed = ("a suspensionlab trainer's, 'suspensionlab-<trainer>-checkpoint'"
+                   if formats is None else " or ".join(map(repr, formats)))
+        raise InputError(f"{path}: format = {found!r}: must be {allowed}")
     if state.get("version") != VERSION:
         raise InputError(f"{path}: checkpoint version = {state.get('version')!r}: this "
                          f"suspensionlab reads version {VERSION}")

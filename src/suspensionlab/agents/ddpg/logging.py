@@ -83,20 +83,21 @@ class TensorBoardLog:
 class TrainBar:
     """The trainer's progress bar on stderr, its total what stops the run.
 
-    With episodes alone the bar counts episodes. With a time budget (``minutes``) it counts
-    seconds of the run's clock (over resumes), so that it ends where the run ends: its total
-    is the budget, or sooner the time the episodes left take at this session's mean episode
-    time, if that is less; the episode count is in its postfix.
+    With episodes alone the bar counts episodes (or another trainer's steps, `unit`: the car
+    APG trainer's iterations), with tqdm's rate and time left. With a time budget
+    (``minutes``) it counts seconds of the run's clock (over resumes), so that it ends where
+    the run ends: its total is the budget, or sooner the time the episodes left take at this
+    session's mean episode time, if that is less; the episode count is in its postfix.
     """
 
     def __init__(self, episodes: int, episode: int, minutes: float | None, wall_s: float,
-                 desc: str, enabled: bool = True) -> None:
+                 desc: str, enabled: bool = True, unit: str = "ep") -> None:
         from tqdm import tqdm
 
         self.episodes, self.first, self.wall0 = episodes, episode, wall_s
         self.budget = None if minutes is None else 60.0 * minutes
         if self.budget is None:
-            self.bar = tqdm(total=episodes, initial=episode, unit="ep", disable=not enabled,
+            self.bar = tqdm(total=episodes, initial=episode, unit=unit, disable=not enabled,
                             dynamic_ncols=True, desc=desc)
         else:
             self.bar = tqdm(total=self.budget, initial=min(wall_s, self.budget), unit="s",

@@ -46,15 +46,14 @@ import numpy as np
 import torch
 
 from ... import envs as _envs  # noqa: F401  (registers the env ids)
-from ...common.files import atomic_write_bytes, remove_stale_temps
-from ...common.limits import thread_count, threads_warning
+from ...common.files import atomic_write_bytes
 from ...common.lock import RunLock
-from ...common.reading import read_json
 from ...common.validation import InputError, require
 from ...controllers.policy import MLPPolicy
 from ...envs.episode_roads import draw_episodes
 from ...roads.seeds import validation_seeds
 from ...rollout import observations
+from .. import run_folder
 from . import best as best_files
 from . import checkpoint as ckpt
 from .best import BEST_POLICY_FILE, SUMMARY_FILE
@@ -68,8 +67,10 @@ from .validation import road_set, score
 
 ROAD_STREAM = 1
 """Second word of the training roads' SeedSequence([seed, ROAD_STREAM])."""
-CONFIG_FILE = "config.json"
-CHECKPOINT_FILE = "checkpoint.pt"
+RUN = run_folder.DDPG
+"""This trainer's run folder (`agents.run_folder`)."""
+CONFIG_FILE = RUN.config_file
+CHECKPOINT_FILE = run_folder.CHECKPOINT_FILE
 LOG_FILE = "log.csv"
 TB_DIR = "tb"
 CURVE_FILE = "reward_curve.png"
@@ -176,7 +177,7 @@ class Trainer:
         self.run_dir = None if run_dir is None else Path(run_dir)
         self.progress = progress
         self.tensorboard = tensorboard and self.run_dir is not None
-        torch.set_num_threads(thread_count(config.torch_threads))
+        run_folder.use_threads(config.torch_threads)
         self.env = make_env(config)
         self.env_config = self.env.unwrapped.config
         self.obs_dim = int(self.env.single_observation_space.shape[0])
@@ -225,12 +226,7 @@ class Trainer:
         run restarts from episode 0 with its saved config.
         """
         run_dir = Path(run_dir)
-        cfg_path = run_dir / CONFIG_FILE
-        if not (cfg_path.exists() or cfg_path.is_symlink()):
-            raise FileNotFoundError(f"--resume {run_dir}: no {CONFIG_FILE} there (not a run "
-                                    "folder)")
-        config = DDPGConfig.from_dict(read_json(cfg_path, "the run's config (JSON)"),
-                                      source=str(cfg_path))
+        config = run_folder.read_config(run_dir, RUN, DDPGConfig.from_dict)
         changes = {}
         if episodes is not None:
             changes["episodes"] = episodes
@@ -243,22 +239,14 @@ class Trainer:
             trainer.load_state(state)           # a fresh trainer per file: none half-loaded
             return trainer
 
-        with RunLock(run_dir, create=False, field="--resume"):   # no other writer meanwhile
-            remove_stale_temps(run_dir, RUN_FILES,   # a kill mid-write leaves its temp file
-                               exact=[ckpt.link_temp_name(CHECKPOINT_FILE)])
-            best_files.recover(run_dir)         # a kill while the pair was replaced
-            found = ckpt.load_newest_checkpoint(run_dir / CHECKPOINT_FILE, use=restored)
-            if found is not None:
-                found[0].sync_best_policy()
-        if found is None:
+        trainer, notice = run_folder.resume(
+            run_dir, RUN, RUN_FILES, restored,
+            recover=best_files.recover,         # a kill while the pair was replaced
+            sync=lambda t: t.sync_best_policy())
+        if trainer is None:
             trainer = cls(config, run_dir, progress=progress, tensorboard=tensorboard)
-        else:
-            trainer, used, rejected = found
-            if rejected:
-                trainer.resume_notice = (f"{'; '.join(rejected)}; resuming from the previous "
-                                         f"checkpoint {used} (episode {trainer.episode})")
-        trainer.resume_warning = threads_warning(config.torch_threads,
-                                                 f"{cfg_path}: torch_threads")
+        trainer.resume_notice = notice
+        trainer.resume_warning = run_folder.threads_notice(config.torch_threads, run_dir, RUN)
         return trainer
 
     def state(self) -> dict:
@@ -364,7 +352,7 @@ class Trainer:
                 if self.run_dir is not None:   # the log first: never behind the checkpoint
                     write_csv(self.run_dir / LOG_FILE, self.rows)
                     if self.episode % c.checkpoint_every == 0 or last:
-                        ckpt.save_checkpoint(self.run_dir / CHECKPOINT_FILE, self.state())
+                        run_folder.save_checkpoint(self.run_dir, RUN, self.state())
                         self.checkpointed = self.episode
                 if tb is not None:
                     tb.log(row)
