@@ -59,8 +59,8 @@ class CarAPGConfig:
     weights: comfort.Weights = comfort.Weights()
     """The objective's weights (`comfort.Weights`; from JSON or ``--set`` a mapping)."""
     init_law: str | None = None
-    """A classic law (`controllers.registry.make_controller`'s name, e.g. "lqr") the actor
-    is first fitted to by behaviour cloning in its own closed loop (`CarAPGTrainer.imitate`),
+    """A named law (`controllers.registry.make_controller`'s name, e.g. "lqr" or, for a
+    ``state-preview:50`` actor, "preview-lqr") the actor is first fitted to by behaviour cloning in its own closed loop (`CarAPGTrainer.imitate`),
     so the gradient steps start from it; None starts near passive. The law reads the actor's
     observation set, or ``state`` when the actor reads ``state-preview:N`` (the law is given
     the state columns of it)."""
@@ -119,9 +119,9 @@ class CarAPGConfig:
         require(kind in ("state", "state-preview"), "observation", self.observation,
                 "state or state-preview:N")
         if self.init_law is not None:
-            from ...controllers.names import CAR_NAMES, CLASSIC_NAMES
+            from ...controllers.names import CAR_NAMES, CLASSIC_NAMES, PREVIEW_NAMES
 
-            laws = [n for n in (*CLASSIC_NAMES, *CAR_NAMES) if n != "passive"]
+            laws = [n for n in (*CLASSIC_NAMES, *PREVIEW_NAMES, *CAR_NAMES) if n != "passive"]
             require(self.init_law in laws, "init_law", self.init_law,
                     f"one of {', '.join(laws)} (or None: start near passive)")
         ok = _is_seq(self.hidden) and len(self.hidden) >= 1
