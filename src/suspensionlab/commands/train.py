@@ -12,16 +12,10 @@ import sys
 import time
 from pathlib import Path
 
+from ..agents.presets import PRESET_NAMES, trainer_of
 from ..common.validation import InputError, require
 from . import literal
 from .options import add_out, add_progress, add_seed, print_written, written_since
-
-PRESET_NAMES = ("paper", "fast", "fast-half", "fast-full", "fast-preview", "fast-robust",
-                "apg-preview", "apg-half", "apg-full")
-APG_PRESETS = ("apg-preview",)
-"""Presets of the quarter car's APG trainer (`agents.apg`)."""
-CAR_APG_PRESETS = ("apg-half", "apg-full")
-"""Presets of the car APG trainer (`agents.apg.cars`); the others are DDPG's."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -112,17 +106,8 @@ def run_kind(args: argparse.Namespace):
 
     if args.resume is not None:
         return run_folder.kind_of(args.resume) or run_folder.DDPG
-    if args.preset in APG_PRESETS:
-        return run_folder.APG
-    return run_folder.CAR_APG if args.preset in CAR_APG_PRESETS else run_folder.DDPG
-
-
-def is_apg(args: argparse.Namespace) -> bool:
-    """True if the run is the quarter car's APG trainer's: its preset, or resuming its run
-    folder."""
-    from ..agents import run_folder
-
-    return run_kind(args) is run_folder.APG
+    trainer = trainer_of(args.preset or "paper")
+    return next(k for k in run_folder.KINDS if k.trainer == trainer)
 
 
 def _kept(args: argparse.Namespace, run_dir: Path, trainer=None) -> str:
@@ -199,25 +184,22 @@ def run(args: argparse.Namespace) -> int:
         with lock:              # claimed before anything is read or written: one writer
             if lock.stale_notice():
                 print(f"NOTICE: {lock.stale_notice()}", file=sys.stderr)
-            if kind is run_folder.CAR_APG:
-                return _run_car_apg(args, run_dir)
-            if kind is run_folder.APG:
-                return _run_apg(args, run_dir)
-            require(args.until is None, "--until", args.until,
-                    "omitted for the DDPG trainer (use --episodes or --minutes)")
-            return _run_locked(args, run_dir, t_start)
+            return RUNNERS[kind.trainer](args, run_dir, t_start)
     except (InputError, KeyboardInterrupt):
         if created and run_dir.is_dir() and not any(run_dir.iterdir()):
             run_dir.rmdir()     # leave no empty folder behind (bad input, an early interrupt)
         raise
 
 
-def _run_locked(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
+def _run_ddpg(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
+    """The DDPG trainer (`agents.ddpg`): a new run of a DDPG preset, or a resumed one."""
     from ..agents import run_folder
     from ..agents.ddpg import best
     from ..agents.ddpg.trainer import Trainer
     from ..common.interrupts import when_interrupted
 
+    require(args.until is None, "--until", args.until,
+            "omitted for the DDPG trainer (use --episodes or --minutes)")
     since = time.time()
     progress = not args.no_progress
     best.check(run_dir, "--resume" if args.resume is not None else "--out")
@@ -268,7 +250,7 @@ def _print_written(args: argparse.Namespace, run_dir: Path, since: float) -> Non
     print_written(p for folder in folders for p in written_since(folder, since))
 
 
-def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
+def _run_apg(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
     """The APG trainer (`agents.apg`): a new run of an APG preset, or a resumed one."""
     from ..agents import run_folder
     from ..agents.apg.config import preset
@@ -334,7 +316,7 @@ def _run_apg(args: argparse.Namespace, run_dir: Path) -> int:
     return 0
 
 
-def _run_car_apg(args: argparse.Namespace, run_dir: Path) -> int:
+def _run_car_apg(args: argparse.Namespace, run_dir: Path, t_start: float) -> int:
     """The car APG trainer (`agents.apg.car_run`): a new run of apg-half or apg-full, or a
     resumed one."""
     from ..agents.apg.car_config import CarAPGConfig, preset
@@ -384,6 +366,11 @@ def _run_car_apg(args: argparse.Namespace, run_dir: Path) -> int:
     _print_written(args, run_dir, since)
     return 0
 
+
+RUNNERS = {"suspensionlab.agents.ddpg": _run_ddpg, "suspensionlab.agents.apg": _run_apg,
+           "suspensionlab.agents.apg.cars": _run_car_apg}
+"""Trainer (`agents.presets.TRAINER_PRESETS`' keys) → its runner: (args, run folder, start
+time) → exit status, under the run folder's lock."""
 
 COMMANDS = {"train": ("train a policy: DDPG (the paper's or a fast preset) or APG "
                       "(apg-preview; apg-half, apg-full), or resume a run",

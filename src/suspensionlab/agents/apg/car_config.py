@@ -60,8 +60,9 @@ class CarAPGConfig:
     """The objective's weights (`comfort.Weights`; from JSON or ``--set`` a mapping)."""
     init_law: str | None = None
     """A named law (`controllers.registry.make_controller`'s name, e.g. "lqr" or, for a
-    ``state-preview:50`` actor, "preview-lqr") the actor is first fitted to by behaviour cloning in its own closed loop (`CarAPGTrainer.imitate`),
-    so the gradient steps start from it; None starts near passive. The law reads the actor's
+    ``state-preview:50`` actor, "preview-lqr") the actor is first fitted to by behaviour
+    cloning in its own closed loop (`CarAPGTrainer.imitate`), so the gradient steps start
+    from it; None starts near passive. The law reads the actor's
     observation set, or ``state`` when the actor reads ``state-preview:N`` (the law is given
     the state columns of it)."""
     init_iterations: int = 4
