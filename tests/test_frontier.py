@@ -9,6 +9,7 @@ import pytest
 
 from suspensionlab.evaluation import frontier as fr
 from suspensionlab.roads.paper import SEED_TABLE_II
+from suspensionlab.sweep import frontier_runs
 from test_robustness import _doc_keys, _match
 
 
@@ -57,8 +58,8 @@ def test_plan_quick_and_full_and_the_ddpg_runs_found(tmp_path):
     (run / "summary.json").write_text("{}")
     (p,) = fr.ddpg_points(tmp_path)
     assert (p.family, p.horizon, p.param, p.seed) == ("preview DDPG", 0.25, "w_a=0.01", 3)
-    assert fr.train_config(0.25, 0.01, 3).observation == "preview:25"
-    assert fr.train_config(0.0, 0.05, 1).observation == "paper"
+    assert frontier_runs.train_config(0.25, 0.01, 3).observation == "preview:25"
+    assert frontier_runs.train_config(0.0, 0.05, 1).observation == "paper"
 
 
 def test_train_grid_trains_the_missing_runs_causal_weights_and_preview_weights(tmp_path,
@@ -91,7 +92,8 @@ def test_train_grid_trains_the_missing_runs_causal_weights_and_preview_weights(t
     half = tmp_path / fr.ddpg_run_id(0.1, 0.01, 0)
     half.mkdir()
     (half / "config.json").write_text("{}")
-    names = fr.train_grid(tmp_path, (0.0, 0.1), (0, 1), (0.01, 0.1), preview_w_as=(0.01,))
+    names = frontier_runs.train_grid(tmp_path, (0.0, 0.1), (0, 1), (0.01, 0.1),
+                                     preview_w_as=(0.01,))
     assert names == ["ddpg_h0_wa0.01_s0", "ddpg_h0_wa0.01_s1", "ddpg_h0_wa0.1_s0",
                      "ddpg_h0.1_wa0.01_s0", "ddpg_h0.1_wa0.01_s1"]
     assert made == [("paper", 0.01, 0), ("paper", 0.01, 1), ("paper", 0.1, 0),

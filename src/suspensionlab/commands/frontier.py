@@ -72,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
     from ..common.interrupts import when_interrupted
     from ..evaluation import frontier as fr
     from ..evaluation.report import write_json
+    from ..sweep.frontier_runs import train_grid
 
     k = args.k if args.k is not None else (2 if args.quick else 50)
     require(k >= 1, "--k", k, "an integer >= 1")
@@ -92,10 +93,10 @@ def run(args: argparse.Namespace) -> int:
     when_interrupted(lambda: _kept(out, train_dir))
     if args.train:
         if args.quick:
-            fr.train_grid(train_dir, fr.QUICK_HORIZONS, fr.QUICK_DDPG_SEEDS,
+            train_grid(train_dir, fr.QUICK_HORIZONS, fr.QUICK_DDPG_SEEDS,
                           fr.PREVIEW_DDPG_W_A, progress)
         else:
-            fr.train_grid(train_dir, fr.HORIZONS, fr.DDPG_SEEDS, fr.DDPG_W_A, progress,
+            train_grid(train_dir, fr.HORIZONS, fr.DDPG_SEEDS, fr.DDPG_W_A, progress,
                           preview_w_as=fr.PREVIEW_DDPG_W_A)
     points = fr.select(fr.plan(args.quick, train_dir, oracle=not args.no_oracle),
                        args.only, args.exclude)

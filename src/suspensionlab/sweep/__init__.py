@@ -3,6 +3,7 @@
 `spec` reads and checks the file and expands its trials, `trial` trains and evaluates one
 (resumable, Ray-free), `runner` schedules them on Ray Tune (local or a cluster) and
 writes the results, `results` aggregates over seeds (median, bootstrap interval),
-`plots` draws the figure. Ray is the optional extra ``suspensionlab[sweep]``; nothing
-here imports it (or torch) at import time.
+`plots` draws the figure, `frontier_runs` trains the comfort frontier's DDPG grid. Ray is
+the optional extra ``suspensionlab[sweep]``; nothing here imports it (or torch) at import
+time.
 """
