@@ -73,22 +73,66 @@ def test_held_rows_step_like_the_whole_grid(monkeypatch, config):
 
 
 def test_threaded_rows_equal_the_serial_rows_to_the_bit():
-    """600 cars (the threaded kernel's size) in blocks of BLOCK, against np.interp too."""
+    """600 cars (the threaded kernel's size) in blocks of BLOCK, against np.interp too: three
+    (offset, track) groups under four corners, half the cars on two tracks (the others'
+    right track is their left row: copied), written into scattered output columns."""
     from suspensionlab.rollout import road_store as rs
 
     rng = np.random.default_rng(9)
     n, rows, count = 600, 90, 40
-    z = rng.normal(size=(n, rows))
+    z = rng.normal(size=(2 * n, rows))
     xp = 0.05 * np.arange(rows)
     cars = rng.permutation(n)[:555]
+    two = rng.random(cars.size) < 0.5
+    right = np.where(two, cars + n, cars)
+    zrow = np.stack([cars, right, cars], axis=1).astype(np.int64)
+    starts = np.array([-0.7, -0.7, -2.1])
+    same = np.array([-1, 0, -1])
+    group = np.array([0, 1, 2, 1])
     step = rng.uniform(0.01, 0.03, cars.size)
     r0 = rng.integers(0, 50, cars.size)
+    cols = rng.permutation(cars.size + 7)[:cars.size]
     outs = []
     for kernel in (rs._interp_serial, rs._interp_parallel):
-        out = np.empty((count, cars.size))
-        kernel(z, xp, cars, -0.7, step, r0, out)
+        out = np.full((count, cars.size + 7, 4), np.nan)
+        kernel(z, xp, zrow, starts, same, step, r0, cols, group, out)
         outs.append(out)
     np.testing.assert_array_equal(outs[0], outs[1])
-    for i in (0, 300, cars.size - 1):
-        x = -0.7 + step[i] * (r0[i] + np.arange(count))
-        np.testing.assert_array_equal(outs[0][:, i], np.interp(x, xp, z[cars[i]]))
+    for i in (0, 1, 2, 300, cars.size - 1):
+        k = r0[i] + np.arange(count)
+        for c, g in enumerate(group):
+            x = starts[g] + step[i] * k
+            np.testing.assert_array_equal(outs[0][:, cols[i], c], np.interp(x, xp, z[zrow[i, g]]))
+
+
+@pytest.mark.parametrize("r0", [0, 200])
+def test_shared_bracket_rows_equal_the_per_car_rows_to_the_bit(r0):
+    """Cars at one speed from one row (the envs' refills): the shared-bracket kernel gives
+    the per-car kernel's bits, serial and threaded, before the road's start (a rear axle),
+    on grid points, and past the road's end (r0 = 200: 90 rows of 0.05 m end at 4.45 m)."""
+    from suspensionlab.rollout import road_store as rs
+
+    rng = np.random.default_rng(11)
+    n, rows, count = 600, 90, 40
+    z = rng.normal(size=(2 * n, rows))
+    xp = 0.05 * np.arange(rows)
+    cars = np.arange(0, n, 2)
+    right = np.where(rng.random(cars.size) < 0.3, cars + n, cars)
+    zrow = np.stack([cars, right, cars, right], axis=1).astype(np.int64)
+    starts = np.array([0.0, 0.0, -1.37, -1.37])
+    same = np.array([-1, 0, -1, 2])
+    group = np.array([0, 1, 2, 3])
+    step = np.full(cars.size, 0.02)                   # every 5th row lands on a grid point
+    first = np.full(cars.size, r0, dtype=np.int64)
+    cols = np.arange(cars.size)
+    ref = np.empty((count, cars.size, 4))
+    rs._interp_serial(z, xp, zrow, starts, same, step, first, cols, group, ref)
+    for kernel in (rs._shared_serial, rs._shared_parallel):
+        out = np.full_like(ref, np.nan)
+        kernel(z, xp, zrow, starts, same, 0.02, r0, cols, group, out)
+        np.testing.assert_array_equal(out, ref)
+    for c in (0, 3):
+        x = starts[c] + 0.02 * (r0 + np.arange(count))
+        np.testing.assert_array_equal(ref[:, 5, c], np.interp(x, xp, z[zrow[5, c]]))
+    x = starts + 0.02 * r0
+    assert x[3] < 0 if r0 == 0 else x[0] + 0.02 * count > xp[-1]

@@ -180,7 +180,8 @@ class Rollout:
         ``road_base[i]`` … ``road_base[i] + road_held − 1`` of car i."""
         self.road_base = np.zeros(self.n, dtype=np.int64)
         """First road row held of each car (0 unless chunked)."""
-        self.roads = RoadStore(self.n, model.corner_offsets, self.dt / self.m)
+        self.roads = RoadStore(self.n, model.corner_offsets, self.dt / self.m,
+                               model.corner_tracks)
         """Each car's road, for refilling the held rows (chunked)."""
         self.state = np.zeros((self.n, model.n_states))
         self.setting = np.zeros((self.n, model.n_actuators))
@@ -300,13 +301,10 @@ class Rollout:
 
     def _fill(self, idx: np.ndarray, r0: np.ndarray) -> None:
         """Hold road rows r0[i] … of cars idx (from `roads`)."""
-        rows = self.roads.rows(idx, r0, self.road_held)
-        if idx.size == self.n and np.array_equal(idx, self._cars):
-            self.road = rows
-            if self.road_held == self.n_road:      # every row held: the roads are not needed
-                self.roads.forget()
-        else:
-            self.road[:, idx] = rows
+        self.roads.rows(idx, r0, self.road_held, out=self.road, cols=idx)   # in place
+        if self.road_held == self.n_road and idx.size == self.n and np.array_equal(
+                idx, self._cars):                  # every row held: the roads are not needed
+            self.roads.forget()
         self.road_base[idx] = r0
 
     def _start(self, idx: np.ndarray, roads: Sequence | None = None,
