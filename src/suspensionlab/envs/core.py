@@ -7,7 +7,8 @@ episode's road and speed from the env's Generators, and float32 observations.
 
 The drawn roads go to the rollout on their own grids (`Rollout.reset_held`), and the
 rollout holds `ROAD_CHUNK` road rows per env, refilled as the episode goes on: a reset of
-4096 ISO envs makes no `RoadProfile` and samples only the first 1024 rows of each road.
+4096 ISO envs (one- or two-track) makes no `RoadProfile` and samples only the first 1024
+rows of each road.
 Roads given in the reset options are sampled whole (`sample_roads`), as before.
 """
 
@@ -97,9 +98,9 @@ class EnvBatch:
             return obs.astype(np.float32), info
         for g in grids:
             if not loop.roads.fits(g.dx):          # a second grid step: sample it whole
-                x = g.dx * np.arange(g.z.shape[1])
+                x = g.dx * np.arange(g.z.shape[-1])
                 for k, i in enumerate(g.envs):
-                    road_list[i] = RoadProfile(x, g.z[k], g.name)
+                    road_list[i] = g.road(k, x)
                 continue
             pos = np.asarray(g.envs, dtype=np.intp)
             loop.roads.set_grid(idx[pos], g.z, g.dx, speed[pos])

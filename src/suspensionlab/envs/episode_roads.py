@@ -9,7 +9,9 @@ The seed's roads (``paper:*``) of a batch are generated together
 (`roads.paper.paper_iso_heights`), with the same phase draws as
 `roads.paper_iso_road`; so are the ISO roads (``iso:*``) of one class and length
 (`roads.iso8608.IsoLines`: one batched inverse FFT), the same roads as
-`roads.iso8608_road` draws one by one.
+`roads.iso8608_road` draws one by one, and the two-track ISO roads (``iso2:*``) of one
+class and length (`roads.two_track.TwoTrackLines`), the same roads as
+`roads.iso8608_two_track` draws one by one.
 """
 
 from __future__ import annotations
@@ -26,8 +28,16 @@ from ..roads.paper import (
     paper_distances,
     paper_iso_heights,
 )
-from ..roads.presets import iso_lines, iso_spec_class, paper_spec_class, road_from_spec
+from ..roads.presets import (
+    iso2_spec_class,
+    iso_lines,
+    iso_spec_class,
+    paper_spec_class,
+    road_from_spec,
+    two_track_lines,
+)
 from ..roads.profile import RoadProfile
+from ..roads.two_track import TwoTrackLines, TwoTrackRoad
 from .config import EnvConfig
 
 MIN_ROAD_LENGTH = 100.0
@@ -38,27 +48,38 @@ that short episodes keep the long wavelengths."""
 @dataclass
 class GridRoads:
     """Roads of some envs on one grid x_i = i·dx: what `draw_episode_grids` gives instead of a
-    `RoadProfile` per env."""
+    `RoadProfile` (or `TwoTrackRoad`) per env."""
 
     envs: list[int]
     """Positions (in the rngs given) of the envs these roads are for."""
     z: np.ndarray
-    """Heights (len(envs), grid rows) [m]."""
+    """Heights [m]: (len(envs), grid rows), or (len(envs), 2, grid rows) for two tracks
+    (left, right)."""
     dx: float
     """Grid step [m]."""
     name: str
-    """The roads' name (as their `RoadProfile` would have)."""
+    """The roads' name (as their `RoadProfile` would have; a two-track road's left track's)."""
 
     @property
     def length(self) -> float:
         """Road length [m]."""
-        return self.dx * (self.z.shape[1] - 1)
+        return self.dx * (self.z.shape[-1] - 1)
+
+    def road(self, k: int, x: np.ndarray | None = None) -> RoadProfile | TwoTrackRoad:
+        """Road k as the one-by-one path makes it (`road_from_spec`), on distances x [m]
+        (the grid's if None)."""
+        x = self.dx * np.arange(self.z.shape[-1]) if x is None else x
+        if self.z.ndim == 2:
+            return RoadProfile(x, self.z[k], name=self.name)
+        return TwoTrackRoad(RoadProfile(x, self.z[k, 0], name=f"{self.name}:left"),
+                            RoadProfile(x, self.z[k, 1], name=f"{self.name}:right"),
+                            name=f"{self.name}:two-track")
 
 
 def draw_episodes(config: EnvConfig, rngs: Sequence[np.random.Generator], n_ahead: int = 0,
                   roads: Sequence[RoadProfile | None] | None = None,
                   speeds: Sequence[float | None] | None = None
-                  ) -> tuple[list[RoadProfile], np.ndarray]:
+                  ) -> tuple[list[RoadProfile | TwoTrackRoad], np.ndarray]:
     """Road and speed of a new episode for each Generator.
 
     Parameters
@@ -74,7 +95,7 @@ def draw_episodes(config: EnvConfig, rngs: Sequence[np.random.Generator], n_ahea
 
     Returns
     -------
-    roads : list of RoadProfile
+    roads : list of RoadProfile or TwoTrackRoad
     speeds : ndarray, shape (K,), [m/s]
 
     Raises
@@ -84,9 +105,9 @@ def draw_episodes(config: EnvConfig, rngs: Sequence[np.random.Generator], n_ahea
     """
     roads, out_speed, grids = draw_episode_grids(config, rngs, n_ahead, roads, speeds)
     for g in grids:
-        x = g.dx * np.arange(g.z.shape[1])
+        x = g.dx * np.arange(g.z.shape[-1])
         for k, i in enumerate(g.envs):
-            roads[i] = RoadProfile(x, g.z[k], name=g.name)
+            roads[i] = g.road(k, x)
     return roads, out_speed
 
 
@@ -94,9 +115,9 @@ def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
                        n_ahead: int = 0, roads: Sequence[RoadProfile | None] | None = None,
                        speeds: Sequence[float | None] | None = None
                        ) -> tuple[list[RoadProfile | None], np.ndarray, list[GridRoads]]:
-    """`draw_episodes` with the drawn ``iso:*`` and ``paper:*`` roads left on their grids:
-    (roads with None where a grid road is, speeds, grid roads), without a `RoadProfile`
-    each: the same draws and the same heights, to the bit.
+    """`draw_episodes` with the drawn ``iso:*``, ``iso2:*`` and ``paper:*`` roads left on
+    their grids: (roads with None where a grid road is, speeds, grid roads), without a
+    `RoadProfile` each: the same draws and the same heights, to the bit.
     """
     k_envs = len(rngs)
     roads = [None] * k_envs if roads is None else list(roads)
@@ -104,12 +125,13 @@ def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
     lo, hi = config.speed_range
     out_speed = np.empty(k_envs)
     paper: dict[str, list[tuple[int, np.ndarray]]] = {}
-    iso: dict[tuple[str | float, float], tuple[IsoLines, list[int], list[np.ndarray]]] = {}
+    iso: dict[tuple[str, str | float, float],
+              tuple[IsoLines | TwoTrackLines, list[int], list[np.ndarray]]] = {}
     # Each env's ISO phases are its Generator's last draw here: with one Generator per env
     # they are drawn after the loop, per group into one array (IsoLines.draw_many); a
     # Generator serving several envs draws them in the loop, in the envs' order.
     shared = len({id(r) for r in rngs}) < k_envs
-    kinds: dict[str, tuple[str | None, str | float | None]] = {}
+    kinds: dict[str, tuple[str | None, str | float | None, str | float | None]] = {}
     for i, rng in enumerate(rngs):
         spec = None
         if roads[i] is None:
@@ -123,15 +145,20 @@ def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
             continue
         if spec not in kinds:                      # parsed once per spec, not per env
             key = paper_spec_class(spec)
-            kinds[spec] = key, None if key is not None else iso_spec_class(spec)
-        key, iso_class = kinds[spec]
+            iso_class = None if key is not None else iso_spec_class(spec)
+            iso2_class = None if key is not None or iso_class is not None else (
+                iso2_spec_class(spec))
+            kinds[spec] = key, iso_class, iso2_class
+        key, iso_class, iso2_class = kinds[spec]
         length = max(out_speed[i] * config.dt * (config.max_steps + n_ahead), MIN_ROAD_LENGTH)
         if key is not None:
             paper.setdefault(key, []).append((i, draw_paper_phases(rng)))
-        elif iso_class is not None:
-            group = (iso_class, length)
+        elif iso_class is not None or iso2_class is not None:
+            group = ("iso", iso_class, length) if iso_class is not None else (
+                "iso2", iso2_class, length)
             if group not in iso:
-                iso[group] = (iso_lines(iso_class, length), [], [])
+                make = iso_lines if iso_class is not None else two_track_lines
+                iso[group] = (make(group[1], length), [], [])
             lines, envs, drawn = iso[group]
             envs.append(i)
             if shared:

@@ -280,24 +280,31 @@ def _fft_rows(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray, n_int: i
 
 
 _pool: dict[tuple[int, int], ThreadPoolExecutor] = {}
-"""The thread pools of `_fft_rows_threaded`, by (process id, size), made on first use (a
-forked child has none of its parent's threads, so it makes its own)."""
+"""The thread pools of `run_row_slices`, by (process id, size), made on first use (a forked
+child has none of its parent's threads, so it makes its own)."""
 
 
-def _fft_rows_threaded(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray, n_int: int,
-                       out: np.ndarray) -> None:
-    """`_fft_rows` with the rows split over `max_threads` Python threads (numpy's sine,
-    cosine and FFT and `_fill_spectrum` release the GIL); the same numbers."""
+def run_row_slices(fn, rows: int, sliced: tuple, *args) -> None:
+    """``fn(*(a[i:j] for a in sliced), *args)`` for `max_threads` slices i:j of `rows` rows
+    at once on Python threads (numpy's sine, cosine and FFT and the numba kernels here
+    release the GIL): each row's numbers are those of one call over all rows."""
     threads = max_threads()
     key = (os.getpid(), threads)
     pool = _pool.get(key)
     if pool is None:
         pool = _pool[key] = ThreadPoolExecutor(threads, thread_name_prefix="iso-fft")
-    edges = np.linspace(0, phases.shape[0], threads + 1).astype(int)
-    jobs = [pool.submit(_fft_rows, phases[a:b], k, amplitude, n_int, out[a:b])
+    edges = np.linspace(0, rows, threads + 1).astype(int)
+    jobs = [pool.submit(fn, *(x[a:b] for x in sliced), *args)
             for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
     for job in jobs:
         job.result()
+
+
+def _fft_rows_threaded(phases: np.ndarray, k: np.ndarray, amplitude: np.ndarray, n_int: int,
+                       out: np.ndarray) -> None:
+    """`_fft_rows` with the rows split over `max_threads` Python threads; the same numbers."""
+    run_row_slices(lambda p, o: _fft_rows(p, k, amplitude, n_int, o), phases.shape[0],
+                   (phases, out))
 
 
 PARALLEL_MIN_ROADS = 512

@@ -33,7 +33,7 @@ from .iso8608 import IsoLines, gd_n0_of, iso8608_road
 from .measured import load_csv
 from .paper import MULTIHUMP_STARTS, paper_class_key, paper_hump_road, paper_iso_road
 from .profile import RoadProfile
-from .two_track import TwoTrackRoad, iso8608_two_track
+from .two_track import TwoTrackLines, TwoTrackRoad, iso8608_two_track
 
 SPECS = ("iso:A..iso:H", "paper:A..paper:F", "hump", "multihump", "bump", "pothole", "step",
          "csv:PATH", "iso2:A..iso2:H", "bump-left", "pothole-left")
@@ -91,6 +91,30 @@ def iso_spec_class(spec: str) -> str | float | None:
     return road_class
 
 
+def iso2_spec_class(spec: str) -> str | float | None:
+    """The class (letter or G_d(n0) [m³], validated) of an ``iso2:<class>`` spec, None for
+    any other spec; ``road_from_spec(spec, rng, length)`` is then ``iso8608_two_track(class,
+    length, rng, track=TWO_TRACK_WIDTH)``."""
+    kind, arg = _split(spec)
+    if kind != "iso2" or not arg:
+        return None
+    road_class = _class_or_number(arg)
+    gd_n0_of(road_class)
+    return road_class
+
+
+def _require_two_track_memory(length: float) -> None:
+    require_memory(2 * 8.0 * 8.0 * length / 0.05, f"road length = {length:g} m")
+
+
+def two_track_lines(road_class: str | float, length: float) -> TwoTrackLines:
+    """The batched generator (`TwoTrackLines`) of the roads ``road_from_spec("iso2:<class>",
+    rng, length)`` draws, after the same memory check."""
+    require_positive(length, "length")
+    _require_two_track_memory(length)
+    return TwoTrackLines(road_class, length, track=TWO_TRACK_WIDTH)
+
+
 def road_from_spec(spec: str, rng: np.random.Generator, length: float = 200.0
                    ) -> RoadProfile | TwoTrackRoad:
     """The road a spec names (see the module docstring).
@@ -116,7 +140,7 @@ def road_from_spec(spec: str, rng: np.random.Generator, length: float = 200.0
     if kind == "iso2" and arg:
         require(isinstance(rng, np.random.Generator), "rng", type(rng).__name__,
                 "a numpy.random.Generator")
-        require_memory(2 * 8.0 * 8.0 * length / 0.05, f"road length = {length:g} m")
+        _require_two_track_memory(length)
         return iso8608_two_track(_class_or_number(arg), length, rng, track=TWO_TRACK_WIDTH)
     if kind in ("bump-left", "pothole-left") and arg is None:
         one = road_from_spec(kind.split("-")[0], rng, length)
