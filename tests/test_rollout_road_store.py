@@ -105,11 +105,12 @@ def test_threaded_rows_equal_the_serial_rows_to_the_bit():
             np.testing.assert_array_equal(outs[0][:, cols[i], c], np.interp(x, xp, z[zrow[i, g]]))
 
 
-@pytest.mark.parametrize("r0", [0, 200])
-def test_shared_bracket_rows_equal_the_per_car_rows_to_the_bit(r0):
+@pytest.mark.parametrize("corners", [4, 1])
+@pytest.mark.parametrize("r0", [0, 290])
+def test_shared_bracket_rows_equal_the_per_car_rows_to_the_bit(r0, corners):
     """Cars at one speed from one row (the envs' refills): the shared-bracket kernel gives
     the per-car kernel's bits, serial and threaded, before the road's start (a rear axle),
-    on grid points, and past the road's end (r0 = 200: 90 rows of 0.05 m end at 4.45 m)."""
+    on grid points, and past the road's end (r0 = 290: 90 rows of 0.05 m end at 4.45 m)."""
     from suspensionlab.rollout import road_store as rs
 
     rng = np.random.default_rng(11)
@@ -122,17 +123,19 @@ def test_shared_bracket_rows_equal_the_per_car_rows_to_the_bit(r0):
     starts = np.array([0.0, 0.0, -1.37, -1.37])
     same = np.array([-1, 0, -1, 2])
     group = np.array([0, 1, 2, 3])
+    if corners == 1:                                  # a quarter car (its own kernel path)
+        zrow, starts, same, group = zrow[:, 2:3].copy(), starts[2:3], same[:1], group[:1]
     step = np.full(cars.size, 0.02)                   # every 5th row lands on a grid point
     first = np.full(cars.size, r0, dtype=np.int64)
     cols = np.arange(cars.size)
-    ref = np.empty((count, cars.size, 4))
+    ref = np.empty((count, cars.size, corners))
     rs._interp_serial(z, xp, zrow, starts, same, step, first, cols, group, ref)
     for kernel in (rs._shared_serial, rs._shared_parallel):
         out = np.full_like(ref, np.nan)
         kernel(z, xp, zrow, starts, same, 0.02, r0, cols, group, out)
         np.testing.assert_array_equal(out, ref)
-    for c in (0, 3):
+    for c in {0, corners - 1}:
         x = starts[c] + 0.02 * (r0 + np.arange(count))
         np.testing.assert_array_equal(ref[:, 5, c], np.interp(x, xp, z[zrow[5, c]]))
     x = starts + 0.02 * r0
-    assert x[3] < 0 if r0 == 0 else x[0] + 0.02 * count > xp[-1]
+    assert x[-1] < 0 < xp[-1] - x[-1] if r0 == 0 else x[-1] < xp[-1] < x[-1] + 0.02 * count

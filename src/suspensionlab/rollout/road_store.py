@@ -140,6 +140,23 @@ def _make_interp(parallel: bool):
                 copy_z[g, r] = xv == xp[j]
                 width[g, r] = xp[j + 1] - xp[j]
                 frac[g, r] = xv - xp[j]
+        if n_corners == 1:                       # one corner (a quarter car): no buffer
+            for blk in rng((n_cars + BLOCK - 1) // BLOCK):
+                b0 = blk * BLOCK
+                nb = min(b0 + BLOCK, n_cars) - b0
+                for r in range(count):
+                    j = js[0, r]
+                    if copy_z[0, r]:
+                        for k in range(nb):
+                            out[r, cols[b0 + k], 0] = z[zrow[b0 + k, 0], j]
+                        continue
+                    w = width[0, r]
+                    f = frac[0, r]
+                    for k in range(nb):
+                        car = zrow[b0 + k, 0]
+                        z0 = z[car, j]
+                        out[r, cols[b0 + k], 0] = (z[car, j + 1] - z0) / w * f + z0
+            return
         for blk in rng((n_cars + BLOCK - 1) // BLOCK):
             b0 = blk * BLOCK
             nb = min(b0 + BLOCK, n_cars) - b0
