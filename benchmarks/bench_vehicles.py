@@ -22,7 +22,8 @@ compare (env-steps per CPU-second). The kernel's thread count follows
 same run is the figure to quote. ``--profile`` splits one env step into its parts (CPU time).
 
 ``--resets``: whole episodes of each vehicle's env (the env's default length, 1000 steps,
-NEXT_STEP autoreset, random actions), the vehicles alternated episode by episode, every
+NEXT_STEP autoreset, random actions; ``full iso2``: the full car on two-track roads, see
+`RESET_RUNS`; ``--rows`` picks), the rows alternated episode by episode, every
 step timed (wall and CPU of all threads): ``with resets`` = N·max_steps / (the episode's
 steps plus its autoreset step, which draws N new roads), ``between`` = the same without
 the autoreset step (the refills of the held road rows stay in: they are part of an
@@ -50,6 +51,11 @@ from suspensionlab.vehicle.corner_car import FullCar, HalfCar
 
 CONFIGS = {"quarter": "iso", "half": "half", "full": "full"}
 """Env config of each vehicle."""
+RESET_RUNS = {**{name: (config, {}) for name, config in CONFIGS.items()},
+              "full iso2": ("full", {"roads": ("iso2:B", "iso2:C", "iso2:D")})}
+"""``--resets``: env config and overrides of each row; ``full iso2`` is the full car on
+two-track roads (left and right wheel paths with the isotropic coherence) of the same
+classes (FullCar-v1's own roads, iso:B–D, put one profile under both tracks)."""
 
 
 def _best(fn, repeat: int = 5, calls: int = 10) -> tuple[float, float]:
@@ -126,10 +132,11 @@ def profile(config: str, n: int, repeat: int = 50) -> dict[str, float]:
     return {"step": total, **parts, "rest": total - sum(parts.values())}
 
 
-def episode_times(config: str, n: int) -> tuple[np.ndarray, np.ndarray, int]:
-    """A warmed-up env of `config` at n envs and a function timing one whole episode: wall
-    and CPU [s] of each of its max_steps steps and of the autoreset step after them."""
-    env = SuspensionVectorEnv(n, config)
+def episode_times(config: str, n: int, **overrides):
+    """A warmed-up env of `config` (with `overrides`) at n envs, a function timing one whole
+    episode (wall and CPU [s] of each of its max_steps steps and of the autoreset step after
+    them) and max_steps."""
+    env = SuspensionVectorEnv(n, config, **overrides)
     steps = env.config.max_steps
     n_act = env.single_action_space.shape[0]
     pool = np.random.default_rng(0).uniform(-1, 1, (16, n, n_act)).astype(np.float32)
@@ -149,10 +156,12 @@ def episode_times(config: str, n: int) -> tuple[np.ndarray, np.ndarray, int]:
     return episode, steps
 
 
-def run_resets(n: int, episodes: int) -> dict[str, dict[str, float]]:
-    """Per vehicle: M env-steps/s with resets and between them, wall and per CPU-s, and the
-    autoreset step [s]; medians over `episodes` episodes, the vehicles taking turns."""
-    runs = {name: episode_times(config, n) for name, config in CONFIGS.items()}
+def run_resets(n: int, episodes: int, rows: list[str]) -> dict[str, dict[str, float]]:
+    """Per row of `RESET_RUNS`: M env-steps/s with resets and between them, wall and per
+    CPU-s, and the autoreset step [s]; medians over `episodes` episodes, the rows taking
+    turns."""
+    runs = {name: episode_times(RESET_RUNS[name][0], n, **RESET_RUNS[name][1])
+            for name in rows}
     per: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {name: [] for name in runs}
     for _ in range(episodes):
         for name, (episode, _) in runs.items():
@@ -172,15 +181,15 @@ def run_resets(n: int, episodes: int) -> dict[str, dict[str, float]]:
 
 
 def _print_resets(label: str, res: dict[str, dict[str, float]]) -> None:
-    print(f"{label:<7} {'vehicle':<8} {'with resets':>11} {'between':>8} {'reset s':>8} "
+    print(f"{label:<7} {'vehicle':<10} {'with resets':>11} {'between':>8} {'reset s':>8} "
           f"{'with/CPU-s':>10} {'between/CPU-s':>13} {'reset CPU-s':>11}   (M env-steps)")
     for name, r in res.items():
-        print(f"{label:<7} {name:<8} {r['with resets wall']:>11.3f} {r['between wall']:>8.3f} "
+        print(f"{label:<7} {name:<10} {r['with resets wall']:>11.3f} {r['between wall']:>8.3f} "
               f"{r['reset wall']:>8.3f} {r['with resets cpu']:>10.3f} {r['between cpu']:>13.3f} "
               f"{r['reset cpu']:>11.3f}", flush=True)
 
 
-def compare_resets(n: int, episodes: int, src: str, pairs: int) -> None:
+def compare_resets(n: int, episodes: int, rows: list[str], src: str, pairs: int) -> None:
     """`run_resets` on the tree `src` ("before") and this one ("after") in turns, as
     subprocesses; the medians over all turns and the after/before ratios."""
     here = Path(__file__).resolve()
@@ -190,7 +199,7 @@ def compare_resets(n: int, episodes: int, src: str, pairs: int) -> None:
         for label, path in trees.items():
             env = {**os.environ, "PYTHONPATH": path}
             cmd = [sys.executable, str(here), "--resets", "--json", "--n", str(n),
-                   "--episodes", str(episodes)]
+                   "--episodes", str(episodes), "--rows", *rows]
             out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
 
             res = json.loads(out.stdout.strip().splitlines()[-1])
@@ -203,11 +212,11 @@ def compare_resets(n: int, episodes: int, src: str, pairs: int) -> None:
     print(f"# medians over {pairs} turns of {episodes} episodes each")
     for label in trees:
         _print_resets(label, med[label])
-    print(f"{'ratio':<7} {'vehicle':<8} {'with resets':>11} {'between':>8} {'reset s':>8} "
+    print(f"{'ratio':<7} {'vehicle':<10} {'with resets':>11} {'between':>8} {'reset s':>8} "
           f"{'with/CPU-s':>10} {'between/CPU-s':>13} {'reset CPU-s':>11}   (after / before)")
     for name in med["after"]:
         a, b = med["after"][name], med["before"][name]
-        print(f"{'ratio':<7} {name:<8} "
+        print(f"{'ratio':<7} {name:<10} "
               + " ".join(f"{a[k] / b[k]:>{w}.2f}" for k, w in (
                   ("with resets wall", 11), ("between wall", 8), ("reset wall", 8),
                   ("with resets cpu", 10), ("between cpu", 13), ("reset cpu", 11))))
@@ -225,20 +234,22 @@ def main() -> None:
     ap.add_argument("--compare", default=None, metavar="SRC",
                     help="with --resets: the source tree SRC against this one, in turns")
     ap.add_argument("--pairs", type=int, default=2, help="with --compare: turns of each")
+    ap.add_argument("--rows", nargs="+", default=list(RESET_RUNS), choices=list(RESET_RUNS),
+                    metavar="ROW", help=f"with --resets: of {', '.join(RESET_RUNS)}")
     ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     threads = os.environ.get("SUSPENSIONLAB_NUM_THREADS", "auto")
     if args.resets and args.json:
 
-        print(json.dumps(run_resets(args.n, args.episodes)))
+        print(json.dumps(run_resets(args.n, args.episodes, args.rows)))
         return
     print(f"# N = {args.n}, {args.substeps} road samples per step, "
           f"SUSPENSIONLAB_NUM_THREADS={threads}, load {os.getloadavg()[0]:.2f}")
     if args.resets:
         if args.compare is not None:
-            compare_resets(args.n, args.episodes, args.compare, args.pairs)
+            compare_resets(args.n, args.episodes, args.rows, args.compare, args.pairs)
         else:
-            _print_resets("this", run_resets(args.n, args.episodes))
+            _print_resets("this", run_resets(args.n, args.episodes, args.rows))
         print(f"# load {os.getloadavg()[0]:.2f}")
         return
     if args.profile:

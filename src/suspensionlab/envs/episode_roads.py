@@ -176,7 +176,10 @@ def draw_episode_grids(config: EnvConfig, rngs: Sequence[np.random.Generator],
         phases = np.stack(drawn) if shared else lines.draw_many([rngs[i] for i in envs])
         grids.append(GridRoads(envs, lines.heights(phases), lines.dx, lines.name))
     lengths = [(r.name, r.length, i) for i, r in enumerate(roads) if r is not None]
-    lengths += [(g.name, g.length, i) for g in grids for i in g.envs]
+    for g in grids:                                # the first short one of each grid, if any
+        short = g.length < out_speed[g.envs] * config.episode_time * (1 - 1e-9)
+        if short.any():
+            lengths.append((g.name, g.length, g.envs[int(np.argmax(short))]))
     for name, length, i in lengths:
         need = out_speed[i] * config.episode_time
         if length < need * (1 - 1e-9):

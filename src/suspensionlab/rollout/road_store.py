@@ -30,6 +30,8 @@ from ..vehicle.threads import pick_kernel
 
 BLOCK = 32
 """Cars interpolated together (one output row segment per sub-step row)."""
+SHARED_BLOCK = 128
+"""`BLOCK` of the shared-bracket kernel (no per-car state: longer runs per row)."""
 PARALLEL_MIN_CARS = 512
 """Cars from which the rows are interpolated on numba's threads (`vehicle.threads`)."""
 
@@ -141,9 +143,9 @@ def _make_interp(parallel: bool):
                 width[g, r] = xp[j + 1] - xp[j]
                 frac[g, r] = xv - xp[j]
         if n_corners == 1:                       # one corner (a quarter car): no buffer
-            for blk in rng((n_cars + BLOCK - 1) // BLOCK):
-                b0 = blk * BLOCK
-                nb = min(b0 + BLOCK, n_cars) - b0
+            for blk in rng((n_cars + SHARED_BLOCK - 1) // SHARED_BLOCK):
+                b0 = blk * SHARED_BLOCK
+                nb = min(b0 + SHARED_BLOCK, n_cars) - b0
                 for r in range(count):
                     j = js[0, r]
                     if copy_z[0, r]:
@@ -157,11 +159,11 @@ def _make_interp(parallel: bool):
                         z0 = z[car, j]
                         out[r, cols[b0 + k], 0] = (z[car, j + 1] - z0) / w * f + z0
             return
-        for blk in rng((n_cars + BLOCK - 1) // BLOCK):
-            b0 = blk * BLOCK
-            nb = min(b0 + BLOCK, n_cars) - b0
-            val = np.empty((n_groups, BLOCK))
-            copy = np.zeros((n_groups, BLOCK), dtype=np.bool_)
+        for blk in rng((n_cars + SHARED_BLOCK - 1) // SHARED_BLOCK):
+            b0 = blk * SHARED_BLOCK
+            nb = min(b0 + SHARED_BLOCK, n_cars) - b0
+            val = np.empty((n_groups, SHARED_BLOCK))
+            copy = np.zeros((n_groups, SHARED_BLOCK), dtype=np.bool_)
             whole = np.zeros(n_groups, dtype=np.bool_)     # every car of the block copies
             for g in range(n_groups):
                 s = same[g]
