@@ -43,8 +43,10 @@ class SuspensionVectorEnv(VectorEnv):
     reset with seed s + i when the vector env is reset with seed s (or with
     seed[i] for a list): each sub-env has its own Generator, seeded as
     Gymnasium seeds ``Env.np_random``, so the roads, speeds and every step
-    match the single env's (tests/test_envs_vector.py). The seed's roads of
-    all resetting sub-envs are generated together (`episode_roads`).
+    match the single env's (tests/test_envs_vector.py). The random roads
+    (``iso:*``, ``iso2:*``, ``paper:*``) of all resetting sub-envs are generated
+    together, the same roads as one by one (`episode_roads`), and kept on their
+    grids, sampled for the integrator a block of steps at a time (`envs.core`).
 
     Parameters
     ----------
