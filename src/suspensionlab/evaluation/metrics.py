@@ -36,7 +36,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..common.numbers import percent_change
+from ..common.numbers import percent_change, seed_statistics
 from ..rollout.iso2631 import PITCH_FACTOR, ROLL_FACTOR
 from ..rollout.simulate import SimulationRecord
 from ..vehicle.model import VehicleModel
@@ -185,20 +185,22 @@ def dense_acceleration(record: SimulationRecord) -> tuple[np.ndarray, float]:
 def _paper_values(record: SimulationRecord) -> dict[str, float]:
     abs_v = np.abs(record.v_b)
     abs_a = np.abs(dense_acceleration(record)[0])
+    (mean_v, q3_v), (mean_a, q3_a) = seed_statistics(abs_v), seed_statistics(abs_a)
     return {
-        "mean_abs_v_b": float(abs_v.mean()),
-        "q3_abs_v_b": float(np.percentile(abs_v, 75)),
+        "mean_abs_v_b": mean_v,
+        "q3_abs_v_b": q3_v,
         "top25_abs_v_b": top_fraction_mean(abs_v),
-        "mean_abs_a_b": float(abs_a.mean()),
-        "q3_abs_a_b": float(np.percentile(abs_a, 75)),
+        "mean_abs_a_b": mean_a,
+        "q3_abs_a_b": q3_a,
         "top25_abs_a_b": top_fraction_mean(abs_a),
     }
 
 
 def _sampled_values(record: SimulationRecord) -> dict[str, float]:
     abs_a = np.abs(record.a_b)
-    return {"sampled_mean_abs_a_b": float(abs_a.mean()),
-            "sampled_q3_abs_a_b": float(np.percentile(abs_a, 75)),
+    mean_a, q3_a = seed_statistics(abs_a)
+    return {"sampled_mean_abs_a_b": mean_a,
+            "sampled_q3_abs_a_b": q3_a,
             "sampled_top25_abs_a_b": top_fraction_mean(abs_a)}
 
 

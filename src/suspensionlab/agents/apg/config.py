@@ -80,6 +80,9 @@ class APGConfig:
     """Iterations between validations (and at the last one) [-]."""
     validation_roads: int = 50
     """Roads of the fixed validation set (`roads.seeds.validation_seeds`) [-]."""
+    validation_steps: int | None = None
+    """Control steps of a validation episode (the paper protocol's 1000: the episodes
+    the evaluation scores); None = `steps` [-]."""
     select_on: str = "cells"
     """Keep the best actor by "objective" (the loss on the validation roads) or "cells"
     (the worst ratio of its reduction to the seed's over the four ISO E Table II cells,
@@ -136,15 +139,28 @@ class APGConfig:
         require(self.init_gain > 0, "init_gain", self.init_gain, "a number > 0")
         require(self.select_on in SELECTIONS, "select_on", self.select_on,
                 f"one of {', '.join(SELECTIONS)}")
+        if self.validation_steps is not None:
+            object.__setattr__(self, "validation_steps",
+                               _integer("validation_steps", self.validation_steps))
+            require(self.validation_steps >= 1, "validation_steps", self.validation_steps,
+                    "an integer >= 1 or None")
         if self.minutes is not None:
             object.__setattr__(self, "minutes", _real("minutes", self.minutes))
             require(self.minutes > 0, "minutes", self.minutes, "a number > 0 or None")
         n_ahead = observations.preview_length(self.observation)
         # The autograd graph holds ~100 float64 tensors of (roads, 4..16) per step.
-        require_memory(8.0 * 100 * 16 * self.roads * self.steps
+        # The adjoint's tape: ~100 float64 numbers per car and step, the first layer's
+        # features and the road's observation too.
+        features = 5 + n_ahead
+        val = self.validation_steps or self.steps
+        require_memory(8.0 * (100 + 2 * features + 2 * sum(self.hidden))
+                       * (self.roads + 2) * self.steps
+                       + 8.0 * (100 + 2 * features + 2 * sum(self.hidden))
+                       * (self.validation_roads + 2) * val
                        + 8.0 * (self.roads + self.validation_roads)
-                       * (self.steps + n_ahead + 1) * 2,
-                       f"roads = {self.roads}, steps = {self.steps} (the autograd graph)")
+                       * (max(self.steps, val) + n_ahead + 1) * 2,
+                       f"roads = {self.roads}, steps = {self.steps}, validation_roads = "
+                       f"{self.validation_roads} (the adjoint's tape)")
 
     def to_json(self) -> str:
         """The config as JSON (tuples become lists), for the run folder."""
@@ -172,7 +188,16 @@ backpropagation through the paper protocol's closed loop on fresh class-E paper 
 loss mean|ẋ_b|/P_v + mean|ẍ_b|/P_a (true time), the best actor kept by the seed's ISO E
 cells on 50 validation roads."""
 
-PRESETS: dict[str, APGConfig] = {"apg-preview": APG_PREVIEW}
+APG = APGConfig(preset="apg", observation="state", hidden=(32, 32), roads=16, steps=300,
+                iterations=100, lr=1e-2, lr_final=5e-4, w_a=0.4, validate_every=10,
+                validation_steps=PAPER_STEPS, select_on="objective")
+"""The causal actor: the state, x_r and ẋ_r → 32 → 32 → 2, trained from scratch on 16 fresh
+class-E paper roads of 3 s per iteration (from rest), loss mean|ẋ_b|/P_v +
+0.4·mean|ẍ_b|/P_a (true time), the best actor kept by that loss on 50 validation roads of
+the protocol's 1000 steps: beats the authors' published actor in both ISO E means in about
+10-20 CPU-s (BENCHMARKS.md)."""
+
+PRESETS: dict[str, APGConfig] = {"apg-preview": APG_PREVIEW, "apg": APG}
 """Named presets for ``suspensionlab train --preset``."""
 
 

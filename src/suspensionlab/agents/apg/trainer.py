@@ -36,7 +36,7 @@ import torch
 from ...common.files import atomic_write_bytes, remove_stale_temps
 from ...common.limits import thread_count, threads_warning
 from ...common.lock import RunLock
-from ...common.numbers import percent_change
+from ...common.numbers import percent_change, seed_statistics
 from ...common.reading import read_json
 from ...common.validation import InputError, require
 from ...controllers.policy import MLPPolicy
@@ -97,12 +97,20 @@ def heights_of(roads: list, steps: int, n_ahead: int) -> torch.Tensor:
 
 
 def values(ep: adjoint.Pass) -> dict[str, float]:
-    """The validation metrics' absolute values of a pass (pooled over its roads)."""
-    v, a, s = np.abs(ep.v_b), np.abs(ep.a_b), np.abs(ep.a_b_sampled)
-    return {"mean_abs_v_b": float(v.mean()), "q3_abs_v_b": float(np.percentile(v, 75)),
-            "mean_abs_a_b": float(a.mean()), "q3_abs_a_b": float(np.percentile(a, 75)),
-            "sampled_mean_abs_a_b": float(s.mean()),
-            "sampled_q3_abs_a_b": float(np.percentile(s, 75))}
+    """The validation metrics' absolute values of a pass, pooled over its roads: the
+    seed's mean and Q3 (`common.numbers.seed_statistics`, the definition
+    `evaluation.metrics` computes them by) of ẋ_b, true-time and seed-sampled ẍ_b."""
+    out = {}
+    for prefix, name, x in (("", "v_b", ep.v_b), ("", "a_b", ep.a_b),
+                            ("sampled_", "a_b", ep.a_b_sampled)):
+        mean, q3 = seed_statistics(x)
+        out[f"{prefix}mean_abs_{name}"], out[f"{prefix}q3_abs_{name}"] = mean, q3
+    return out
+
+
+def _rows_of(ep: adjoint.Pass, rows: slice) -> adjoint.Pass:
+    """The part of a pass on some of its roads."""
+    return adjoint.Pass(0.0, ep.v_b[rows], ep.a_b[rows], ep.a_b_sampled[rows])
 
 
 def cells_score(change: dict[str, float], humps: bool = False) -> float:
@@ -177,18 +185,19 @@ class APGTrainer:
         self.resume_warning: str | None = None
         """Set by `resume` when the saved torch_threads exceed this machine's cores (the
         run uses the cores there are: `common.limits.threads_warning`)."""
-        self.humps = heights_of([paper_hump_road(), paper_hump_road(MULTIHUMP_STARTS)],
-                                config.steps, self.n_ahead)
-        """The paper's hump and multi-hump roads (validated always, trained on with
+        humps = [paper_hump_road(), paper_hump_road(MULTIHUMP_STARTS)]
+        self.humps = heights_of(humps, config.steps, self.n_ahead)
+        """The paper's hump and multi-hump roads over a training episode (trained on with
         `APGConfig.hump_weight`)."""
         roads = [paper_iso_road("E", np.random.default_rng(s))
                  for s in validation_seeds(config.validation_roads)]
-        self.validation = heights_of(roads, config.steps, self.n_ahead)
-        self.validation_passive = values(self.passive(self.validation))
-        hp = self.passive(self.humps)
-        self.humps_passive = {sc: values(adjoint.Pass(0.0, hp.v_b[i:i + 1], hp.a_b[i:i + 1],
-                                                      hp.a_b_sampled[i:i + 1]))
-                              for i, sc in enumerate(("hump", "multihump"))}
+        self.validation_steps = config.validation_steps or config.steps
+        """Control steps of a validation episode."""
+        self.validation = heights_of(roads + humps, self.validation_steps, self.n_ahead)
+        """The validation roads, then the hump and the multi-hump (validated always)."""
+        self.validation_passive = self.split(self.passive(self.validation,
+                                                          self.validation_steps))
+        """The passive suspension's `values` on each scenario of `validation` (`split`)."""
 
     # ----------------------------------------------------------------- resume
     @classmethod
@@ -278,11 +287,12 @@ class APGTrainer:
                 for lin in self.actor.linears()]
 
     def run(self, heights: torch.Tensor, passive: adjoint.Pass | None = None,
-            grad: bool = True, groups: list[tuple[slice, float]] | None = None
-            ) -> adjoint.Pass:
-        """The actor's pass over `heights` (`adjoint.run`); with `passive` (the passive pass
-        on the same roads) the loss is the trainer's, normalised by passive's sums over each
-        group of roads (`groups`: (rows, weight) pairs; default all rows, weight 1)."""
+            grad: bool = True, groups: list[tuple[slice, float]] | None = None,
+            steps: int | None = None) -> adjoint.Pass:
+        """The actor's pass over `heights` (`adjoint.run`) for `steps` (default the
+        training episode's); with `passive` (the passive pass on the same roads) the loss
+        is the trainer's, normalised by passive's sums over each group of roads (`groups`:
+        (rows, weight) pairs; default all rows, weight 1)."""
         c = self.config
         n = heights.shape[0]
         w = [np.ones(n), np.zeros(n), np.zeros(n)]
@@ -292,13 +302,14 @@ class APGTrainer:
                                               (c.w_sampled, passive.a_b_sampled))):
                     w[i][rows] = weight * c_w / np.abs(x[rows]).sum()
         return adjoint.run(self.layers(), self.actor.T.numpy(), heights.numpy(),
-                           c.observation, self.car, c.steps, *w, grad=grad)
+                           c.observation, self.car, steps or c.steps, *w, grad=grad)
 
-    def passive(self, heights: torch.Tensor) -> adjoint.Pass:
-        """The passive suspension's pass over `heights`."""
+    def passive(self, heights: torch.Tensor, steps: int | None = None) -> adjoint.Pass:
+        """The passive suspension's pass over `heights` for `steps` (default the training
+        episode's)."""
         c = self.config
-        return adjoint.run(None, None, heights.numpy(), c.observation, self.car, c.steps,
-                           grad=False)
+        return adjoint.run(None, None, heights.numpy(), c.observation, self.car,
+                           steps or c.steps, grad=False)
 
     def step(self) -> dict:
         """One iteration: the roads, the gradient, the Adam step. Returns its log row."""
@@ -324,17 +335,21 @@ class APGTrainer:
         return {"iteration": self.iteration, "loss": float(loss), "grad_norm": float(norm),
                 "lr": lr}
 
+    def split(self, ep: adjoint.Pass) -> dict[str, dict[str, float]]:
+        """`values` of a pass over `validation` per scenario: {"iso_E", "hump", "multihump"}."""
+        v = self.config.validation_roads
+        return {sc: values(_rows_of(ep, rows)) for sc, rows in
+                (("iso_E", slice(0, v)), ("hump", slice(v, v + 1)),
+                 ("multihump", slice(v + 1, v + 2)))}
+
     def validate(self) -> dict[str, float]:
-        """% change vs passive of the current actor on the validation roads (`CELLS`)."""
-        got = values(self.run(self.validation, grad=False))
-        base = self.validation_passive
-        out = {k: percent_change(got[k], base[k]) for k in CELLS}
-        hump = self.run(self.humps, grad=False)
-        for i, sc in enumerate(("hump", "multihump")):
-            part = adjoint.Pass(0.0, hump.v_b[i:i + 1], hump.a_b[i:i + 1],
-                                hump.a_b_sampled[i:i + 1])
-            got, base = values(part), self.humps_passive[sc]
-            out.update({f"{sc}_{k}": percent_change(got[k], base[k]) for k in CELLS})
+        """% change vs passive of the current actor on the validation roads (`CELLS`) and
+        on the humps ("hump_<cell>", "multihump_<cell>")."""
+        got = self.split(self.run(self.validation, grad=False, steps=self.validation_steps))
+        out = {}
+        for sc, prefix in (("iso_E", ""), ("hump", "hump_"), ("multihump", "multihump_")):
+            base = self.validation_passive[sc]
+            out.update({f"{prefix}{k}": percent_change(got[sc][k], base[k]) for k in CELLS})
         return out
 
     def score(self, change: dict[str, float]) -> float:
