@@ -8,11 +8,10 @@ torch loop builds dozens of tiny nodes per control step; this pass costs a fract
 (tests/test_apg.py pins its forward pass and its gradient to the torch loop's, which
 tests/test_rollout_differentiable.py pins to `Rollout`).
 
-One RK4 step's matrices (M, g, the body-acceleration rows) are polynomials of degree <= 4
-in the car's total stiffness K and damping C (`StepMaps`): each control step evaluates
-them for every car with one matrix product of its monomials, and the adjoint reads ∂/∂K,
-∂/∂C off the derivative polynomials with another, instead of building and differentiating
-the RK4 map's Horner form car by car.
+Each control step evaluates its RK4 maps for every car from the settings' monomials
+(`closed_loop.StepMaps`: one matrix product), and the adjoint reads ∂/∂C, ∂/∂K off the
+derivative polynomials (another); the forward pass keeps its tape in preallocated arrays
+(`Tape`) and the weight gradients are one product per layer over all steps.
 
 The loss of one episode of n cars over T steps is
 
@@ -31,25 +30,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...common.blas import one_blas_thread
 from ...common.validation import require
 from ...rollout import observations
 from ...vehicle.params import NUMPY_MAP
-from .closed_loop import CarMatrices
+from .closed_loop import F_MG, F_UWA, MONOMIALS, N_LOW, CarMatrices, StepMaps, monomials
 
 STATE_KINDS = ("state", "state-preview")
 """Observation kinds the adjoint handles."""
-
-DEGREE = 4
-"""Degree of the RK4 step map M(K, C) in the settings."""
-MONOMIALS = tuple((a, d - a) for d in range(DEGREE + 1) for a in range(d, -1, -1))
-"""(i, j) of the monomials γ^i·κ^j (γ = C/C_s, κ = K/K_s), by degree (the first
-`N_LOW`: degree < `DEGREE`)."""
-N_LOW = sum(1 for a, b in MONOMIALS if a + b < DEGREE)
-"""Monomials of degree < `DEGREE` (those of the derivative polynomials)."""
-F_MG, F_UWA = slice(0, 20), slice(20, 32)
-"""Columns of a step's F: [M | g] (4×5, row-major), then the rows u, w, A₂ (3×4)."""
-
 
 @dataclass
 class Pass:
@@ -64,80 +51,6 @@ class Pass:
     """(n, T) seed-sampled ẍ_b [m/s²]."""
     grads: list[tuple[np.ndarray, np.ndarray]] | None = None
     """∂L/∂(W_i, b_i) per layer (None for a forward pass only)."""
-
-
-@dataclass(frozen=True)
-class StepMaps:
-    """One control step's maps as polynomials in γ = C/C_s, κ = K/K_s.
-
-    With A(K, C) = A₀ + K·E_K + C·E_C and X = h·A, one RK4 step is s' = M·s + g·f_r with
-    M = I + X·P, g = h·P·b, P = I + X/2·(I + X/3·(I + X/4)); the true-time ẍ_b between
-    s_j and s_{j+1} is u·s_j + w·s_{j+1} with u, w = A₂/2 ± h/8·(A·A)₂ (row 2: ẋ_b's), and
-    the seed-sampled one A₂·s. Each is Σ_m coef_m·γ^i·κ^j over `MONOMIALS`.
-    """
-
-    coef: np.ndarray
-    """(15, 32): F = monomials @ coef, columns `F_MG`, `F_UWA`."""
-    dcoef: np.ndarray
-    """(10, 64): [∂F/∂γ | ∂F/∂κ] = monomials[:, :N_LOW] @ dcoef."""
-    C_s: float
-    """Damping scale [N·s/m] (the passive c_b, or 1 when it is 0)."""
-    K_s: float
-    """Stiffness scale [N/m] (the passive k_b)."""
-
-
-def _mul(P: dict, Q: dict) -> dict:
-    """Product of two matrix polynomials {(i, j): coefficient}."""
-    out: dict = {}
-    for (a, b), p in P.items():
-        for (c, d), q in Q.items():
-            out[(a + c, b + d)] = out.get((a + c, b + d), 0.0) + p @ q
-    return out
-
-
-def _plus_identity(P: dict, scale: float) -> dict:
-    """I + scale·P."""
-    out = {k: scale * v for k, v in P.items()}
-    out[(0, 0)] = np.eye(4) + out.get((0, 0), 0.0)
-    return out
-
-
-def step_maps(car: CarMatrices) -> StepMaps:
-    """`StepMaps` of a car: the RK4 step's Horner form expanded in γ and κ."""
-    p, h = car.params, car.h
-    A0, EK, EC, b = (t.numpy() for t in (car.A0, car.EK, car.EC, car.b))
-    C_s, K_s = (float(p.c_b) if p.c_b > 0 else 1.0), float(p.k_b)
-    X = {(0, 0): h * A0, (1, 0): h * C_s * EC, (0, 1): h * K_s * EK}
-    P = _plus_identity(_mul(X, _plus_identity(_mul(X, _plus_identity(X, 0.25)), 1 / 3)), 0.5)
-    M = _plus_identity(_mul(X, P), 1.0)
-    A2 = {key: v[2:3] / h for key, v in X.items()}                   # (1, 4) rows
-    A2A = _mul(A2, {key: v / h for key, v in X.items()})
-    q = h / 8.0
-    index = {m: i for i, m in enumerate(MONOMIALS)}
-    coef = np.zeros((len(MONOMIALS), 32))
-    zero_row, zero = np.zeros((1, 4)), np.zeros((4, 4))
-    for key, i in index.items():
-        a2, a2a = A2.get(key, zero_row)[0], A2A.get(key, zero_row)[0]
-        g = h * (P.get(key, zero) @ b)
-        coef[i, F_MG] = np.hstack([M.get(key, zero), g[:, None]]).ravel()
-        coef[i, F_UWA] = np.concatenate([0.5 * a2 + q * a2a, 0.5 * a2 - q * a2a, a2])
-    dcoef = np.zeros((N_LOW, 64))
-    for (a, c), i in index.items():
-        if a:
-            dcoef[index[(a - 1, c)], :32] += a * coef[i]
-        if c:
-            dcoef[index[(a, c - 1)], 32:] += c * coef[i]
-    return StepMaps(coef, dcoef, C_s, K_s)
-
-
-_EXP = np.array(MONOMIALS, dtype=np.float64).T          # (2, 15) exponents of γ, κ
-
-
-def monomials(gamma: np.ndarray, kappa: np.ndarray, out: np.ndarray | None = None
-              ) -> np.ndarray:
-    """(n, 15): γ^i·κ^j of each car over `MONOMIALS`."""
-    return np.multiply(np.power(gamma[:, None], _EXP[0]), np.power(kappa[:, None], _EXP[1]),
-                       out=out)
 
 
 def road_features(H: np.ndarray, observation: str, T_in: np.ndarray, steps: int,
@@ -181,17 +94,15 @@ def run(layers: Sequence[tuple[np.ndarray, np.ndarray]] | None, T_in: np.ndarray
         cars, or one per car (road).
     grad : bool
         Also run the adjoint (needs `layers`).
+
+    The road's features and the weight gradients are a few large matrix products: on a
+    shared machine run the pass under `common.blas.one_blas_thread` (the trainer does).
     """
-    with one_blas_thread():          # the tape's products are large enough to be split
-        return _run(layers, T_in, heights, observation, car, steps, alpha, beta, gamma, grad)
-
-
-def _run(layers, T_in, heights, observation, car, steps, alpha, beta, gamma, grad) -> Pass:
     kind, _ = observations.parse(observation)
     require(kind in STATE_KINDS, "observation", observation,
             f"of kind {' or '.join(STATE_KINDS)} for the adjoint")
     p, n_int = car.params, car.n_int
-    maps = step_maps(car)
+    maps = car.maps
     H = np.asarray(heights, dtype=np.float64)
     n = H.shape[0]
     active = layers is not None
@@ -229,6 +140,7 @@ def _run(layers, T_in, heights, observation, car, steps, alpha, beta, gamma, gra
             F = np.matmul(m, maps.coef, out=tape.F[k])
             S = tape.S[k]
         S[:, 0, :4] = s
+        vb[:, k] = s[:, 2]
         S[:, :, 4:] = (p.k_w * H[:, k])[:, None, None]       # f_r, held over the step
         MG = F[:, F_MG].reshape(n, 4, 5)
         for j in range(n_int):
@@ -236,8 +148,7 @@ def _run(layers, T_in, heights, observation, car, steps, alpha, beta, gamma, gra
         D = np.matmul(S[:, :, :4], F[:, F_UWA].reshape(n, 3, 4).transpose(0, 2, 1))
         np.add(D[:, :-1, 0], D[:, 1:, 1], out=dense[:, k])      # u·s_j + w·s_{j+1}
         samp[:, k] = D[:, 0, 2]                                  # A₂·s_k
-        vb[:, k] = s[:, 2]
-        s = S[:, -1, :4]
+        s = S[:, -1, :4]                    # (the passive pass reuses S: copied first)
     alpha, beta, gamma = (np.broadcast_to(np.asarray(x, dtype=np.float64), (n,))
                           for x in (alpha, beta, gamma))
     loss = (alpha @ np.abs(vb).sum(1) + beta @ np.abs(dense).sum((1, 2))

@@ -26,18 +26,23 @@ def input_map(observation: str, scales: Sequence[float]) -> np.ndarray:
     """T (features, d) of an observation set; `scales` as `APGConfig.scales`."""
     kind, n_ahead = observations.parse(observation)
     s_d, s_t, s_vb, s_vw, s_vr, s_p = scales
+    lay = observations.layout(observation)
     d = observations.dimension(observation)
     if kind in ("state", "state-preview"):
+        x_b, x_w, v_b, v_w = range(lay["state"].start, lay["state"].stop)
+        x_r, v_r = lay["x_r"].start, lay["v_r"].start
         T = np.zeros((5 + n_ahead, d))
-        T[0, 0], T[0, 1] = s_d, -s_d                   # x_b − x_w
-        T[1, 1], T[1, 4] = s_t, -s_t                   # x_w − x_r
-        T[2, 2], T[3, 3], T[4, 5] = s_vb, s_vw, s_vr   # ẋ_b, ẋ_w, ẋ_r
-        start = 6
+        T[0, x_b], T[0, x_w] = s_d, -s_d               # x_b − x_w
+        T[1, x_w], T[1, x_r] = s_t, -s_t               # x_w − x_r
+        T[2, v_b], T[3, v_w], T[4, v_r] = s_vb, s_vw, s_vr   # ẋ_b, ẋ_w, ẋ_r
     else:
-        T = np.diag([s_vb, s_vw, s_vr, s_vb, s_vw, s_vr] + [0.0] * n_ahead)
-        start = 6
-    for j in range(n_ahead):
-        T[T.shape[0] - n_ahead + j, start + j] = s_p
+        T = np.zeros((d, d))
+        for block, scale in zip(observations.PAPER_BLOCKS, (s_vb, s_vw, s_vr) * 2,
+                                strict=True):
+            T[lay[block].start, lay[block].start] = scale
+    if n_ahead:
+        for j, col in enumerate(range(lay["preview"].start, lay["preview"].stop)):
+            T[T.shape[0] - n_ahead + j, col] = s_p
     return T
 
 

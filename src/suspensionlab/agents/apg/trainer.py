@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ...common.blas import one_blas_thread
 from ...common.files import atomic_write_bytes, remove_stale_temps
 from ...common.limits import thread_count, threads_warning
 from ...common.lock import RunLock
@@ -44,9 +45,13 @@ from ...roads.paper import (
     MULTIHUMP_STARTS,
     PAPER_DT,
     SEED_TABLE_II,
+    draw_paper_phases,
+    paper_class_key,
+    paper_distances,
     paper_hump_road,
-    paper_iso_road,
+    paper_iso_heights,
 )
+from ...roads.profile import RoadProfile
 from ...roads.seeds import validation_seeds
 from ...rollout.simulate import road_inputs
 from ...vehicle.params import PAPER
@@ -84,10 +89,17 @@ def _claim(cell: str, scenario: str = "iso_E") -> float:
     return SEED_TABLE_II[scenario][cell.removeprefix("sampled_")]
 
 
-def training_roads(config: APGConfig, iteration: int) -> list:
+def paper_roads(road_class: str, rngs: list[np.random.Generator]) -> list[RoadProfile]:
+    """`roads.paper.paper_iso_road` of each generator, the heights in one product."""
+    key = paper_class_key(road_class)
+    heights = paper_iso_heights(key, np.stack([draw_paper_phases(r) for r in rngs]))
+    return [RoadProfile(paper_distances(), h, name=f"paper:{key}") for h in heights]
+
+
+def training_roads(config: APGConfig, iteration: int) -> list[RoadProfile]:
     """The roads of one iteration (a function of the seed and the iteration alone)."""
-    return [paper_iso_road(config.road_class, np.random.default_rng(
-        [config.seed, ROAD_STREAM, iteration, i])) for i in range(config.roads)]
+    return paper_roads(config.road_class, [np.random.default_rng(
+        [config.seed, ROAD_STREAM, iteration, i]) for i in range(config.roads)])
 
 
 def heights_of(roads: list, steps: int, n_ahead: int) -> torch.Tensor:
@@ -189,14 +201,15 @@ class APGTrainer:
         self.humps = heights_of(humps, config.steps, self.n_ahead)
         """The paper's hump and multi-hump roads over a training episode (trained on with
         `APGConfig.hump_weight`)."""
-        roads = [paper_iso_road("E", np.random.default_rng(s))
-                 for s in validation_seeds(config.validation_roads)]
+        roads = paper_roads("E", [np.random.default_rng(s)
+                                  for s in validation_seeds(config.validation_roads)])
         self.validation_steps = config.validation_steps or config.steps
         """Control steps of a validation episode."""
         self.validation = heights_of(roads + humps, self.validation_steps, self.n_ahead)
         """The validation roads, then the hump and the multi-hump (validated always)."""
-        self.validation_passive = self.split(self.passive(self.validation,
-                                                          self.validation_steps))
+        with one_blas_thread():
+            self.validation_passive = self.split(self.passive(self.validation,
+                                                              self.validation_steps))
         """The passive suspension's `values` on each scenario of `validation` (`split`)."""
 
     # ----------------------------------------------------------------- resume
@@ -373,6 +386,10 @@ class APGTrainer:
             return self._train(until)
 
     def _train(self, until: int | None = None) -> TrainResult:
+        with one_blas_thread():     # the adjoint's large products: one thread (`common.blas`)
+            return self._iterate(until)
+
+    def _iterate(self, until: int | None = None) -> TrainResult:
         c = self.config
         wall0, cpu0 = self.wall_s, self.cpu_s
         t0, p0 = self.clock(), time.process_time()
