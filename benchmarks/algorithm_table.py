@@ -1,7 +1,8 @@
 """The algorithm table: several sweeps (one algorithm each, seeds only) side by side.
 
     suspensionlab sweep examples/algorithms/ddpg_fast.toml --out sweeps/alg/ddpg_fast   # etc.
-    python benchmarks/algorithm_table.py sweeps/alg/ddpg_fast sweeps/alg/sb3_td3 ...
+    python benchmarks/apg_speed.py --out sweeps/alg/apg          # APG (no sweep trainer)
+    python benchmarks/algorithm_table.py sweeps/alg/apg sweeps/alg/ddpg_fast sweeps/alg/sb3_td3 ...
     python benchmarks/algorithm_table.py ... sweeps/alg/sb3_ddpg+sweeps/alg/sb3_ddpg_b
 
 Reads each sweep's ``results.json`` (`sweep.results`: median and 95 % bootstrap interval
@@ -10,6 +11,13 @@ reached, the ISO E changes of mean |ẋ_b| and true-time mean |ẍ_b| on the pro
 roads, the hump scenarios' velocity change, and the training time to each threshold of
 the curve), and at the largest env-step mark every sweep's seeds reached (the same
 changes of the policy each trainer had at that many env steps).
+
+APG's row comes from `apg_speed.py`, which writes the same summary: its CPU-s count
+everything from the trainer's construction (validation included), its curve has a point
+after every validation (every `validate_every` iterations) instead of every 10 CPU-s, its
+env steps are the car control steps it trained on (iterations × roads × steps), and its
+``beat_authors_both`` column is the CPU-s to both ISO E means of the authors' actor on the K
+test roads (the others' ``beat_authors``: velocity on the first 20).
 """
 
 from __future__ import annotations
@@ -23,7 +31,8 @@ from suspensionlab.sweep.results import format_time
 
 LABELS = {"ddpg_fast": "our DDPG, fast preset", "sb3_td3": "SB3 TD3",
           "sb3_sac": "SB3 SAC (zoo defaults)", "sb3_ppo": "SB3 PPO (zoo defaults)",
-          "sb3_ddpg": "SB3 DDPG"}
+          "sb3_ddpg": "SB3 DDPG", "apg": "our APG, apg preset (causal)",
+          "apg-preview": "our APG, apg-preview preset (1 s preview)"}
 """Row label of each sweep of examples/algorithms/ (a sweep named otherwise: its name; a
 searched setting's file names its setting in its sweep name)."""
 

@@ -6,7 +6,9 @@
 
 Each seed trains the preset from scratch (`APGTrainer`, no run folder), one thread. The
 clock is the process's CPU time (`time.process_time`) from the trainer's construction (its
-validation roads and their passive runs) through every iteration and validation; after
+validation roads and their passive runs) through every iteration and validation (the
+imports a process's first trainer triggers, torch.optim's, are measured once and
+reported apart: `first_use_cpu_s`); after
 each validation the best validated actor so far is kept with the CPU-s spent until then
 (the policy the trainer returns if stopped there), and the CPU-s of the validations alone
 are counted too. Outside the timed part, each kept actor is measured on the paper
@@ -161,6 +163,14 @@ def main() -> None:
     print(f"the authors' actor on the {a.k} ISO E test roads: {authors} "
           f"({'measured' if path.is_file() else 'BENCHMARKS.md, file not found'}); "
           f"fresh-1: {authors_fresh}", flush=True)
+    t0 = time.process_time()                # one-off per process: torch.optim's imports, …
+    APGTrainer(preset(a.preset, **sets), None, progress=False)
+    first_use = time.process_time() - t0
+    t0 = time.process_time()
+    APGTrainer(preset(a.preset, **sets), None, progress=False)
+    first_use -= time.process_time() - t0
+    print(f"the first trainer of a process costs {first_use:.2f} CPU-s more (imports on "
+          "first use), not counted below", flush=True)
     load0 = os.getloadavg()
     results = []
     for seed in a.seeds:
@@ -177,6 +187,7 @@ def main() -> None:
                            k=a.k, select="iso_E.mean_abs_v_b", seed=0)
     summary = summarize(spec, results)
     summary["authors_actor"] = {"test": authors, "fresh-1": authors_fresh}
+    summary["first_use_cpu_s"] = round(first_use, 3)
     summary["machine"] = {"platform": platform.platform(), "cpus": os.cpu_count(),
                           "numpy": np.__version__, "torch": torch.__version__,
                           "load_average_start": load0, "load_average_end": os.getloadavg()}

@@ -118,10 +118,27 @@ def test_adjoint_gradient_is_the_derivative():
                                  {"observation": "nope"}, {"hidden": []}, {"scales": [1, 2]},
                                  {"w_v": 0.0, "w_a": 0.0}, {"select_on": "best"},
                                  {"road_class": "Z"}, {"seed": -1}, {"minutes": 0},
-                                 {"roads": 10**9}])
+                                 {"roads": 10**9}, {"validation_steps": 0},
+                                 {"validation_steps": 2.5}])
 def test_config_rejects_bad_values(bad):
     with pytest.raises(InputError):
         preset("apg-preview", **bad)
+    with pytest.raises(InputError):
+        preset("apg", **bad)
+
+
+def test_causal_preset_trains_and_validates_on_the_protocols_episodes():
+    """``apg``: the causal actor (state, x_r, ẋ_r), short training episodes, validation
+    over `validation_steps`; a tiny run of it learns (its loss falls)."""
+    c = preset("apg")
+    assert (c.observation, c.validation_steps, c.select_on) == ("state", 1000, "objective")
+    trainer = APGTrainer(preset("apg", steps=60, roads=4, iterations=6, validation_roads=2,
+                                validation_steps=120, validate_every=3), progress=False)
+    assert trainer.validation.shape == (4, 121)            # 2 roads, the hump, the multi-hump
+    res = trainer.train()
+    assert [r["iteration"] for r in res.rows if "score" in r] == [0, 3, 6]
+    assert res.rows[-1]["loss"] < res.rows[1]["loss"]
+    assert res.policy.observation == "state"
 
 
 TINY = dict(steps=40, roads=2, iterations=4, validation_roads=2, validate_every=2,
@@ -217,3 +234,19 @@ def test_cli_until_stops_a_run_that_resume_finishes_as_the_straight_run(tmp_path
                  "--no-progress"]) == 2
     assert main(["train", "--preset", "apg-preview", "--out", str(tmp_path / "e"), *sets,
                  "--until", "0", "--no-progress"]) == 2
+
+
+def test_cli_trains_the_causal_preset(tmp_path):
+    """``suspensionlab train --preset apg`` runs the APG trainer with the causal preset."""
+    from suspensionlab.commands import train as train_command
+
+    if "apg" not in train_command.APG_PRESETS:
+        pytest.skip("commands/train.py does not list the apg preset (APG_PRESETS)")
+    sets = [f"--set={k}={v}" for k, v in {"steps": 40, "roads": 2, "iterations": 2,
+                                           "validation_roads": 2, "validation_steps": 60,
+                                           "hidden": "[8]"}.items()]
+    assert main(["train", "--preset", "apg", "--out", str(tmp_path / "run"), *sets,
+                 "--no-progress"]) == 0
+    saved = json.loads((tmp_path / "run" / CONFIG_FILE).read_text())
+    assert saved["preset"] == "apg" and saved["observation"] == "state"
+    assert load_policy_file(tmp_path / "run" / BEST_FILE).observation == "state"

@@ -14,7 +14,7 @@ import torch
 from suspensionlab.agents.apg import adjoint
 from suspensionlab.agents.apg.closed_loop import F_MG, F_UWA, CarMatrices, monomials
 from suspensionlab.agents.apg.config import preset
-from suspensionlab.agents.apg.policy_net import PreviewActor
+from suspensionlab.agents.apg.policy_net import PreviewActor, input_map
 from suspensionlab.agents.apg.trainer import CELLS, APGTrainer, cells_score, heights_of, values
 from suspensionlab.common.numbers import seed_statistics
 from suspensionlab.common.validation import InputError
@@ -125,8 +125,10 @@ def test_validation_is_what_evaluate_reports():
                 r.passive_metrics[m], rel=1e-9), (sc, m)
             ours[f"{prefix}{m}"] = r.change[m]
             assert change[f"{prefix}{m}"] == pytest.approx(r.change[m], abs=1e-7), (sc, m)
+    c = trainer.config
+    assert c.select_on == "objective" and c.w_sampled == 0
     assert trainer.score(change) == pytest.approx(
-        -(1.0 * ours["mean_abs_v_b"] + 0.4 * ours["mean_abs_a_b"]), abs=1e-7)
+        -(c.w_v * ours["mean_abs_v_b"] + c.w_a * ours["mean_abs_a_b"]), abs=1e-7)
     assert cells_score(change, humps=True) == pytest.approx(cells_score(ours, humps=True),
                                                             abs=1e-9)
 
@@ -147,7 +149,8 @@ def _permuted_layout(name, n_states=4, n_corners=1):
 def test_adjoint_takes_its_columns_from_the_layout(monkeypatch, obs):
     """The adjoint places s, x_r, ẋ_r and the preview where `observations.layout` says:
     with a permuted layout and the input map's columns permuted alike, the pass (loss,
-    gradient) is the same; and its road columns are `observations.build`'s."""
+    gradient) is the same, the input map follows; and its road columns are
+    `observations.build`'s."""
     actor = PreviewActor(obs, (8,), preset("apg").scales, torch.Generator().manual_seed(3),
                          init_gain=3.0)
     H = heights_of([paper_iso_road("E", np.random.default_rng(9))], 60,
@@ -170,6 +173,7 @@ def test_adjoint_takes_its_columns_from_the_layout(monkeypatch, obs):
     for block, cols in lay.items():
         T_new[:, new[block]] = T[:, cols]
     monkeypatch.setattr(observations, "layout", _permuted_layout)
+    np.testing.assert_array_equal(input_map(obs, preset("apg").scales), T_new)  # follows too
     got = adjoint.run(layers, T_new, H, obs, CAR, 60, 1.0, 0.3)
     assert got.loss == pytest.approx(want.loss, rel=1e-12)
     for (gw, gb), (ww, wb) in zip(got.grads, want.grads, strict=True):

@@ -109,6 +109,7 @@ def run(layers: Sequence[tuple[np.ndarray, np.ndarray]] | None, T_in: np.ndarray
     grad = grad and active
     Ws = [np.asarray(w, dtype=np.float64) for w, _ in layers] if active else []
     bs = [np.asarray(b, dtype=np.float64) for _, b in layers] if active else []
+    WTs = [np.ascontiguousarray(W.T) for W in Ws]
     tape = Tape.empty(steps, n, n_int, [W.shape[1] for W in Ws]) if active else None
     if active:
         road = road_features(H, observation, T_in, steps, car.dt)
@@ -126,11 +127,11 @@ def run(layers: Sequence[tuple[np.ndarray, np.ndarray]] | None, T_in: np.ndarray
             x = tape.acts[0][k]
             np.matmul(s, T_s, out=x)
             x += road[k]
-            for i, (W, b) in enumerate(zip(Ws, bs, strict=True)):
+            for i, (WT, b) in enumerate(zip(WTs, bs, strict=True)):
                 y = tape.acts[i + 1][k]
-                np.matmul(x, W.T, out=y)
+                np.matmul(x, WT, out=y)
                 y += b
-                (np.tanh if i == len(Ws) - 1 else _relu)(y, out=y)
+                (np.tanh if i == len(WTs) - 1 else _relu)(y, out=y)
                 x = y
             c_a, k_a = NUMPY_MAP[0](x[:, 0], x[:, 1], p.c_a_min, p.c_a_max, p.k_a_min,
                                     p.k_a_max)          # the one action map
@@ -201,7 +202,7 @@ def _adjoint(Ws, T_s, tape: Tape, maps: StepMaps, sv, sd, ss
     GF = np.empty((n, 32))
     weights = np.zeros((n, 3, n_int + 1))                 # of s_j in ∂L/∂(u, w, A₂)
     scale = np.array([1.0 / maps.C_s, 1.0 / maps.K_s])
-    Tt = T_s.T
+    Tt = np.ascontiguousarray(T_s.T)
     for k in range(steps - 1, -1, -1):
         F, S = tape.F[k], tape.S[k]
         M = F[:, F_MG].reshape(n, 4, 5)[:, :, :4]

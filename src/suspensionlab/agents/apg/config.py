@@ -189,13 +189,13 @@ loss mean|ẋ_b|/P_v + mean|ẍ_b|/P_a (true time), the best actor kept by the s
 cells on 50 validation roads."""
 
 APG = APGConfig(preset="apg", observation="state", hidden=(32, 32), roads=16, steps=300,
-                iterations=100, lr=1e-2, lr_final=5e-4, w_a=0.4, validate_every=10,
+                iterations=100, lr=2e-2, lr_final=1e-3, w_a=0.6, validate_every=10,
                 validation_steps=PAPER_STEPS, select_on="objective")
 """The causal actor: the state, x_r and ẋ_r → 32 → 32 → 2, trained from scratch on 16 fresh
-class-E paper roads of 3 s per iteration (from rest), loss mean|ẋ_b|/P_v +
-0.4·mean|ẍ_b|/P_a (true time), the best actor kept by that loss on 50 validation roads of
-the protocol's 1000 steps: beats the authors' published actor in both ISO E means in about
-10-20 CPU-s (BENCHMARKS.md)."""
+class-E paper roads of 3 s (from rest) per iteration, loss mean|ẋ_b|/P_v +
+0.6·mean|ẍ_b|/P_a (true time), the best actor kept by that loss on 50 validation roads of
+the protocol's 1000 steps; about 10 CPU-s in all. Made to reach the authors' published
+actor in both ISO E means fast (BENCHMARKS.md: benchmarks/apg_speed.py)."""
 
 PRESETS: dict[str, APGConfig] = {"apg-preview": APG_PREVIEW, "apg": APG}
 """Named presets for ``suspensionlab train --preset``."""
