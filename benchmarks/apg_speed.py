@@ -14,8 +14,9 @@ each validation the best validated actor so far is kept with the CPU-s spent unt
 are counted too. Outside the timed part, each kept actor is measured on the paper
 protocol's ISO E test roads (`evaluate`, K roads, true-time ẍ_b): **the CPU-s to the
 authors' actor** is the first kept point at which both ISO E means, Δ mean|ẋ_b| and
-Δ mean|ẍ_b|, are at or below the authors' actor's on the same roads (measured here when its
-file is found, `controllers.policy.authors_actor_path`: −36.12 % / −11.88 % on K = 50). As
+Δ mean|ẍ_b| (true time and seed-sampled), are at or below the authors' actor's on the same
+roads (measured here when its file is found, `controllers.policy.authors_actor_path`:
+−36.12 % and −12.27 % (−11.88 % seed-sampled) on K = 50). As
 for the other rows of the algorithm table (`sweep.curve`), the points are also measured
 on the first 20 ISO E roads for the velocity thresholds (−36.12 %, −30 %), and the final
 actor on the whole paper protocol (test roads) and on the held-out set ``fresh-1``.
@@ -47,9 +48,9 @@ from suspensionlab.evaluation.runner import baseline, evaluate
 from suspensionlab.sweep.curve import iso_e_baseline, time_to
 from suspensionlab.sweep.results import summarize
 
-AUTHORS = {"mean_abs_v_b": -36.12, "mean_abs_a_b": -11.88}
-"""The authors' published actor on the paper protocol's 50 ISO E test roads [%]
-(BENCHMARKS.md, "DDPG trainer"): used when its file is not found."""
+AUTHORS = {"mean_abs_v_b": -36.12, "mean_abs_a_b": -12.27, "sampled_mean_abs_a_b": -11.88}
+"""The authors' published actor on the paper protocol's 50 ISO E test roads [%] (mean
+|ẋ_b|, mean |ẍ_b| true time and seed-sampled): used when its file is not found."""
 CURVE_K = 20
 """Roads of the velocity-threshold curve, as the algorithm table's sweeps."""
 MARKS = (64000, 128000)
@@ -108,9 +109,11 @@ def run_seed(name: str, seed: int, sets: dict, k: int, authors: dict, bases: dic
                      | {"time_s": round(p["cpu_s"], 3), "velocity_pct": first["mean_abs_v_b"],
                         "acceleration_pct": first["mean_abs_a_b"],
                         "test_velocity_pct": full["mean_abs_v_b"],
-                        "test_acceleration_pct": full["mean_abs_a_b"]})
+                        "test_acceleration_pct": full["mean_abs_a_b"],
+                        "test_sampled_pct": full["sampled_mean_abs_a_b"]})
     both = next((c for c in curve if c["test_velocity_pct"] <= authors["mean_abs_v_b"]
-                 and c["test_acceleration_pct"] <= authors["mean_abs_a_b"]), None)
+                 and c["test_acceleration_pct"] <= authors["mean_abs_a_b"]
+                 and c["test_sampled_pct"] <= authors["sampled_mean_abs_a_b"]), None)
     times = time_to(curve, {"beat_authors": AUTHORS["mean_abs_v_b"], "beat_passive_30": -30.0})
     times["beat_authors_both"] = None if both is None else both["time_s"]
     at_steps = {}
@@ -132,7 +135,7 @@ def run_seed(name: str, seed: int, sets: dict, k: int, authors: dict, bases: dic
             "stopped_by": result.stopped_by, "time_to": times, "at_steps": at_steps,
             "both_at": None if both is None else {k2: both[k2] for k2 in (
                 "iteration", "cpu_s", "validation_cpu_s", "test_velocity_pct",
-                "test_acceleration_pct")},
+                "test_acceleration_pct", "test_sampled_pct")},
             "curve": curve}
 
 
@@ -158,8 +161,8 @@ def main() -> None:
     if path.is_file():
         actor = load_authors_actor(path)
         authors = iso_e(actor, a.k, bases["iso_test"])
-        authors_fresh = {m: protocol_metrics(actor, bases["fresh-1"])[f"iso_E.{m}"]
-                         for m in AUTHORS}
+        fresh = protocol_metrics(actor, bases["fresh-1"])
+        authors_fresh = {m: fresh[f"iso_E.{m}"] for m in AUTHORS}
     print(f"the authors' actor on the {a.k} ISO E test roads: {authors} "
           f"({'measured' if path.is_file() else 'BENCHMARKS.md, file not found'}); "
           f"fresh-1: {authors_fresh}", flush=True)
@@ -180,9 +183,10 @@ def main() -> None:
         print(f"seed {seed}: {r['iterations']} iterations, {r['cpu_s']:.1f} CPU-s "
               f"({r['validation_cpu_s']:.1f} of them validating), best {r['best_iteration']}; "
               f"both authors' cells at {_fmt(r['time_to']['beat_authors_both'], '.1f')} CPU-s; "
-              f"test {m['iso_E.mean_abs_v_b']:+.2f} / {m['iso_E.mean_abs_a_b']:+.2f}, fresh-1 "
-              f"{m['fresh-1:iso_E.mean_abs_v_b']:+.2f} / {m['fresh-1:iso_E.mean_abs_a_b']:+.2f}",
-              flush=True)
+              f"test {m['iso_E.mean_abs_v_b']:+.2f} / {m['iso_E.mean_abs_a_b']:+.2f} "
+              f"({m['iso_E.sampled_mean_abs_a_b']:+.2f}), fresh-1 "
+              f"{m['fresh-1:iso_E.mean_abs_v_b']:+.2f} / {m['fresh-1:iso_E.mean_abs_a_b']:+.2f} "
+              f"({m['fresh-1:iso_E.sampled_mean_abs_a_b']:+.2f})", flush=True)
     spec = SimpleNamespace(name=a.preset, trainer="apg", preset=a.preset, protocol="paper",
                            k=a.k, select="iso_E.mean_abs_v_b", seed=0)
     summary = summarize(spec, results)
@@ -197,9 +201,9 @@ def main() -> None:
                                                  indent=2, default=str) + "\n")
     row = summary["rows"][0]
     print(f"\nmedian [95 % bootstrap interval] over seeds {a.seeds}:")
-    for key in ("iso_E.mean_abs_v_b", "iso_E.mean_abs_a_b", "iso_E.q3_abs_v_b",
-                "iso_E.q3_abs_a_b", "fresh-1:iso_E.mean_abs_v_b", "fresh-1:iso_E.mean_abs_a_b",
-                "fresh-1:iso_E.q3_abs_v_b", "fresh-1:iso_E.q3_abs_a_b"):
+    for key in (f"{road_set}iso_E.{m}" for road_set in ("", "fresh-1:") for m in (
+            "mean_abs_v_b", "mean_abs_a_b", "sampled_mean_abs_a_b", "q3_abs_v_b", "q3_abs_a_b",
+            "sampled_q3_abs_a_b")):
         s = row["metrics"][key]
         print(f"  {key}: {s['median']:+.2f} [{s['low']:+.2f}, {s['high']:+.2f}]")
     for name, t in row["time_to"].items():

@@ -3,8 +3,8 @@
 Each iteration draws `APGConfig.roads` training roads of the authors' generator from
 ``default_rng([seed, ROAD_STREAM, iteration, i])`` (a function of the iteration alone, so a
 resumed run sees the roads the uninterrupted one would), runs them passive and with the
-actor (`adjoint.run`, the paper protocol's 1000 steps from rest), and takes one
-Adam step on
+actor (`adjoint.run`, `steps` control steps from rest: the paper protocol's 1000 or
+shorter), and takes one Adam step on
 
     loss = w_v·Σ|ẋ_b|/Σ|ẋ_b|_passive + w_a·Σ|ẍ_b|/Σ|ẍ_b|_passive
            + w_sampled·Σ|ẍ_b sampled|/Σ|ẍ_b sampled|_passive
@@ -12,8 +12,9 @@ Adam step on
 (pooled over the batch, accelerations in true time), the gradient clipped to
 `grad_clip`, the learning rate decayed along a cosine from `lr` to `lr_final`. Every
 `validate_every` iterations the actor is measured on the fixed validation roads
-(`roads.seeds.validation_seeds`, disjoint from training and evaluation) and the best one
-is kept (`select_on`). Checkpoints (`ddpg.checkpoint`: checksummed, atomic, the previous
+(`roads.seeds.validation_seeds`, disjoint from training and evaluation) and the paper's
+humps, over `validation_steps`, with the seed's metrics as `evaluation.metrics` defines
+them (`values`), and the best one is kept (`select_on`). Checkpoints (`ddpg.checkpoint`: checksummed, atomic, the previous
 one kept) hold the actor, Adam's state, the best actor and the log; a resumed run
 continues exactly as the uninterrupted one.
 """
