@@ -4,13 +4,13 @@ No critic and no exploration noise: the closed loop of the paper protocol (the s
 quarter car and actuator, 0.01 s steps, RK4) is differentiated exactly with respect to the
 actor's weights (backpropagation through time), and the actor takes Adam steps on the
 true-time comfort objective over fresh seeded roads. Made for road-preview actors, whose
-dozens of inputs a critic learns slowly.
+dozens of inputs a critic learns slowly; a causal actor (``apg``) trains in seconds.
 
 =================  ==========================================================
 module             job
 =================  ==========================================================
-``config``         `APGConfig` and the named preset ``apg-preview``
-``closed_loop``    `CarMatrices`: the quarter car's linear equations for the adjoint
+``config``         `APGConfig`, presets ``apg-preview`` and ``apg`` (causal)
+``closed_loop``    `CarMatrices`: linear equations and RK4 step maps
 ``adjoint``        the quarter car's paper-protocol loop in numpy, its hand-written adjoint
 ``policy_net``     the actor (fixed input map, ReLU MLP, tanh) and its export
 ``cars``           APG on the half and full car through `rollout.differentiable`

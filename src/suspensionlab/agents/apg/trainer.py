@@ -14,9 +14,9 @@ shorter), and takes one Adam step on
 `validate_every` iterations the actor is measured on the fixed validation roads
 (`roads.seeds.validation_seeds`, disjoint from training and evaluation) and the paper's
 humps, over `validation_steps`, with the seed's metrics as `evaluation.metrics` defines
-them (`values`), and the best one is kept (`select_on`). Checkpoints (`ddpg.checkpoint`: checksummed, atomic, the previous
-one kept) hold the actor, Adam's state, the best actor and the log; a resumed run
-continues exactly as the uninterrupted one.
+them (`values`), and the best one is kept (`select_on`). Checkpoints (`ddpg.checkpoint`:
+checksummed, atomic, the previous one kept) hold the actor, Adam's state, the best actor
+and the log; a resumed run continues exactly as the uninterrupted one.
 """
 
 from __future__ import annotations
