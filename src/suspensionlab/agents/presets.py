@@ -13,7 +13,7 @@ from ..common.validation import require
 TRAINER_PRESETS: dict[str, tuple[str, ...]] = {
     "suspensionlab.agents.ddpg": ("paper", "fast", "fast-half", "fast-full", "fast-preview",
                                   "fast-robust"),
-    "suspensionlab.agents.apg": ("apg-preview",),
+    "suspensionlab.agents.apg": ("apg-preview", "apg"),
     "suspensionlab.agents.apg.cars": ("apg-half", "apg-full"),
 }
 """Trainer (its module, `run_folder.RunKind.trainer`) → the names of its presets."""
