@@ -238,10 +238,6 @@ def test_cli_until_stops_a_run_that_resume_finishes_as_the_straight_run(tmp_path
 
 def test_cli_trains_the_causal_preset(tmp_path):
     """``suspensionlab train --preset apg`` runs the APG trainer with the causal preset."""
-    from suspensionlab.commands import train as train_command
-
-    if "apg" not in train_command.APG_PRESETS:
-        pytest.skip("commands/train.py does not list the apg preset (APG_PRESETS)")
     sets = [f"--set={k}={v}" for k, v in {"steps": 40, "roads": 2, "iterations": 2,
                                            "validation_roads": 2, "validation_steps": 60,
                                            "hidden": "[8]"}.items()]
