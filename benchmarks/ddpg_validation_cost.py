@@ -22,7 +22,7 @@ from suspensionlab.agents.ddpg.presets import preset
 from suspensionlab.agents.ddpg.trainer import Trainer
 from suspensionlab.agents.ddpg.validation import _values
 from suspensionlab.controllers.base import Passive
-from suspensionlab.evaluation.iso2631 import PITCH_FACTOR, ROLL_FACTOR, we_response, wk_weight
+from suspensionlab.rollout.iso2631 import PITCH_FACTOR, ROLL_FACTOR, we_response, wk_weight
 
 
 def control_instant_seat(record) -> float:

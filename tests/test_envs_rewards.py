@@ -15,7 +15,7 @@ from suspensionlab.envs import (
     paper_reward,
     velocity_acceleration_reward,
 )
-from suspensionlab.evaluation.iso2631 import wk_response, wk_sos
+from suspensionlab.rollout.iso2631 import wk_response, wk_sos
 
 V_B = np.array([0.2, -0.5, 0.0])          # ẋ_b(t+1) [m/s]
 A_B = np.array([-3.0, 1.0, 0.25])         # ẍ_b(t) [m/s²]

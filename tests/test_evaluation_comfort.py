@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from suspensionlab.evaluation.comfort import comfort_category, vdv, weighted_rms
-from suspensionlab.evaluation.iso2631 import wk_filter, wk_response, wk_weight
+from suspensionlab.rollout.iso2631 import wk_filter, wk_response, wk_weight
 
 # Published |Wk| (ISO 2631-1:1997 Table 3 / ISO 8041): tolerance 2 %.
 PUBLISHED = [(1.0, 0.4825), (6.3, 1.054), (31.5, 0.405)]

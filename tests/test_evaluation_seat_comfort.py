@@ -5,10 +5,10 @@ import pytest
 
 from suspensionlab.controllers import make_controller
 from suspensionlab.evaluation.comfort import weighted_acceleration
-from suspensionlab.evaluation.iso2631 import we_response
 from suspensionlab.evaluation.metrics import PITCH_FACTOR, ROLL_FACTOR, metrics
 from suspensionlab.roads import road_from_spec
 from suspensionlab.rollout import simulate
+from suspensionlab.rollout.iso2631 import we_response
 from suspensionlab.vehicle import QuarterCar
 from suspensionlab.vehicle.corner_car import FullCar, HalfCar
 

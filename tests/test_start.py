@@ -168,7 +168,7 @@ def test_a_failing_registration_warns_and_leaves_gymnasium_importable():
 
 def test_the_fft_length_is_scipys():
     scipy_fft = pytest.importorskip("scipy.fft")
-    from suspensionlab.evaluation.iso2631 import _next_fast_len
+    from suspensionlab.rollout.iso2631 import _next_fast_len
 
     rng = np.random.default_rng(0)
     sizes = [*range(1, 5000), *rng.integers(5000, 10**9, 500).tolist()]

@@ -19,7 +19,7 @@ from suspensionlab.agents.ddpg.presets import DDPGConfig, preset
 from suspensionlab.agents.ddpg.trainer import Trainer
 from suspensionlab.common.validation import InputError
 from suspensionlab.envs import RewardConfig
-from suspensionlab.evaluation.iso2631 import we_response, we_sos, wk_sos
+from suspensionlab.rollout.iso2631 import we_response, we_sos, wk_sos
 
 W_C, LIMIT, W_TRAVEL, W_TRAVEL2, W_TYRE = 0.3, 0.004, 0.7, 0.5, 2.0
 STEPS = 60

@@ -11,7 +11,6 @@ LAYERS: dict[str, float] = {
     "common": 0, "_version": 0, "_layers": 0,
     "vehicle": 1, "roads": 1,
     "actuation": 1.5,
-    "evaluation.iso2631": 1.75,
     "rollout": 2,
     "evaluation.metrics": 2.5, "evaluation.comfort": 2.5,
     "controllers": 3, "envs": 3, "export": 3,
@@ -26,8 +25,7 @@ LAYERS: dict[str, float] = {
 apart from their package (a dotted name; the longest name that prefixes a module's wins):
 actuation sits on the vehicle (it acts on the vehicle's settings) below the closed loop that
 uses it; the metrics of a record and their ISO 2631 comfort weighting sit on the closed loop,
-below the trainers that select with them, in the evaluation package that reports them, and
-the ISO 2631 filters beside them, below the closed loop whose comfort reward reads them;
+below the trainers that select with them, in the evaluation package that reports them;
 sweep trains agents and runs evaluation, and commands drive it."""
 
 

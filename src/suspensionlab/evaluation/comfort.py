@@ -1,6 +1,6 @@
 """Ride comfort after ISO 2631-1: Wk-weighted RMS, vibration dose value, the comfort scale.
 
-The weighting itself is `suspensionlab.evaluation.iso2631` (Wk, vertical whole-body
+The weighting itself is `suspensionlab.rollout.iso2631` (Wk, vertical whole-body
 vibration). Here:
 
 - `weighted_rms`: a_w = sqrt(mean(a_w(t)²)) of the Wk-weighted body acceleration,
@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from .iso2631 import wk_weight
+from ..rollout.iso2631 import wk_weight
 
 COMFORT_SCALE: tuple[tuple[float, float, str], ...] = (
     (0.0, 0.315, "not uncomfortable"),
@@ -62,7 +62,7 @@ def comfort_category(a_w: float) -> str:
 def weighted_acceleration(a_b: np.ndarray, dt: float, rotational: bool = False) -> np.ndarray:
     """Wk-weighted body acceleration a_w(t) [m/s²] of each run (K, T) sampled every dt [s];
     with ``rotational``, a rotational acceleration [rad/s²] weighted by We."""
-    from .iso2631 import we_response
+    from ..rollout.iso2631 import we_response
 
     return wk_weight(np.atleast_2d(a_b), 1.0 / dt, axis=-1,
                      response=we_response if rotational else None)

@@ -37,11 +37,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..common.numbers import percent_change, seed_statistics
+from ..rollout.iso2631 import PITCH_FACTOR, ROLL_FACTOR
 from ..rollout.simulate import SimulationRecord
 from ..vehicle.model import VehicleModel
 from ..vehicle.params import PAPER, QuarterCarParams
 from .comfort import vdv, weighted_acceleration
-from .iso2631 import PITCH_FACTOR, ROLL_FACTOR
 
 SETTLING_FRACTION = 0.02
 """Settling band: |x_b| below this fraction of the hump's height [-]."""

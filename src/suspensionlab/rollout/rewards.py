@@ -27,7 +27,7 @@ with a_wz = Wk(ẍ_b), the same numbers as before the car terms existed.
 applied (the action's immediate effect); ẋ_b(t+1), the deflection
 Δ = x_b − x_w and the dynamic tyre force F_t = k_w(x_r − x_w) are taken at the
 end of the step, the state the action led to. a_w is ẍ_b weighted by ISO
-2631-1 Wk (`suspensionlab.evaluation.iso2631.wk_sos`), filtered causally per env at the
+2631-1 Wk (`suspensionlab.rollout.iso2631.wk_sos`), filtered causally per env at the
 control rate (`WkFilter`). F_static = (m_b + m_w)·g: a dynamic tyre force
 beyond it means the wheel leaves the road (or twice the static load).
 
@@ -45,7 +45,7 @@ import numba
 import numpy as np
 
 from ..common.validation import require, require_nonnegative, require_positive
-from ..evaluation.iso2631 import PITCH_FACTOR, ROLL_FACTOR, we_sos, wk_sos
+from .iso2631 import PITCH_FACTOR, ROLL_FACTOR, we_sos, wk_sos
 
 REWARDS = ("paper", "acceleration", "velocity_acceleration", "comfort")
 """Names of the reward functions."""

@@ -4,7 +4,7 @@ The quantities the standard protocol scores (`evaluation.metrics`), per car and 
 graph: the seat's Wk-weighted RMS vertical acceleration, the We-weighted RMS pitch and roll
 accelerations (true time, at the integrator's points), the RMS suspension deflection over
 corners and the RMS dynamic tyre force over each wheel's static load. The weighting is
-`evaluation.iso2631.wk_weight`'s: the analog response (`wk_response`, `we_response`) applied
+`rollout.iso2631.wk_weight`'s: the analog response (`wk_response`, `we_response`) applied
 to the zero-padded FFT (`iso2631.fft_length`), so a_w here is the evaluation's a_w
 (tests/test_apg_cars.py pins them).
 
@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from ...evaluation.iso2631 import fft_length, we_response, wk_response
 from ...rollout.differentiable import Trajectory
+from ...rollout.iso2631 import fft_length, we_response, wk_response
 
 TERMS = ("seat", "pitch", "roll", "deflection", "tyre")
 """The objective's terms, in `values` order."""
