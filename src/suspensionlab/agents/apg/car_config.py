@@ -20,7 +20,7 @@ from ...common.limits import require_seed
 from ...common.validation import InputError, require
 from ...rollout import observations
 from ...vehicle.spread import ParameterSpread, spread_from_spec
-from ..ddpg.presets import _integer, _is_seq, _real
+from ..ddpg.presets import _integer, _is_seq, _real, config_from_dict
 from . import comfort
 
 _INT = ("roads", "steps", "substeps", "iterations", "torch_threads", "init_iterations",
@@ -165,17 +165,7 @@ class CarAPGConfig:
     @classmethod
     def from_dict(cls, data: dict, source: str | None = None) -> CarAPGConfig:
         """The config from `to_json` output; unknown keys and bad values are an `InputError`."""
-        where = f"{source}: " if source else ""
-        if not isinstance(data, dict):
-            raise InputError(f"{where}holds a {type(data).__name__}: must be a JSON object of "
-                             "CarAPGConfig fields")
-        unknown = sorted(set(data) - {f.name for f in fields(cls)}, key=str)
-        if unknown:
-            raise InputError(f"{where}config keys {unknown}: not fields of CarAPGConfig")
-        try:
-            return cls(**data)
-        except InputError as exc:
-            raise InputError(f"{where}{exc}") from None
+        return config_from_dict(cls, data, source)
 
 
 def _range(name: str, value: object, kind, what: str) -> tuple:

@@ -15,7 +15,7 @@ from ...common.validation import InputError, require
 from ...roads.paper import PAPER_CLASSES, PAPER_STEPS
 from ...roads.seeds import MAX_VALIDATION_ROADS
 from ...rollout import observations
-from ..ddpg.presets import _integer, _is_seq, _real
+from ..ddpg.presets import _integer, _is_seq, _real, config_from_dict
 
 SELECTIONS = ("objective", "cells")
 """How the best actor is kept: the validation objective, or the seed's ISO E cells."""
@@ -169,17 +169,7 @@ class APGConfig:
     @classmethod
     def from_dict(cls, data: dict, source: str | None = None) -> APGConfig:
         """The config from `to_json` output; unknown keys and bad values are an `InputError`."""
-        where = f"{source}: " if source else ""
-        if not isinstance(data, dict):
-            raise InputError(f"{where}holds a {type(data).__name__}: must be a JSON object of "
-                             "APGConfig fields")
-        unknown = sorted(set(data) - {f.name for f in fields(cls)}, key=str)
-        if unknown:
-            raise InputError(f"{where}config keys {unknown}: not fields of APGConfig")
-        try:
-            return cls(**data)
-        except InputError as exc:
-            raise InputError(f"{where}{exc}") from None
+        return config_from_dict(cls, data, source)
 
 
 APG_PREVIEW = APGConfig()

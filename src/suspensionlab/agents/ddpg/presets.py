@@ -263,19 +263,28 @@ class DDPGConfig:
     def from_dict(cls, data: dict, source: str | None = None) -> DDPGConfig:
         """The config from `to_json` output; unknown keys and bad values are an `InputError`
         (prefixed with `source`, e.g. the config file's path, when given)."""
-        where = f"{source}: " if source else ""
-        if not isinstance(data, dict):
-            raise InputError(f"{where}holds a {type(data).__name__}: must be a JSON object of "
-                             "DDPGConfig fields")
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - names, key=str)
-        if unknown:
-            raise InputError(f"{where}config keys {unknown}: not fields of DDPGConfig "
-                             f"(allowed: {', '.join(sorted(names))})")
-        try:
-            return cls(**data)
-        except InputError as exc:
-            raise InputError(f"{where}{exc}") from None
+        return config_from_dict(cls, data, source, list_allowed=True)
+
+
+def config_from_dict(cls, data: object, source: str | None = None,
+                     list_allowed: bool = False):
+    """A trainer's config dataclass `cls` from its `to_json` output: one `InputError` line
+    (prefixed with `source`) for a non-object, unknown keys (with `list_allowed`, naming the
+    allowed ones) or a bad value."""
+    where = f"{source}: " if source else ""
+    name = cls.__name__
+    if not isinstance(data, dict):
+        raise InputError(f"{where}holds a {type(data).__name__}: must be a JSON object of "
+                         f"{name} fields")
+    names = {f.name for f in fields(cls)}
+    unknown = sorted(set(data) - names, key=str)
+    if unknown:
+        allowed = f" (allowed: {', '.join(sorted(names))})" if list_allowed else ""
+        raise InputError(f"{where}config keys {unknown}: not fields of {name}{allowed}")
+    try:
+        return cls(**data)
+    except InputError as exc:
+        raise InputError(f"{where}{exc}") from None
 
 
 PAPER = DDPGConfig()
