@@ -1,9 +1,25 @@
-"""The closed loop of `rollout.Rollout` in torch, differentiable through the controller.
+"""The closed loop of `rollout.Rollout`, differentiable through the controller (float64).
 
-The same loop, assembled from the same definitions, on the autograd graph (float64): for
-any vehicle whose plant is linear (`vehicle.linear.linear_plant`: the quarter, half and full
-car, with or without tyre damping), the seed's (c_a, k_a) actuator or the force actuator,
-and every observation set (`rollout.observations`). Per control step k, as `Rollout.step`:
+For any vehicle whose plant is linear (`vehicle.linear.linear_plant`: the quarter, half and
+full car, with or without tyre damping), the seed's (c_a, k_a) actuator or the force
+actuator, every observation set (`rollout.observations`), actuator dynamics (delay, lag,
+rate limit, semi-active range), sensor errors (noise, bias, delay) and preview sensors.
+
+`DifferentiableRollout.run` drives `Rollout` itself: the episode's numbers are the engine's
+(the actor is called once per step on what it reads). Where gradients are on and the
+actor's actions need one, the episode is one node of the autograd graph (`adjoint.Episode`):
+its inputs are the actions (each step's actor call on its own small graph), its outputs the
+states, settings, observations and true-time body accelerations, and its backward is the
+reverse sweep of the loop written out by hand (`rollout.adjoint`: the RK4 steps, the
+actuator's stages, the action map, the sensors and the observation in reverse, the actor's
+∂a/∂obs by its own graph). The heave velocity, the seed-sampled a_b, the deflections and
+the tyre forces are then taken from the states and settings by the plant's rows, on the
+graph.
+
+`DifferentiableRollout.run_autograd` is the same loop built op by op from the same
+definitions as torch operations (autograd gives its gradient); it is the reference the sweep
+is pinned to, and the path for a gradient with respect to the road heights. Per control
+step k, as `Rollout.step`:
 
 1. the action a_k = actor(o_k) is mapped to the commanded setting by the one action map
    (`vehicle.params.make_action_map`, here on tensors; per corner (c_a, k_a) in the
@@ -32,15 +48,10 @@ and every observation set (`rollout.observations`). Per control step k, as `Roll
    `Sensor` draws, read `delay` steps late, to the measured columns.
 
 The road heights are `rollout.engine.sample_roads`' (the grid `Rollout.reset` takes), so the
-same heights feed both loops; tests/test_rollout_differentiable.py pins the states, v_b, both
-a_b and the deflections to a `Rollout` run driven by the same actor for every vehicle ×
-actuator × observation set (and tyre damping, road sub-steps), and the gradients to finite
-differences.
-
-Torch, not a numpy adjoint: autograd gives the exact gradient of every output with respect to
-the actor's weights for every configuration above with no second derivation
-to keep in step with the loop; a hand-written adjoint is worth its upkeep only where a
-trainer needs the speed (the quarter car's APG trainer has one).
+same heights feed both loops; tests/test_rollout_differentiable.py pins both paths' states,
+observations, settings, v_b, both a_b, the body's true-time accelerations, deflections and
+tyre forces to a `Rollout` run driven by the same actor for every configuration, the sweep's
+gradients to autograd's through `run_autograd` and both to finite differences.
 
 The plant is linear by construction, so it equals `Rollout` wherever `Rollout`'s model is
 linear: every `Nonlinearities` term off (the default: the tyre then pulls when unloaded,
@@ -67,7 +78,8 @@ from ..vehicle.linear import linear_plant
 from ..vehicle.params import make_action_map
 from ..vehicle.quarter_car import internal_steps
 from . import observations
-from .engine import road_rows
+from .adjoint import Episode, Recorder, Tape, damping_rows, kernel_rows
+from .engine import Rollout, road_rows
 
 TORCH_MAP = make_action_map(lambda a: a.clamp(-1.0, 1.0), torch.where)
 """The one action map on torch tensors: (setting_of, force_of)."""
@@ -251,6 +263,11 @@ class DifferentiableRollout:
         """Index of each corner's wheel position (the state: positions, then velocities)."""
         self.force_max = getattr(model, "force_max", None)
         self.uses_road_velocity = bool(model.uses_road_velocity)
+        self.R = damping_rows(plant)
+        """(C, S): each corner's deflection rate as a row over s (∂A/∂C_c =
+        −B_force[:, c]·ḋ_c)."""
+        self.rows = kernel_rows(plant, self.R)
+        """The plant's sparse factors for the reverse sweep (`adjoint.step_adjoint`)."""
 
     def _setting(self, action: torch.Tensor) -> torch.Tensor:
         """The commanded setting (n, n_actuators) of actions (n, n_actuators), in the
@@ -319,6 +336,118 @@ class DifferentiableRollout:
             preview_rngs: Sequence[np.random.Generator] | None = None,
             sensor_rngs: Sequence[np.random.Generator] | None = None) -> Trajectory:
         """Drive `actor` over n roads for `steps` steps from rest; the episode on the graph.
+
+        `Rollout` runs the episode, the actor called once per step (on its own small graph
+        where gradients are on); where the actions need a gradient the episode becomes one
+        node of the graph whose backward is the reverse sweep (`rollout.adjoint`). Heights
+        that need a gradient take `run_autograd`.
+
+        Parameters
+        ----------
+        actor : callable
+            obs (n, d) float64 tensor → action (n, n_actuators) in [−1, 1] (a torch module).
+        heights : ndarray or Tensor, shape (n, C, n_road), [m]
+            Road under each corner at the sub-step grid, `rollout.engine.sample_roads` with
+            ``n_samples = n_road`` (what `Rollout.reset` takes).
+        roads, speeds, preview_rngs : optional
+            As `Rollout.reset` takes them, for a preview sensor (its range, the road off the
+            grid, its noise: by default car i's from SeedSequence([seed, i])).
+        sensor_rngs : sequence of numpy.random.Generator, optional
+            One per car: its sensor noise (`Rollout.reset`); by default a fresh sensor's own
+            generator, the draws of a new `Rollout`'s first reset.
+        """
+        H = self._heights(heights)
+        if H.requires_grad and torch.is_grad_enabled():
+            return self.run_autograd(actor, H, roads, speeds, preview_rngs, sensor_rngs)
+        model, n, A = self.model, H.shape[0], self.model.n_actuators
+        preview = self.preview_spec if self.n_ahead else None
+        if preview is not None and speeds is None:
+            raise InputError("a preview sensor needs the roads and speeds: run(..., roads, "
+                             "speeds)")
+        h = H.detach().numpy()
+        built = None if self.actuator_spec is None else self.actuator_spec.build(n, model)
+        recorder = Recorder(built, n, A)
+        loop = Rollout(model, n, self.dt, self.steps, self.m, self.observation, dense=True,
+                       actuator=recorder, preview=preview, sensors=self.sensor_spec)
+        obs = loop.reset(np.arange(n), np.ascontiguousarray(h[:, :, :self.n_road]), roads,
+                         speeds, rngs=preview_rngs, sensor_rngs=sensor_rngs)
+        graph = torch.is_grad_enabled()
+        states, actions, seen, dense, graphs = [loop.state], [], [], [], []
+        for _ in range(self.steps):
+            x = torch.from_numpy(obs)
+            if graph:                      # the actor's own graph of the step, for the sweep
+                x.requires_grad_(True)
+                a = actor(x)
+                graph = isinstance(a, torch.Tensor) and a.requires_grad
+                graphs.append((x, a))
+            else:
+                with torch.no_grad():
+                    a = actor(x)
+            a = np.array(a.detach() if isinstance(a, torch.Tensor) else a, dtype=np.float64)
+            res = loop.step(a)             # Rollout refuses a non-finite action
+            seen.append(obs)
+            actions.append(a)
+            states.append(loop.state)      # a new array each step
+            dense.append(res.dense)
+            obs = res.obs
+        body = [k for k in ("a_b", "a_pitch", "a_roll") if k in dense[0]]
+        out = [torch.from_numpy(np.stack(x, 1)) for x in (states, recorder.settings, seen)]
+        out.append(torch.from_numpy(np.stack([np.stack([r[k] for r in dense], 1)
+                                              for k in body], 3)))
+        if graph:
+            tape = Tape(self, graphs, h, out[0].numpy(), np.stack(actions, 1),
+                        out[1].numpy(), out[2].numpy(), recorder,
+                        0 if loop.sensors is None else loop.sensors.spec.delay,
+                        self._n_measured())
+            out = Episode.apply(torch.stack([a for _, a in graphs], 1), tape, *out)
+        return self._trajectory(H, *out)
+
+    def _heights(self, heights) -> torch.Tensor:
+        """The road grid as float64 (InputError for a shape the episode cannot read)."""
+        nc = self.plant.n_corners
+        H = torch.as_tensor(heights, dtype=torch.float64)
+        if H.ndim != 3 or H.shape[1] != nc or H.shape[2] < self.n_road:
+            raise InputError(f"heights of shape {tuple(H.shape)}: need (n, {nc}, >= "
+                             f"{self.n_road}) for {self.steps} steps of {self.m} sub-steps "
+                             f"and {self.n_ahead} samples ahead (sample_roads)")
+        return H
+
+    def _n_measured(self) -> int:
+        """The observation's measured columns (all but a preview block)."""
+        blocks = observations.layout(self.observation, self.plant.n_states,
+                                     self.plant.n_corners)
+        return blocks["preview"].start if "preview" in blocks else max(
+            b.stop for b in blocks.values())
+
+    def _trajectory(self, H, state, setting, obs, body_dense) -> Trajectory:
+        """The `Trajectory` of recorded states, settings, observations and true-time body
+        accelerations: v_b, a_b, the deflections and tyre forces from the plant's rows."""
+        T, m = self.steps, self.m
+        s = state[:, :T]
+        K, C, u = self._split(setting.reshape(-1, setting.shape[-1]))
+        K, C = (x.reshape(*s.shape[:2], -1) for x in (K, C))
+        d = s @ self.D.T
+        force = -K * d - C * (s @ torch.as_tensor(self.R).T)
+        if u is not None:
+            force = force + u.reshape(*s.shape[:2], -1)
+        a_b = s @ self.A0[self.heave] + force @ self.B_force[self.heave]
+        x_r = H[:, :, 0:T * m:m].transpose(1, 2)                      # (n, T, C)
+        v_rel = -s[..., self.wheel_v]
+        if self.uses_road_velocity:
+            v_rel = v_rel + (H[:, :, 1:T * m + 1:m] - H[:, :, 0:T * m:m]).transpose(1, 2) / (
+                self.dt / m)
+        tyre = self.k_t * (x_r - s[..., self.wheel_x]) + self.c_t * v_rel
+        return Trajectory(state, setting, obs, s[..., self.heave], a_b, body_dense[..., 0], d,
+                          tyre, body_dense, self.seat_lever)
+
+    def run_autograd(self, actor: Callable[[torch.Tensor], torch.Tensor],
+            heights: np.ndarray | torch.Tensor, roads: Sequence | None = None,
+            speeds: Sequence[float] | None = None,
+            preview_rngs: Sequence[np.random.Generator] | None = None,
+            sensor_rngs: Sequence[np.random.Generator] | None = None) -> Trajectory:
+        """`run` as a graph of torch operations, step by step (autograd's gradient: the
+        reference the reverse sweep is pinned to; also any gradient with respect to the
+        heights).
 
         Parameters
         ----------
