@@ -7,9 +7,11 @@ bias, range, spacing and distance basis) a `Rollout` run driven by the same torc
 gives the same states, observations, v_b, seed-sampled and true-time a_b, the body's
 true-time accelerations (seat, pitch, roll), deflections and tyre forces to 1e-9
 (absolute, or of the signal's largest value where it exceeds 1; the settings to 1e-8 of
-their scale); its gradients are Richardson-extrapolated central differences to 1e-6; the
-action map's three instantiations (numba, numpy, torch) are its specification's
-values; every other configuration is refused with one InputError line.
+their scale), on both paths (`run`, `run_autograd`); the reverse sweep's gradients
+(`run`) are autograd's through the op-by-op loop (`run_autograd`) to 1e-8 and
+Richardson-extrapolated central differences to 1e-6; the action map's three
+instantiations (numba, numpy, torch) are its specification's values; every other
+configuration is refused with one InputError line.
 
 The plant is linear: `Rollout`'s models here have every `Nonlinearities` term off (the
 default), so the two loops agree on any road and amplitude (an unloaded tyre pulls in
@@ -44,6 +46,16 @@ ACTUATORS = ("ka_ca", "force")
 OBSERVATIONS = ("paper", "state", "extended", "preview:5", "state-preview:5")
 DT = 0.01
 F_MAX = 1500.0
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_torch_thread():
+    """One torch thread (the trainers' default): the loop's ops are tiny, and a thread pool
+    on a loaded machine spends seconds waiting on them. Put back after the module."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
 
 
 def _model(vehicle: str, actuator: str, tyre_damping: bool = False):
@@ -122,32 +134,35 @@ def _compare(vehicle, kind, observation, substeps=2, tyre_damping=False, steps=5
     ref, heights = _reference(model, actor, observation, steps, substeps, roads, speeds,
                               **realism)
     twin = DifferentiableRollout(model, DT, steps, substeps, observation, **realism)
-    with torch.no_grad():
-        tr = twin.run(actor, heights, roads, speeds)
-    got = {"state": tr.state, "obs": tr.obs, "setting": tr.setting, "v_b": tr.v_b,
-           "a_b": tr.a_b, "a_b_dense": tr.a_b_dense, "deflection": tr.deflection,
-           "tyre_force": tr.tyre_force, "body_dense": tr.body_dense,
-           "a_seat_dense": tr.a_seat_dense}
     # The pin has power only where the actions act: both signs of every column, so both
     # sides of the action map (each bound) are exercised.
     a = ref["action"].reshape(-1, model.n_actuators)
     assert (a.max(0) > 0.2).all() and (a.min(0) < -0.2).all(), (a.min(0), a.max(0))
     dev = {}
-    for name, value in got.items():
-        want = ref[name].reshape(value.shape)
-        dev[name] = float(np.abs(value.numpy() - want).max())
-        # States [m, rad, their rates] and velocities to 1e-9 absolute; accelerations
-        # [m/s², rad/s²] (in the outputs and the observations: up to ~1e2 on the wheels) to
-        # 1e-9 of their largest value where it exceeds 1. The settings [N·s/m, N/m, N] are
-        # the actor's output: its gain (~1e5 N per unit of an observation column,
-        # saturating: the action map's both sides are reached) turns the two loops'
-        # different rounding of the same arithmetic (~1e-13 after 50 steps) into up to
-        # ~3e-7 N, so to 1e-8 of their scale. A wrong term is of the order of the signal.
-        # The tyre force [N] is k_t (~2e5 N/m) times a tyre deflection: to 1e-9 of its scale.
-        scale = float(np.abs(want).max())
-        atol = (1e-8 * scale if name == "setting"
-                else 1e-9 * max(1.0, scale))
-        np.testing.assert_allclose(value.numpy(), want, rtol=0, atol=atol, err_msg=name)
+    for run in (twin.run, twin.run_autograd):
+        with torch.no_grad():
+            tr = run(actor, heights, roads, speeds)
+        got = {"state": tr.state, "obs": tr.obs, "setting": tr.setting, "v_b": tr.v_b,
+               "a_b": tr.a_b, "a_b_dense": tr.a_b_dense, "deflection": tr.deflection,
+               "tyre_force": tr.tyre_force, "body_dense": tr.body_dense,
+               "a_seat_dense": tr.a_seat_dense}
+        for name, value in got.items():
+            want = ref[name].reshape(value.shape)
+            dev[run.__name__, name] = float(np.abs(value.numpy() - want).max())
+            # States [m, rad, their rates] and velocities to 1e-9 absolute; accelerations
+            # [m/s², rad/s²] (in the outputs and the observations: up to ~1e2 on the wheels)
+            # to 1e-9 of their largest value where it exceeds 1. The settings [N·s/m, N/m,
+            # N] are the actor's output: its gain (~1e5 N per unit of an observation
+            # column, saturating: the action map's both sides are reached) turns the two
+            # loops' different rounding of the same arithmetic (~1e-13 after 50 steps)
+            # into up to ~3e-7 N, so to 1e-8 of their scale. A wrong term is of the order
+            # of the signal. The tyre force [N] is k_t (~2e5 N/m) times a tyre
+            # deflection: to 1e-9 of its scale.
+            scale = float(np.abs(want).max())
+            atol = (1e-8 * scale if name == "setting"
+                    else 1e-9 * max(1.0, scale))
+            np.testing.assert_allclose(value.numpy(), want, rtol=0, atol=atol,
+                                       err_msg=f"{run.__name__}: {name}")
     return dev
 
 
@@ -283,7 +298,113 @@ def test_gradients_are_finite_differences(vehicle, actuator, observation, featur
             assert abs(float(gflat[i]) - fd) <= 1e-6 * abs(fd) + 1e-9 * scale, (
                 p.shape, i, float(gflat[i]), fd)
             checked += 1
-    assert checked >= 10 and float(loss) > 0 and scale > 0
+    assert checked >= 10 and float(loss.detach()) > 0 and scale > 0
+
+
+FIELDS = ("state", "setting", "obs", "v_b", "a_b", "a_b_dense", "deflection", "tyre_force",
+          "a_seat_dense", "body_dense")
+
+
+def _every_field_loss(tr) -> torch.Tensor:
+    """A smooth loss on every output of the trajectory, each term O(1) on these roads."""
+    scale = {"state": 1e2, "setting": 1e-6, "obs": 1.0, "v_b": 1e2, "a_b": 1e-2,
+             "a_b_dense": 1e-2, "deflection": 1e3, "tyre_force": 1e-6, "a_seat_dense": 1e-2,
+             "body_dense": 1e-2}
+    return sum(scale[f] * (getattr(tr, f) ** 2).mean() for f in FIELDS)
+
+
+SWEEP_CASES = ([(v, a, o, None, 2) for v in VEHICLES for a in ACTUATORS for o in OBSERVATIONS]
+               + [(v, a, "extended", "tyre-damping", 1) for v in VEHICLES for a in ACTUATORS]
+               + [(v, a, "state-preview:4" if f.startswith("preview") else "extended", f, 1)
+                  for f in sorted(REALISM) for v, a in (("quarter", "ka_ca"), ("full", "ka_ca"),
+                                                        ("full", "force"))
+                  if not (f == "semi-active" and a == "force")])
+"""Every vehicle × actuator × observation set; tyre damping; each realism feature on the
+quarter and the full car (the sweep's code is the same for every vehicle but the plant's
+rows)."""
+
+
+class _ScaledActor(torch.nn.Module):
+    """1.3·tanh(MLP(obs / rms)): reads every column at its own scale and acts in
+    (−1.3, 1.3), so the action map's clip is active part of the time."""
+
+    def __init__(self, rms: torch.Tensor, n_act: int, seed: int) -> None:
+        super().__init__()
+        g = torch.Generator().manual_seed(seed)
+        d = rms.shape[0]
+        self.rms = torch.where(rms > 0, rms, torch.ones_like(rms))
+        self.net = torch.nn.Sequential(torch.nn.Linear(d, 8), torch.nn.Tanh(),
+                                       torch.nn.Linear(8, n_act), torch.nn.Tanh()).double()
+        with torch.no_grad():
+            for p in self.net.parameters():
+                p.copy_(torch.randn(p.shape, generator=g, dtype=torch.float64))
+            self.net[0].weight.mul_(1.0 / d ** 0.5)
+            self.net[0].bias.zero_()
+            self.net[2].weight.mul_(0.7)
+            self.net[2].bias.mul_(0.1)        # a ≠ 0 at rest: off the action map's kink
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return 1.3 * self.net(obs / self.rms)
+
+
+@pytest.mark.parametrize(("vehicle", "actuator", "observation", "feature", "m"), SWEEP_CASES)
+def test_the_sweep_is_autograd(vehicle, actuator, observation, feature, m):
+    """The reverse sweep's gradient (`run`) of a loss on every trajectory field equals
+    autograd's through the loop built op by op (`run_autograd`) to 1e-8 of its largest
+    component (12 steps), for an actor whose actions switch sign in most columns and pass
+    ±1 part of the time (the clip's both sides). The two forward passes round differently
+    (~1e-13, the settings ~1e-10 relative), which the closed loop's gradient amplifies: the
+    largest deviation seen is 2.3e-10 (full car, force, extended, lag). A wrong or missing
+    term in the sweep moves gradients by orders of magnitude more."""
+    model = _model(vehicle, actuator, tyre_damping=feature == "tyre-damping")
+    twin = DifferentiableRollout(model, DT, 12, m, observation, **REALISM.get(feature, {}))
+    roads, speeds = _roads(2, seed=5), [9.0, 13.0]
+    heights = sample_roads(roads, speeds, model, DT / m, twin.n_road)
+    with torch.no_grad():
+        passive = twin.run(lambda o: torch.zeros(o.shape[0], model.n_actuators,
+                                                 dtype=torch.float64), heights, roads, speeds)
+    rms = passive.obs.reshape(-1, passive.obs.shape[-1]).pow(2).mean(0).sqrt()
+    actor = _ScaledActor(rms, model.n_actuators, seed=1)
+    params = list(actor.parameters())
+    got = torch.autograd.grad(_every_field_loss(twin.run(actor, heights, roads, speeds)),
+                              params)
+    want = torch.autograd.grad(
+        _every_field_loss(twin.run_autograd(actor, heights, roads, speeds)), params)
+    scale = max(float(g.abs().max()) for g in want)
+    dev = max(float((g - w).abs().max()) for g, w in zip(got, want, strict=True))
+    assert scale > 0 and dev <= 1e-8 * scale, (dev, scale)
+    with torch.no_grad():
+        a = actor(twin.run(actor, heights, roads, speeds).obs.reshape(-1, rms.shape[0]))
+    both = (a.max(0).values > 0.2) & (a.min(0).values < -0.2)
+    clipped = float((a.abs() > 1).double().mean())
+    assert float(both.double().mean()) >= 0.5 and 0.02 < clipped < 0.9, (both, clipped)
+
+
+def test_the_actor_is_called_once_per_step_and_heights_take_autograd():
+    """`run` calls the actor once per control step on the observation the loop reads (a
+    law that records what it is given sees the episode once), with gradients on or off;
+    heights that need a gradient go through `run_autograd` and get one."""
+    model = _model("half", "ka_ca")
+    d = observations.dimension("state", model.n_states, model.n_corners)
+    net = _actor(d, model.n_actuators, seed=2)
+    seen = []
+
+    def actor(obs):
+        seen.append(obs.detach().clone())
+        return net(obs)
+
+    twin = DifferentiableRollout(model, DT, 15, 1, "state")
+    roads = _roads(2)
+    heights = sample_roads(roads, [8.0, 12.0], model, DT, twin.n_road)
+    for grad in (False, True):
+        seen.clear()
+        with torch.set_grad_enabled(grad):
+            tr = twin.run(actor, heights)
+        assert len(seen) == 15 and torch.equal(torch.stack(seen, 1), tr.obs.detach())
+        assert tr.state.requires_grad == grad
+    H = torch.tensor(heights, requires_grad=True)
+    (tr.v_b.sum() * 0 + twin.run(net, H).a_b_dense.pow(2).mean()).backward()
+    assert H.grad is not None and float(H.grad.abs().max()) > 0
 
 
 BOUNDS = QuarterCarParams(k_a_min=-2000.0, k_a_max=4000.0, c_a_min=-500.0, c_a_max=700.0)

@@ -383,7 +383,8 @@ class DifferentiableRollout:
             else:
                 with torch.no_grad():
                     a = actor(x)
-            a = np.array(a.detach() if isinstance(a, torch.Tensor) else a, dtype=np.float64)
+            a = np.array(a.detach().numpy() if isinstance(a, torch.Tensor) else a,
+                         dtype=np.float64)
             res = loop.step(a)             # Rollout refuses a non-finite action
             seen.append(obs)
             actions.append(a)
