@@ -2,11 +2,11 @@
 
 `DifferentiableRollout.run` drives `Rollout` itself with the actor in the loop (each step's
 call on its own small graph, obs → action) and puts the episode on the autograd graph as
-one node (`Episode`) whose inputs are the actions. Its backward is this sweep: given the
-adjoints of the recorded states s_k, settings, observations and true-time body
-accelerations, the adjoint of each action a_k through every later step of the loop.
-Autograd then carries it on through the steps' graphs into whatever the actor depends on
-(its weights).
+one node (`differentiable.Episode`) whose inputs are the actions. Its backward is this
+sweep (numpy and numba; the actor's part through a callback): given the adjoints of the
+recorded states s_k, settings, observations and true-time body accelerations, the adjoint
+of each action a_k through every later step of the loop. Autograd then carries it on
+through the steps' graphs into whatever the actor depends on (its weights).
 
 Everything between the actions and the states is piecewise linear with held inputs, so
 each piece's adjoint is short (k = T − 1 … 0):
@@ -22,7 +22,7 @@ each piece's adjoint is short (k = T − 1 … 0):
    bound, as torch's maximum/minimum take it; `Delay`: a shift); the action map's slope
    (c_a,max or −c_a,min by the clipped action's sign, 0 beyond ±1, F_max for the force);
 3. the actor: λ_obs = (∂a/∂obs)^T·λ_a at the observation read, by the step's own graph
-   (`observation_vjp`);
+   (`Tape.actor_vjp`);
 4. the sensors: their bias and noise add constants, their delay moves the measured
    columns' adjoint to the reading D steps earlier;
 5. the observation (`observations.layout`): each column one signal, a row over the state
@@ -37,11 +37,11 @@ differences.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numba
 import numpy as np
-import torch
 
 from ..actuation import Chain, Delay, Lag, RateLimit, SemiActive
 from ..actuation.dynamics import lag_gain
@@ -308,21 +308,14 @@ class Recorder:
         return command.copy()
 
 
-def observation_vjp(obs: torch.Tensor, action: torch.Tensor, lam: np.ndarray) -> np.ndarray:
-    """λ_obs = J^T·λ_a (n, d) through the actor's own graph of one step (obs → action)."""
-    (g,) = torch.autograd.grad(action, obs, torch.from_numpy(lam), retain_graph=True,
-                               allow_unused=True)
-    return np.zeros(obs.shape) if g is None else g.numpy()
-
-
 @dataclass(eq=False)
 class Tape:
     """One episode as `Rollout` ran it, and what its reverse sweep needs."""
 
     twin: object
     """The `DifferentiableRollout` (plant, layout, sizes)."""
-    graphs: list
-    """(obs, action) of each step: the actor's graph from what it read to what it did."""
+    actor_vjp: Callable[[int, np.ndarray], np.ndarray]
+    """(k, λ_a (n, A)) → λ_obs = (∂a/∂obs)^T·λ_a (n, d) at the observation of step k."""
     heights: np.ndarray
     """(n, C, ≥ n_road) the road grid [m]."""
     state: np.ndarray
@@ -378,7 +371,7 @@ class Tape:
             for st in stages:
                 ls = st.reverse(ls, k)
             lam_a[k] = la = slope[k] * ls
-            lo = observation_vjp(*self.graphs[k], np.ascontiguousarray(la.T)).T
+            lo = self.actor_vjp(k, np.ascontiguousarray(la.T)).T
             if lam_obs is not None:
                 lo = lo + lam_obs[k]
             if delay:                                       # read D steps late
@@ -473,21 +466,3 @@ class Tape:
 def _cars_last(x: np.ndarray | None, shape: tuple | None = None) -> np.ndarray:
     """x (n, T, …) as a contiguous (T, …, n) array (zeros of `shape` for None)."""
     return np.zeros(shape) if x is None else np.ascontiguousarray(np.moveaxis(x, 0, -1))
-
-
-class Episode(torch.autograd.Function):
-    """The recorded episode as one node of the graph: input the actions (n, T, A) (each
-    step's on the actor's graph), outputs (state, setting, obs, body_dense) as recorded;
-    backward `Tape.backward`."""
-
-    @staticmethod
-    def forward(ctx, actions, tape, state, setting, obs, dense):
-        ctx.tape = tape
-        return state.clone(), setting.clone(), obs.clone(), dense.clone()
-
-    @staticmethod
-    def backward(ctx, g_state, g_setting, g_obs, g_dense):
-        np_of = lambda g: None if g is None else g.detach().numpy()  # noqa: E731
-        lam = ctx.tape.backward(np_of(g_state), np_of(g_setting), np_of(g_obs),
-                                np_of(g_dense))
-        return torch.from_numpy(lam), None, None, None, None, None

@@ -7,7 +7,7 @@ rate limit, semi-active range), sensor errors (noise, bias, delay) and preview s
 
 `DifferentiableRollout.run` drives `Rollout` itself: the episode's numbers are the engine's
 (the actor is called once per step on what it reads). Where gradients are on and the
-actor's actions need one, the episode is one node of the autograd graph (`adjoint.Episode`):
+actor's actions need one, the episode is one node of the autograd graph (`Episode`):
 its inputs are the actions (each step's actor call on its own small graph), its outputs the
 states, settings, observations and true-time body accelerations, and its backward is the
 reverse sweep of the loop written out by hand (`rollout.adjoint`: the RK4 steps, the
@@ -78,7 +78,7 @@ from ..vehicle.linear import linear_plant
 from ..vehicle.params import make_action_map
 from ..vehicle.quarter_car import internal_steps
 from . import observations
-from .adjoint import Episode, Recorder, Tape, damping_rows, kernel_rows
+from .adjoint import Recorder, Tape, damping_rows, kernel_rows
 from .engine import Rollout, road_rows
 
 TORCH_MAP = make_action_map(lambda a: a.clamp(-1.0, 1.0), torch.where)
@@ -396,7 +396,7 @@ class DifferentiableRollout:
         out.append(torch.from_numpy(np.stack([np.stack([r[k] for r in dense], 1)
                                               for k in body], 3)))
         if graph:
-            tape = Tape(self, graphs, h, out[0].numpy(), np.stack(actions, 1),
+            tape = Tape(self, _actor_vjp(graphs), h, out[0].numpy(), np.stack(actions, 1),
                         out[1].numpy(), out[2].numpy(), recorder,
                         0 if loop.sensors is None else loop.sensors.spec.delay,
                         self._n_measured())
@@ -569,6 +569,36 @@ class DifferentiableRollout:
                           torch.stack(obs_seen, 1), torch.stack(v_b, 1), torch.stack(a_b, 1),
                           body_dense[..., 0], torch.stack(defl, 1), torch.stack(tyre, 1),
                           body_dense, self.seat_lever)
+
+
+def _actor_vjp(graphs: list) -> Callable[[int, np.ndarray], np.ndarray]:
+    """λ_obs = (∂a/∂obs)^T·λ_a (n, d) at step k by that step's graph (obs, action)."""
+
+    def vjp(k: int, lam: np.ndarray) -> np.ndarray:
+        obs, action = graphs[k]
+        (g,) = torch.autograd.grad(action, obs, torch.from_numpy(lam), retain_graph=True,
+                                   allow_unused=True)
+        return np.zeros(obs.shape) if g is None else g.numpy()
+
+    return vjp
+
+
+class Episode(torch.autograd.Function):
+    """The recorded episode as one node of the graph: input the actions (n, T, A) (each
+    step's on the actor's graph), outputs (state, setting, obs, body_dense) as recorded;
+    backward the reverse sweep (`adjoint.Tape.backward`)."""
+
+    @staticmethod
+    def forward(ctx, actions, tape, state, setting, obs, dense):
+        ctx.tape = tape
+        return state.clone(), setting.clone(), obs.clone(), dense.clone()
+
+    @staticmethod
+    def backward(ctx, g_state, g_setting, g_obs, g_dense):
+        np_of = lambda g: None if g is None else g.detach().numpy()  # noqa: E731
+        lam = ctx.tape.backward(np_of(g_state), np_of(g_setting), np_of(g_obs),
+                                np_of(g_dense))
+        return torch.from_numpy(lam), None, None, None, None, None
 
 
 def _velocity_offset(plant) -> int:
