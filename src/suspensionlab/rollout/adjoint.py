@@ -30,6 +30,11 @@ each piece's adjoint is short (k = T − 1 … 0):
    on s_{k−1}), the accelerometers' a_b = V·ṡ(s_k; setting of step k − 1) bilinear; the
    road, its velocity and the preview are the road's (no adjoint).
 
+Why by hand: autograd through the loop built op by op records some hundred small nodes per
+control step (per-car matrix products of the RK4 maps, the observation's columns); here
+the plant's part of a step is one compiled call on its sparse factors (a few dozen nonzeros
+for the full car), the rest a handful of numpy operations on (·, n) arrays.
+
 tests/test_rollout_differentiable.py pins the gradients to autograd through the loop built
 op by op (`DifferentiableRollout.run_autograd`) for every configuration, and to finite
 differences.

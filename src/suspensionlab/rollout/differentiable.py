@@ -69,6 +69,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+from torch.autograd.function import once_differentiable
 
 from ..actuation import ActuatorModel, Chain, Delay, Lag, RateLimit, SemiActive, SensorModel
 from ..actuation.dynamics import lag_gain, lag_update, rate_update, semi_active_update
@@ -586,7 +587,7 @@ def _actor_vjp(graphs: list) -> Callable[[int, np.ndarray], np.ndarray]:
 class Episode(torch.autograd.Function):
     """The recorded episode as one node of the graph: input the actions (n, T, A) (each
     step's on the actor's graph), outputs (state, setting, obs, body_dense) as recorded;
-    backward the reverse sweep (`adjoint.Tape.backward`)."""
+    backward the reverse sweep (`adjoint.Tape.backward`; first derivatives only)."""
 
     @staticmethod
     def forward(ctx, actions, tape, state, setting, obs, dense):
@@ -594,6 +595,7 @@ class Episode(torch.autograd.Function):
         return state.clone(), setting.clone(), obs.clone(), dense.clone()
 
     @staticmethod
+    @once_differentiable
     def backward(ctx, g_state, g_setting, g_obs, g_dense):
         np_of = lambda g: None if g is None else g.detach().numpy()  # noqa: E731
         lam = ctx.tape.backward(np_of(g_state), np_of(g_setting), np_of(g_obs),
